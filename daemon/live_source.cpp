@@ -16,6 +16,12 @@ namespace demtrack::daemon {
 namespace {
 
 constexpr auto kPumpWait = std::chrono::milliseconds(50);  // bounds the pump's stop latency
+// While an Xbus start sequence runs or waits for its retry: how often its
+// timeouts are checked when the device is quiet (an MTi in config mode).
+constexpr auto kSetupPoll = std::chrono::milliseconds(5);
+// The setup's view of the slot while it is not attached.
+constexpr const char* kConfiguring = "configuring";
+constexpr const char* kSetupFailed = "setup_failed";
 
 // [[device]] path: the USB port chain ("1-2.3"), or the node/interface
 // the backend opens ("/dev/hidraw3"), for units without a serial.
@@ -106,9 +112,34 @@ struct LiveSource::Device {
   std::unique_ptr<drivers::Connection> connection;
   std::thread pump;
   std::atomic<bool> connection_stopped{false};
-  // Reader-thread state (the connection's event callback).
+  /// The Xbus start sequence (slots that need one); used by the pump only.
+  std::unique_ptr<XbusDeviceSetup> setup;
+
+  // Shared by the reader thread (event callback) and the pump; events are
+  // emitted under it, so attach and detach reach the station in order.
+  mutable std::mutex mutex;
   bool attached = false;
   bool permission_logged = false;
+  /// Bumped on every open and every loss: a setup outcome of an older
+  /// session is stale.
+  std::uint64_t session = 0;
+  bool session_open = false;
+  std::int64_t open_ns = 0;  ///< when the current session's device opened
+  std::string open_device_id;
+  /// Setup slots while not attached: kConfiguring or kSetupFailed, shown
+  /// instead of the connection's "streaming" (its data is not used yet).
+  std::string setup_phase;
+  std::string setup_state = "idle";  ///< copies for slots()
+  XbusDeviceSetup::Counters setup_counters;
+};
+
+/// The pump's copy of the session it is setting up.
+struct LiveSource::SetupView {
+  std::uint64_t session = 0;
+  std::int64_t open_ns = 0;
+  std::string device_id;
+  /// Closed while the setup had not finished: drop what is still queued.
+  bool discard = false;
 };
 
 std::unique_ptr<LiveSource> LiveSource::create(const std::vector<LiveDeviceConfig>& devices,
@@ -153,6 +184,12 @@ std::unique_ptr<LiveSource> LiveSource::create(const std::vector<LiveDeviceConfi
       dev->connection = std::make_unique<drivers::Connection>(
           dev->backend, std::move(co),
           [self, raw](const drivers::ConnectionEvent& ev) { self->on_connection_event(*raw, ev); });
+      if (needs_xbus_setup(pd->profile)) {
+        drivers::Connection* connection = dev->connection.get();
+        dev->setup = std::make_unique<XbusDeviceSetup>(
+            pd->profile.xbus->output, pd->profile.xbus->out_endpoint, s->options_.xbus_setup,
+            [connection](const drivers::OutMessage& m) { return connection->write(m); });
+      }
     }
     s->devices_.push_back(std::move(dev));
   }
@@ -197,18 +234,97 @@ void LiveSource::stop() {
 
 void LiveSource::pump(Device& d) {
   auto& queue = d.connection->queue();
+  SetupView view;
+  bool holding = false;  // the setup owns the device's packets
   while (true) {
-    if (auto p = queue.pop_for(kPumpWait)) {
-      out_->packet(std::move(*p));
-      continue;
-    }
-    if (d.connection_stopped.load()) break;
+    if (d.setup) holding = sync_setup(d, view);
+    auto p = queue.pop_for(holding ? kSetupPoll : kPumpWait);
+    // The device may have been reopened while the pump waited: the packet
+    // that woke it is then the new session's, which the setup must see
+    // (it is not data yet) — so look again before deciding.
+    if (p && d.setup) holding = sync_setup(d, view);
+    if (p && !(holding && setup_consumes(d, view, *p))) out_->packet(std::move(*p));
+    // Every turn, not only when idle: an MTi that ignores GoToConfig
+    // while streaming keeps the queue busy, and must still time out.
+    if (holding) apply_outcome(d, view, d.setup->poll(drivers::monotonic_ns()));
+    if (!p && d.connection_stopped.load()) break;
   }
-  while (auto p = queue.try_pop()) out_->packet(std::move(*p));
+  // What is left of a device that was still being set up is not data.
+  while (auto p = queue.try_pop()) {
+    if (!holding) out_->packet(std::move(*p));
+  }
+}
+
+// Follows the reader's sessions: a new open begins the sequence, a loss
+// cancels it. True while the setup owns the device's packets: while it
+// runs or waits for its retry, and after a loss that interrupted it (what
+// is still queued of that session is not data either) until the next open.
+bool LiveSource::sync_setup(Device& d, SetupView& v) {
+  bool open = false;
+  {
+    std::lock_guard lock(d.mutex);
+    if (d.session == v.session) {
+      const auto st = d.setup->state();
+      return st == XbusDeviceSetup::State::running || st == XbusDeviceSetup::State::failed ||
+             (st == XbusDeviceSetup::State::idle && v.discard);
+    }
+    v.session = d.session;
+    v.open_ns = d.open_ns;
+    v.device_id = d.open_device_id;
+    open = d.session_open;
+  }
+  if (!open) {
+    const auto st = d.setup->state();
+    v.discard = st == XbusDeviceSetup::State::running || st == XbusDeviceSetup::State::failed ||
+                (st == XbusDeviceSetup::State::idle && v.discard);
+    d.setup->cancel();
+    apply_outcome(d, v, {});
+    return v.discard;
+  }
+  v.discard = false;
+  apply_outcome(d, v, d.setup->begin(drivers::monotonic_ns()));
+  return true;
+}
+
+// A packet read while the setup runs: true when the setup consumed it
+// (replies, MTData2 of the old configuration, anything from before this
+// open), false when it is the first packet to decode.
+bool LiveSource::setup_consumes(Device& d, SetupView& v, const Packet& p) {
+  // Queued before the current open: the previous session's, not a reply.
+  if (p.t_ns < v.open_ns) return true;
+  const auto o = d.setup->on_packet(p, drivers::monotonic_ns());
+  apply_outcome(d, v, o);
+  return o.kind != XbusDeviceSetup::Outcome::Kind::measuring;
+}
+
+void LiveSource::apply_outcome(Device& d, const SetupView& v, const XbusDeviceSetup::Outcome& o) {
+  using Kind = XbusDeviceSetup::Outcome::Kind;
+  std::lock_guard lock(d.mutex);
+  d.setup_state = std::string(to_string(d.setup->state()));
+  d.setup_counters = d.setup->counters();
+  if (o.kind == Kind::none || d.session != v.session || !d.session_open) return;
+  SourceEvent e;
+  e.slot = d.slot;
+  e.device_id = v.device_id;
+  e.reason = o.message;
+  e.t_ns = drivers::monotonic_ns();
+  if (o.kind == Kind::measuring) {
+    e.state = std::string(to_string(d.connection->state()));
+    e.action = SourceEvent::Action::attach;
+    d.attached = true;
+    d.setup_phase.clear();
+  } else {
+    d.setup_phase = kSetupFailed;
+    if (!o.report) return;
+    e.state = kSetupFailed;
+    e.error = true;
+  }
+  if (out_ != nullptr) out_->event(std::move(e));
 }
 
 void LiveSource::on_connection_event(Device& d, const drivers::ConnectionEvent& ev) {
   using drivers::TransitionCause;
+  std::lock_guard lock(d.mutex);
   SourceEvent e;
   e.slot = d.slot;
   e.device_id = ev.device_id;
@@ -219,14 +335,28 @@ void LiveSource::on_connection_event(Device& d, const drivers::ConnectionEvent& 
   switch (ev.cause) {
     case TransitionCause::opened:
     case TransitionCause::reopened:
+      d.permission_logged = false;
+      ++d.session;
+      d.session_open = true;
+      d.open_ns = ev.t_ns;
+      d.open_device_id = ev.device_id;
+      if (d.setup) {
+        // Attached by the pump once the start sequence is done.
+        d.setup_phase = kConfiguring;
+        e.state = kConfiguring;
+        e.reason += "; xbus setup: configuring";
+        break;
+      }
       e.action = SourceEvent::Action::attach;
       e.report_descriptor = d.backend->take_descriptor();
       d.attached = true;
-      d.permission_logged = false;
       break;
     case TransitionCause::removed:
     case TransitionCause::read_failed:
     case TransitionCause::stop:
+      ++d.session;
+      d.session_open = false;
+      d.setup_phase.clear();
       if (d.attached) e.action = SourceEvent::Action::detach;
       d.attached = false;
       break;
@@ -241,7 +371,11 @@ void LiveSource::on_connection_event(Device& d, const drivers::ConnectionEvent& 
         }
       }
       break;
-    default: break;
+    default:
+      // first_packet, watchdog, recovered, device_status of a device that
+      // is still being set up: its data is not in use, say so.
+      if (!d.setup_phase.empty()) e.state = d.setup_phase;
+      break;
   }
   if (out_ != nullptr) out_->event(std::move(e));
 }
@@ -256,6 +390,12 @@ std::vector<LiveSource::SlotView> LiveSource::slots() const {
     if (d->connection) {
       v.device_id = d->connection->device_id();
       v.stats = d->connection->stats();
+    }
+    v.needs_setup = d->setup != nullptr;
+    {
+      std::lock_guard lock(d->mutex);
+      v.setup_state = d->setup_state;
+      v.setup = d->setup_counters;
     }
     out.push_back(std::move(v));
   }

@@ -11,6 +11,20 @@
 // is attached at start: slots stay "searching" until their device appears
 // (hotplug where the backend has it, else at the back-off rate).
 //
+// Xsens MTi on USB (daemon/xbus_device_setup.hpp): a slot whose profile
+// needs the Xbus start sequence is not attached when it opens; its event
+// says state "configuring", the pump writes the commands and reads the
+// replies out of the device's packets (which meanwhile never reach the
+// station), and attaches the slot once the device measures in the
+// profile's output configuration. A failed sequence is an error event
+// with state "setup_failed" and the reason ("xbus setup: device error
+// 0x21 (invalid parameter) in reply to SetOutputConfiguration (0xc0)");
+// the device stays open and the sequence is retried after a back-off.
+// Unplugging restarts it from the beginning on the next open. No packet
+// the device sent before it measured in the wanted configuration reaches
+// the station: not the first ones after an open (read before the pump saw
+// the open), nor what is still queued when it goes during the setup.
+//
 // Permission: an open refused with ErrorKind::permission_denied carries
 // the permission hint (daemon/permission_hint.hpp) as its reason, marked
 // as an error and logged once per device at error level.
@@ -27,6 +41,7 @@
 #include "daemon/daemon_config.hpp"
 #include "daemon/device_backends.hpp"
 #include "daemon/station_source.hpp"
+#include "daemon/xbus_device_setup.hpp"
 #include "devices/pipeline.hpp"
 #include "drivers/connection.hpp"
 
@@ -40,6 +55,8 @@ struct LiveSourceOptions {
   /// The report descriptor of a just-opened HID device of a "hid-sensor"
   /// slot. Empty = read it from the hidraw node (HIDIOCGRDESC, else sysfs).
   std::function<std::vector<std::uint8_t>(const drivers::DeviceInfo&)> report_descriptor;
+  /// The Xbus start sequence of MTi slots (timeouts, resends, retry back-off).
+  XbusSetupOptions xbus_setup;
 };
 
 class LiveSource final : public StationSource {
@@ -74,15 +91,25 @@ class LiveSource final : public StationSource {
     std::string device_id;               ///< last opened device; empty before
     bool available = true;               ///< false when its transport's backend could not start
     drivers::DeviceStatsSnapshot stats;  ///< transport counters (zero before start)
+    bool needs_setup = false;            ///< runs the Xbus start sequence when it opens
+    /// The start sequence's state ("idle", "running", "measuring", "failed")
+    /// and counters; meaningful when needs_setup.
+    std::string setup_state;
+    XbusDeviceSetup::Counters setup;
   };
   std::vector<SlotView> slots() const;
 
  private:
   struct Device;
+  struct SetupView;
   class SlotBackend;
   LiveSource() = default;
   void on_connection_event(Device& d, const drivers::ConnectionEvent& ev);
   void pump(Device& d);
+  // The pump's side of the Xbus start sequence (slots with a setup).
+  bool sync_setup(Device& d, SetupView& v);
+  bool setup_consumes(Device& d, SetupView& v, const Packet& p);
+  void apply_outcome(Device& d, const SetupView& v, const XbusDeviceSetup::Outcome& o);
 
   LiveSourceOptions options_;
   std::vector<std::unique_ptr<Device>> devices_;

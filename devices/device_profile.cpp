@@ -130,8 +130,12 @@ void parse_match(TomlChecker& c, const toml::table& root, DeviceProfile& p) {
 }
 
 void parse_xbus(TomlChecker& c, const toml::table& t, DeviceProfile& p) {
-  c.allow_keys(t, "xbus", {"output"});
+  c.allow_keys(t, "xbus", {"output", "setup", "out_endpoint"});
   XbusProfileOptions o;
+  if (const auto s = c.choice(t, "xbus", "setup", false, {"configure", "none"}))
+    o.setup = *s == "none" ? XbusSetup::none : XbusSetup::configure;
+  if (const auto e = c.integer(t, "xbus", "out_endpoint", false, 0, 0x0F, RangeStyle::with_hex))
+    o.out_endpoint = static_cast<std::uint8_t>(*e);
   const toml::node* n =
       c.required(t, "xbus", "output", "an array of output tables ([[xbus.output]])");
   if (n == nullptr) return;
@@ -330,6 +334,14 @@ std::optional<AxisMap> AxisMap::parse(std::string_view text, std::string& error)
     return std::nullopt;
   }
   return m;
+}
+
+std::string_view to_string(XbusSetup s) {
+  switch (s) {
+    case XbusSetup::configure: return "configure";
+    case XbusSetup::none: return "none";
+  }
+  return "unknown";
 }
 
 const std::vector<std::string_view>& known_codecs() { return kCodecs; }

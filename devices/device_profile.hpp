@@ -72,9 +72,25 @@ struct GloveChannel {
   GloveMotion motion = GloveMotion::flexion;
 };
 
+/// What a live daemon does to an Xbus device when it opens (`xbus.setup`).
+enum class XbusSetup : std::uint8_t {
+  /// GoToConfig, SetOutputConfiguration(`output`), GoToMeasurement before
+  /// the device's data is used (daemon/xbus_device_setup.hpp).
+  configure = 0,
+  /// Leave the device as it is (configured with MT Manager): its stream is
+  /// decoded from the first byte and nothing is written to it.
+  none,
+};
+std::string_view to_string(XbusSetup s);
+
 /// Options of the "xbus" codec.
 struct XbusProfileOptions {
   xbus::OutputConfiguration output;  ///< sent with SetOutputConfiguration at start
+  XbusSetup setup = XbusSetup::configure;
+  /// USB OUT endpoint address the setup writes to (bit 7 clear); 0 = the
+  /// first OUT endpoint of the claimed interface (the addresses are
+  /// discovered from the descriptors, PROTOCOLS.md §2).
+  std::uint8_t out_endpoint = 0;
 };
 
 /// Options of the "mti-can" codec.

@@ -105,8 +105,13 @@ struct Pipeline::Impl : SampleSink {
         t >= calibration->start_ns()) {
       calibration->update(fuser, t);
     }
-    const fusion::Frame& f = fuser.frame_at(t);
     ++counters.frames;
+    if (receiver) {
+      fuser.sample(t, receiver->slot());
+      receiver->commit();
+      return;
+    }
+    const fusion::Frame& f = fuser.frame_at(t);
     if (on_frame) on_frame(f);
   }
 
@@ -119,6 +124,7 @@ struct Pipeline::Impl : SampleSink {
   PipelineCounters counters;
   std::unique_ptr<fusion::CalibrationProcedure> calibration;
   SampleSink* observer = nullptr;
+  FrameInputsReceiver* receiver = nullptr;
   std::size_t current = 0;  // slot whose decoder is running
   ImuSample imu;            // scratch for the renamed samples
   GloveSample glove;
@@ -209,6 +215,10 @@ const fusion::CalibrationProcedure* Pipeline::calibration() const {
 }
 
 void Pipeline::set_sample_observer(SampleSink* observer) { impl_->observer = observer; }
+
+void Pipeline::set_frame_inputs_receiver(FrameInputsReceiver* receiver) {
+  impl_->receiver = receiver;
+}
 
 fusion::Fuser& Pipeline::fuser() { return impl_->fuser; }
 const fusion::Fuser& Pipeline::fuser() const { return impl_->fuser; }

@@ -84,6 +84,20 @@ struct PipelineCounters {
   std::uint64_t clock_jumps = 0;
 };
 
+/// Takes each output tick's tracker values instead of a frame, for frame
+/// assembly elsewhere (replay as fast as possible assembles on a second
+/// thread: sim/frame_worker.hpp). The receiver assembles them in tick
+/// order with Pipeline::fuser().assembler(), which the pipeline does not
+/// touch while a receiver is set.
+class FrameInputsReceiver {
+ public:
+  virtual ~FrameInputsReceiver() = default;
+  /// Where the next tick's inputs go; valid until commit().
+  virtual fusion::FrameInputs& slot() = 0;
+  /// The inputs in slot() are complete.
+  virtual void commit() = 0;
+};
+
 class Pipeline {
  public:
   using FrameCallback = std::function<void(const fusion::Frame&)>;
@@ -119,6 +133,11 @@ class Pipeline {
   /// Observer of every decoded sample (after the slot rename), e.g. for
   /// the recording's decoded-sample channels. Not owned; may be null.
   void set_sample_observer(SampleSink* observer);
+
+  /// While set, ticks go to `receiver` (sampled trackers) and the
+  /// FrameCallbacks of push() and advance_to() are not called. Not owned;
+  /// nullptr = assemble and call back here (the default).
+  void set_frame_inputs_receiver(FrameInputsReceiver* receiver);
 
   fusion::Fuser& fuser();
   const fusion::Fuser& fuser() const;

@@ -2,24 +2,18 @@
 
 #include <algorithm>
 
+#include "devices/hid_text.hpp"
+
 namespace demtrack::xbus {
 
 namespace {
-
-std::string hex2(unsigned v) {
-  static constexpr char kDigits[] = "0123456789abcdef";
-  std::string s = "0x00";
-  s[2] = kDigits[(v >> 4) & 0xF];
-  s[3] = kDigits[v & 0xF];
-  return s;
-}
 
 std::string command_name(std::uint8_t mid) {
   switch (mid) {
     case mid::kGoToConfig: return "GoToConfig (0x30)";
     case mid::kSetOutputConfiguration: return "SetOutputConfiguration (0xc0)";
     case mid::kGoToMeasurement: return "GoToMeasurement (0x10)";
-    default: return "MID " + hex2(mid);
+    default: return "MID " + hid::text::hex(mid);
   }
 }
 
@@ -97,7 +91,7 @@ void Configurator::on_message(const Message& message, std::int64_t now_ns) {
       return;
     }
     device_error_ = message.data[0];
-    fail("device error " + hex2(message.data[0]) + " (" + error_name(message.data[0]) +
+    fail("device error " + hid::text::hex(message.data[0]) + " (" + error_name(message.data[0]) +
          ") in reply to " + command_name(pending_.mid));
     return;
   }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <string>
 
+#include "devices/hid_text.hpp"
+
 namespace demtrack::xbus {
 
 namespace {
@@ -11,14 +13,6 @@ std::uint8_t sum(std::span<const std::uint8_t> bytes) {
   unsigned s = 0;
   for (const auto b : bytes) s += b;
   return static_cast<std::uint8_t>(s);
-}
-
-std::string hex2(unsigned v) {
-  static constexpr char kDigits[] = "0123456789abcdef";
-  std::string s = "0x00";
-  s[2] = kDigits[(v >> 4) & 0xF];
-  s[3] = kDigits[v & 0xF];
-  return s;
 }
 
 }  // namespace
@@ -102,8 +96,9 @@ bool StreamReassembler::next(Message& out) {
     }
     if (avail < 2) return false;
     if (p[1] != kMasterBusId) {
-      drop(1, DecodeError::bad_framing,
-           [&] { return "Xbus: bus id " + hex2(p[1]) + " after preamble, expected 0xff"; });
+      drop(1, DecodeError::bad_framing, [&] {
+        return "Xbus: bus id " + hid::text::hex(p[1]) + " after preamble, expected 0xff";
+      });
       continue;
     }
     if (avail < 4) return false;
@@ -126,8 +121,8 @@ bool StreamReassembler::next(Message& out) {
     const std::uint8_t s = sum(std::span<const std::uint8_t>(p + 1, total - 1));
     if (s != 0) {
       drop(1, DecodeError::bad_checksum, [&] {
-        return "Xbus: checksum mismatch in message mid " + hex2(p[2]) + " (sum " + hex2(s) +
-               ", expected 0x00)";
+        return "Xbus: checksum mismatch in message mid " + hid::text::hex(p[2]) + " (sum " +
+               hid::text::hex(s) + ", expected 0x00)";
       });
       continue;
     }

@@ -19,6 +19,7 @@ struct FakeBackend::Device {
   std::uint64_t generation = 0;  // bumped on unplug: older channels see "gone"
   std::int64_t next_due_ns = 0;
   std::vector<OutMessage> written;
+  std::deque<std::vector<std::uint8_t>> replies;  // from spec.on_write, read before the stream
   std::condition_variable changed;
 };
 
@@ -97,9 +98,20 @@ class FakeChannel final : public DeviceChannel {
         }
         continue;
       }
+      if (!d.replies.empty()) {
+        ReadResult r;
+        r.status = ReadStatus::packet;
+        r.packet.transport = info_.transport;
+        r.packet.kind = default_kind(info_.transport);
+        r.packet.t_ns = now;
+        r.packet.bytes = std::move(d.replies.front());
+        d.replies.pop_front();
+        return r;
+      }
       std::int64_t wake = deadline;
       const bool limited = d.spec.limit != 0 && d.produced >= d.spec.limit;
-      if (d.manual_stall || limited) {
+      const bool quiet = d.spec.streaming && !d.spec.streaming();
+      if (d.manual_stall || limited || quiet) {
         // wait for a change or the deadline
       } else if (now < d.stall_until_ns) {
         wake = std::min(wake, d.stall_until_ns);
@@ -133,6 +145,10 @@ class FakeChannel final : public DeviceChannel {
     }
     dev_->written.push_back(msg);
     r.transferred = msg.data.size();
+    if (dev_->spec.on_write) {
+      for (auto& chunk : dev_->spec.on_write(msg)) dev_->replies.push_back(std::move(chunk));
+      dev_->changed.notify_all();
+    }
     return r;
   }
 
@@ -176,6 +192,7 @@ DeviceBackend::OpenResult FakeBackend::open(const DeviceInfo& device) {
     return r;
   }
   ++d.opens;
+  d.replies.clear();  // answers to an earlier channel's writes
   d.next_due_ns = monotonic_ns();
   r.channel = std::make_unique<FakeChannel>(it->second, mutex_, d.generation);
   return r;

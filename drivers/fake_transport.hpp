@@ -46,6 +46,17 @@ struct FakeDeviceSpec {
   std::vector<FakeAction> script;
   /// Stop producing after this many packets (0 = unlimited).
   std::uint64_t limit = 0;
+  /// Devices that answer the host: called with every successful write;
+  /// the chunks it returns are read back as packets (PacketKind of the
+  /// transport), in order and ahead of the periodic stream, without
+  /// counting as produced. Empty = writes are only recorded.
+  std::function<std::vector<std::vector<std::uint8_t>>(const OutMessage& written)> on_write;
+  /// Devices that go quiet on command (an MTi in config mode): while set
+  /// and false, no periodic packets are produced (replies still are).
+  std::function<bool()> streaming;
+  // on_write, streaming and payload run under the backend's lock, one at a
+  // time: they may share state without locking but must not call the
+  // backend.
 };
 
 /// Channels it opens refer to the backend's state: keep the backend alive

@@ -22,30 +22,49 @@ std::string step_label(const CalibrationStep& s) {
     case CalibrationStepKind::body_t_pose: return "T-pose";
     case CalibrationStepKind::hand_pose: return std::string(to_string(s.hand_pose));
     case CalibrationStepKind::elbow_flexion: return "elbow flexion";
+    case CalibrationStepKind::mag_rotation: return "magnetometer rotations";
   }
   return "?";
 }
 
-CalibrationStep hand_step(HandCalibrationPose pose, const char* instruction) {
+CalibrationStep make_step(CalibrationStepKind kind, double duration_s, const char* instruction) {
   CalibrationStep s;
-  s.kind = CalibrationStepKind::hand_pose;
-  s.hand_pose = pose;
-  s.duration_s = 1.2;
+  s.kind = kind;
+  s.duration_s = duration_s;
   s.instruction = instruction;
+  return s;
+}
+
+// A step whose motion is the step (not a pose to hold): collected over
+// nearly all of it; the first and last 5 % are the transitions from and
+// back to the rest pose.
+CalibrationStep motion_step(CalibrationStepKind kind, double duration_s, const char* instruction) {
+  CalibrationStep s = make_step(kind, duration_s, instruction);
+  s.settle_fraction = 0.05;
+  s.end_fraction = 0.95;
+  return s;
+}
+
+CalibrationStep hand_step(HandCalibrationPose pose, const char* instruction) {
+  CalibrationStep s = make_step(CalibrationStepKind::hand_pose, 1.2, instruction);
+  s.hand_pose = pose;
   return s;
 }
 
 }  // namespace
 
-CalibrationPlan CalibrationPlan::standard(bool functional) {
+CalibrationPlan CalibrationPlan::standard(bool functional, bool two_pose) {
   CalibrationPlan p;
-  CalibrationStep n;
-  n.kind = CalibrationStepKind::body_n_pose;
-  n.duration_s = 4.0;
-  n.instruction =
+  if (two_pose) {
+    p.steps.push_back(make_step(
+        CalibrationStepKind::body_t_pose, 4.0,
+        "Stand upright facing forward with your arms stretched out sideways at shoulder height, "
+        "palms down, and hold still."));
+  }
+  p.steps.push_back(make_step(
+      CalibrationStepKind::body_n_pose, 4.0,
       "Stand upright facing forward with your arms hanging relaxed at your sides, palms towards "
-      "your thighs, and hold still.";
-  p.steps.push_back(n);
+      "your thighs, and hold still."));
   p.steps.push_back(hand_step(HandCalibrationPose::open,
                               "Open both hands flat with the fingers straight and together."));
   p.steps.push_back(
@@ -55,19 +74,23 @@ CalibrationPlan CalibrationPlan::standard(bool functional) {
   p.steps.push_back(hand_step(HandCalibrationPose::spread,
                               "Open both hands and spread the fingers as wide as you can."));
   if (functional) {
-    CalibrationStep e;
-    e.kind = CalibrationStepKind::elbow_flexion;
-    e.duration_s = 4.0;
-    // The whole step carries the motion (two flex/extend cycles), so the
-    // window spans nearly all of it; the first and last 5 % are the
-    // transitions from and back to the rest pose.
-    e.settle_fraction = 0.05;
-    e.end_fraction = 0.95;
-    e.instruction =
+    // Two flex/extend cycles.
+    p.steps.push_back(motion_step(
+        CalibrationStepKind::elbow_flexion, 4.0,
         "Keeping your upper arms still at your sides, bend both elbows fully and straighten them "
-        "again, twice, slowly.";
-    p.steps.push_back(e);
+        "again, twice, slowly."));
   }
+  return p;
+}
+
+CalibrationPlan CalibrationPlan::full(bool functional) {
+  CalibrationPlan p;
+  p.steps.push_back(motion_step(
+      CalibrationStepKind::mag_rotation, 10.0,
+      "Slowly raise your arms, swing them forward and back, turn your forearms and hands over and "
+      "twist your torso, as shown."));
+  const CalibrationPlan rest = standard(functional, true);
+  p.steps.insert(p.steps.end(), rest.steps.begin(), rest.steps.end());
   return p;
 }
 
@@ -107,6 +130,10 @@ struct CalibrationProcedure::Impl {
   std::optional<anat::PostureAngles> static_pose;  // of the last body step that calibrated
   std::optional<ElbowAxisCalibration> elbow;       // current elbow step
   std::array<std::optional<ElbowRefinement>, 2> elbow_result;  // of the last elbow step
+  std::vector<StaticPoseCapture> static_captures;              // every body step so far
+  std::vector<MultiPoseImuResult> mounting;                    // of the last multi-pose solve
+  std::vector<std::optional<MagSphere>> mag;                   // of the last mag step
+  bool mag_collecting = false;                                 // current mag step
   bool failed = false;
 };
 
@@ -133,6 +160,31 @@ double CalibrationProcedure::step_progress(std::int64_t t_ns) const {
 
 std::optional<ElbowRefinement> CalibrationProcedure::elbow_refinement(skel::Side side) const {
   return impl_->elbow_result[static_cast<std::size_t>(side)];
+}
+
+const std::vector<MultiPoseImuResult>& CalibrationProcedure::mounting_refinement() const {
+  return impl_->mounting;
+}
+
+const std::vector<std::optional<MagSphere>>& CalibrationProcedure::mag_calibration() const {
+  return impl_->mag;
+}
+
+void CalibrationProcedure::finish_mag(Fuser& fuser, const CalibrationStep& step) {
+  Impl& m = *impl_;
+  m.mag_collecting = false;
+  m.mag.assign(fuser.config().imus.size(), std::nullopt);
+  for (std::size_t i = 0; i < fuser.config().imus.size(); ++i) {
+    const ImuBinding& b = fuser.config().imus[i];
+    if (!b.track.use_magnetometer || b.track.use_device_orientation) continue;
+    std::string error;
+    m.mag[i] = fuser.imu_track(i).finish_mag_calibration(MagSphereOptions{}, &error);
+    // Not a failure: the IMU keeps its uncalibrated magnetometer (the
+    // torso may not turn far enough, or a tool was near).
+    if (!m.mag[i])
+      messages_.push_back(step_label(step) + ": imu " + b.device_id + " hard iron not fitted (" +
+                          error + ")");
+  }
 }
 
 CalibrationStatus CalibrationProcedure::update(Fuser& fuser, std::int64_t t_ns) {
@@ -162,6 +214,21 @@ CalibrationStatus CalibrationProcedure::update(Fuser& fuser, std::int64_t t_ns) 
           }
           m.static_pose = posture;
           m.body_done = true;
+          // Every static pose after the first: solve the mountings from
+          // all of them (IMUs whose segment kept its inclination keep the
+          // single-pose result just computed).
+          m.static_captures.push_back(capture_static_pose(fuser, posture, at));
+          if (m.static_captures.size() >= 2) {
+            m.mounting = refine_mounting(fuser, m.static_captures);
+            for (std::size_t i = 0; i < m.mounting.size(); ++i) {
+              const MultiPoseImuResult& r = m.mounting[i];
+              // Too little spread is expected (the torso stays upright);
+              // a residual is worth telling, the single-pose result stays.
+              if (!r.refined && r.fit.spread >= MultiPoseOptions{}.min_spread_rad)
+                messages_.push_back(step_label(step) + ": imu " + fuser.config().imus[i].device_id +
+                                    " mounting not refined (" + r.why_not + ")");
+            }
+          }
         }
         break;
       case CalibrationStepKind::hand_pose:
@@ -183,6 +250,17 @@ CalibrationStatus CalibrationProcedure::update(Fuser& fuser, std::int64_t t_ns) 
             g.any = true;
           }
         }
+        break;
+      case CalibrationStepKind::mag_rotation:
+        // Collect raw readings from the window's start to its end.
+        if (!m.mag_collecting && t_ns >= w0 && t_ns <= w1) {
+          for (std::size_t i = 0; i < fuser.config().imus.size(); ++i)
+            if (fuser.config().imus[i].track.use_magnetometer &&
+                !fuser.config().imus[i].track.use_device_orientation)
+              fuser.imu_track(i).start_mag_calibration();
+          m.mag_collecting = true;
+        }
+        if (m.mag_collecting && t_ns >= w1) finish_mag(fuser, step);
         break;
       case CalibrationStepKind::elbow_flexion:
         if (!m.elbow) m.elbow.emplace(fuser);
@@ -228,6 +306,7 @@ CalibrationStatus CalibrationProcedure::update(Fuser& fuser, std::int64_t t_ns) 
         }
       }
     }
+    if (step.kind == CalibrationStepKind::mag_rotation && m.mag_collecting) finish_mag(fuser, step);
     if (step.kind == CalibrationStepKind::elbow_flexion) {
       if (!m.static_pose) {
         messages_.push_back("elbow flexion: no static pose calibrated before it");

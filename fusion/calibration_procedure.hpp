@@ -1,6 +1,8 @@
 // The guided calibration as an explicit sequence of timed steps, run in
 // the pipeline's clock: a static body pose (N-pose or T-pose: sensor-to-
-// segment offsets and heading reset), the glove poses (open, grip, fist,
+// segment offsets and heading reset; after a second, different static
+// pose the mountings are solved from both, see mounting_calibration.hpp),
+// the glove poses (open, grip, fist,
 // spread: per-sensor response curves and cross-coupling), and optionally a
 // functional step (flex and extend both elbows: the elbow flexion axis
 // refines each forearm IMU's mounting).
@@ -27,6 +29,7 @@
 #include "fusion/elbow_axis_calibration.hpp"
 #include "fusion/fuser.hpp"
 #include "fusion/glove_calibration.hpp"
+#include "fusion/mounting_calibration.hpp"
 
 namespace demtrack::fusion {
 
@@ -35,6 +38,10 @@ enum class CalibrationStepKind : std::uint8_t {
   body_t_pose,      ///< arms horizontal sideways, palms down, facing forward
   hand_pose,        ///< hold `hand_pose` with both hands (gloves)
   elbow_flexion,    ///< flex and extend both elbows, upper arms still (functional)
+  /// Turn the arms through many orientations (raise, swing forward, twist
+  /// the forearms and hands, turn the torso): a hard-iron sphere fit per
+  /// 9D IMU over the step's window (orientation_mag_calibration.hpp).
+  mag_rotation,
 };
 
 struct CalibrationStep {
@@ -49,8 +56,16 @@ struct CalibrationStep {
 struct CalibrationPlan {
   std::vector<CalibrationStep> steps;
   /// N-pose 4 s, open / grip / fist / spread 1.2 s each, then (with
-  /// `functional`) elbow flexion 4 s.
-  static CalibrationPlan standard(bool functional = false);
+  /// `functional`) elbow flexion 4 s. With `two_pose`, a T-pose of 4 s
+  /// comes first: the N-pose then fixes every arm IMU's mounting from
+  /// gravity in both poses (its rotation about the vertical included,
+  /// which the N-pose alone leaves to the magnetometer), and the heading
+  /// per IMU; the hand poses and the elbow step still follow the N-pose.
+  static CalibrationPlan standard(bool functional = false, bool two_pose = false);
+  /// The most complete plan: magnetometer rotations 10 s, then
+  /// standard(functional, two_pose = true). Every 9D IMU's hard iron is
+  /// removed before the static poses measure headings.
+  static CalibrationPlan full(bool functional = false);
   double duration_s() const;
 };
 
@@ -81,6 +96,12 @@ class CalibrationProcedure {
   /// the step has ended); nullopt when the plan has no such step or the
   /// side could not be refined (see messages()).
   std::optional<ElbowRefinement> elbow_refinement(skel::Side side) const;
+  /// What the last multi-pose mounting solve did, one entry per IMU
+  /// binding (empty until a second static body pose has ended).
+  const std::vector<MultiPoseImuResult>& mounting_refinement() const;
+  /// Per IMU binding, the hard-iron fit of the last mag_rotation step
+  /// (nullopt: no such step yet, not 9D, or not trusted, see messages()).
+  const std::vector<std::optional<MagSphere>>& mag_calibration() const;
 
  private:
   CalibrationPlan plan_;
@@ -88,6 +109,7 @@ class CalibrationProcedure {
   std::size_t step_ = 0;
   CalibrationStatus status_ = CalibrationStatus::running;
   std::vector<std::string> messages_;
+  void finish_mag(Fuser& fuser, const CalibrationStep& step);
   struct Impl;
   std::shared_ptr<Impl> impl_;  // per-step accumulators
 };

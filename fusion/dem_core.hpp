@@ -76,12 +76,16 @@ namespace detail {
 /// atan2 is scale invariant, so a slightly unnormalised q still gives the
 /// angle of q/|q|.
 inline double log_scale(double s2, double w, double& theta) {
-  // atan(x)/x = 1 − x²/3 + x⁴/5 − x⁶/7 + x⁸/9, x = |v|/w: with x² < 1e-4
-  // the first omitted term (x¹⁰/11) is below 1e-21.
-  if (s2 < 1e-4 * w * w) {
+  // atan(x)/x = Σ (−x²)ⁿ/(2n+1), x = |v|/w = tan(θ/2): with x² < 1e-2
+  // (θ < 11.4°, most joint and per-sample rotations) the first omitted
+  // term (x²⁰/21) is below 1e-21, and ten multiply-adds cost far less
+  // than atan2.
+  if (s2 < 1e-2 * w * w) {
     const double x2 = s2 / (w * w);
-    const double r =
-        1.0 + x2 * (-1.0 / 3.0 + x2 * (1.0 / 5.0 + x2 * (-1.0 / 7.0 + x2 * (1.0 / 9.0))));
+    constexpr double c[] = {1.0,        1.0 / 3.0,  1.0 / 5.0,  1.0 / 7.0,  1.0 / 9.0,
+                            1.0 / 11.0, 1.0 / 13.0, 1.0 / 15.0, 1.0 / 17.0, 1.0 / 19.0};
+    double r = c[9];
+    for (int n = 8; n >= 0; --n) r = c[n] - x2 * r;
     const double scale = 2.0 * r / w;
     theta = scale * std::sqrt(s2);
     return scale;

@@ -41,11 +41,28 @@ Twist body_twist(const DualQuat& s, const DualQuat& s_dot) {
 
 Dem dem_rates_from_spatial_twist(const Dem& e, const Twist& spatial) {
   assert(e.rot.allFinite() && e.lin.allFinite());
-  // One set of scalars for both matrices (each would compute the same).
-  const Scalars s = scalars(e.rot.squaredNorm());
-  const Eigen::Matrix3d jinv = left_jacobian_inv(s, e.rot);
-  return {jinv * spatial.ang,
-          jinv * spatial.lin + d_left_jacobian_inv(s, e.rot, e.lin) * spatial.ang};
+  // J_l⁻¹ = αI + k e eᵀ − ½[e]× (α = c/(2f), k = −g/f) and its derivative
+  // along e₂ = u, d(J_l⁻¹)[u] = −½[u]× + 2k′(e·u)(e eᵀ − θ²I) + k([e]×[u]× + [u]×[e]×),
+  // applied to vectors directly: no 3×3 matrix is formed (a third of the
+  // work). [e]×[u]×ω + [u]×[e]×ω = u(e·ω) + e(u·ω) − 2(e·u)ω.
+  const Eigen::Vector3d& r = e.rot;
+  const Eigen::Vector3d& u = e.lin;
+  const Eigen::Vector3d& w = spatial.ang;
+  const Eigen::Vector3d& v = spatial.lin;
+  const double theta2 = r.squaredNorm();
+  const Scalars s = scalars(theta2);
+  const double alpha = 0.5 * s.c / s.f;
+  const double k = -s.g / s.f;
+  const double dk = (0.5 * s.g * s.g - s.h * s.f) / (s.f * s.f);  // dk/d(θ²)
+  const double rw = r.dot(w);
+  const double rv = r.dot(v);
+  const double ru = r.dot(u);
+  const double uw = u.dot(w);
+  const Eigen::Vector3d rot_rate = alpha * w + (k * rw) * r - 0.5 * r.cross(w);
+  const Eigen::Vector3d lin_rate = alpha * v + (k * rv) * r - 0.5 * r.cross(v) - 0.5 * u.cross(w) +
+                                   (2.0 * dk * ru) * (rw * r - theta2 * w) +
+                                   k * (rw * u + uw * r - 2.0 * ru * w);
+  return {rot_rate, lin_rate};
 }
 
 // The body twist of exp(½ê) is the spatial twist of exp(−½ê) = exp(½ê)⁻¹

@@ -1,7 +1,6 @@
 #include "fusion/fuser.hpp"
 
 #include <cmath>
-#include <cstring>
 #include <utility>
 
 #include "fusion/dem.hpp"
@@ -11,39 +10,10 @@ namespace {
 
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
-using skel::JointIndex;
-
-constexpr std::int64_t kFingerRateStep = 10'000'000;  // ns, span of the finger-rate difference
-
 Quaterniond yaw(double psi) { return Quaterniond(Eigen::AngleAxisd(psi, Vector3d::UnitZ())); }
 
 // The twist angle about +z of a rotation (its heading).
 double heading_of(const Quaterniond& q) { return 2.0 * std::atan2(q.z(), q.w()); }
-
-bool is_finger(JointIndex j) {
-  if (j < skel::kBodyJointCount) return false;
-  const auto h = static_cast<skel::HandJoint>((j - skel::kBodyJointCount) % skel::kHandJointCount);
-  return h != skel::HandJoint::wrist && h != skel::HandJoint::palm;
-}
-
-skel::Side side_of(JointIndex j) {
-  return (j - skel::kBodyJointCount) < skel::kHandJointCount ? skel::Side::left : skel::Side::right;
-}
-
-bool worse(PoseSource a, PoseSource b) { return static_cast<int>(a) > static_cast<int>(b); }
-
-// Bitwise equality (so −0 ≠ +0 and NaN equals itself: a memo hit must
-// reproduce the exact bits).
-bool same_bits(const Quaterniond& a, const Quaterniond& b) {
-  return std::memcmp(a.coeffs().data(), b.coeffs().data(), 4 * sizeof(double)) == 0;
-}
-bool same_bits(const Vector3d& a, const Vector3d& b) {
-  return std::memcmp(a.data(), b.data(), 3 * sizeof(double)) == 0;
-}
-static_assert(sizeof(anat::HandAngles) == 20 * sizeof(double), "HandAngles: doubles only");
-bool same_bits(const anat::HandAngles& a, const anat::HandAngles& b) {
-  return std::memcmp(&a, &b, sizeof a) == 0;
-}
 
 // Expected segment orientations (segment → W) for a posture, facing +y.
 std::array<dem::DualQuat, skel::kJointCount> posture_world(const skel::Skeleton& s,
@@ -65,27 +35,13 @@ std::array<dem::DualQuat, skel::kJointCount> posture_world(const skel::Skeleton&
 Fuser::Fuser(FuserConfig config)
     : config_(std::move(config)),
       skeleton_(skel::Skeleton::from_measurements(config_.body)),
-      limits_(default_joint_limits()) {
-  imu_of_segment_.fill(-1);
+      assembler_(config_, skeleton_) {
   for (std::size_t i = 0; i < config_.imus.size(); ++i) {
     imus_.push_back(std::make_unique<ImuTrack>(config_.imus[i].track));
-    imu_of_segment_[config_.imus[i].segment] = static_cast<int>(i);
   }
   calibration_.imus.resize(config_.imus.size());
   for (const GloveBinding& g : config_.gloves)
     gloves_[static_cast<std::size_t>(g.side)].bound = true;
-
-  neutral_.fill(Quaterniond::Identity());
-  const anat::PostureAngles n = anat::n_pose();
-  anat::set_spine(n.spine, neutral_);
-  for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
-    anat::set_arm(skeleton_, side, n.arms[static_cast<std::size_t>(side)], neutral_);
-    anat::set_hand(skeleton_, side, reference_hand(HandCalibrationPose::open), neutral_);
-  }
-  for (std::size_t j = 0; j < skel::kJointCount; ++j) {
-    held_[j].local = neutral_[j];
-    limit_interior_[j] = limit_interior(limits_[j]);
-  }
 }
 
 std::optional<std::size_t> Fuser::imu_binding(const std::string& device,
@@ -219,190 +175,39 @@ void Fuser::set_body_calibration(const BodyCalibration& c) {
   if (c.imus.size() == calibration_.imus.size()) calibration_ = c;
 }
 
-const Frame& Fuser::frame_at(std::int64_t t_ns) {
+void Fuser::sample(std::int64_t t_ns, FrameInputs& out) {
   ++counters_.frames;
-  Frame& f = frame_;
-  f.t_ns = t_ns;
-  ++f.seq;
-
-  // 1–2. Calibrated segment orientations and world rates from the IMUs.
-  struct Seg {
-    Quaterniond q;   // segment → W
-    Vector3d omega;  // rad/s in W
-    PoseSource source;
-  };
-  std::array<std::optional<Seg>, skel::kJointCount> seg;
+  out.t_ns = t_ns;
+  // Calibrated segment orientations and world rates from the IMUs.
+  out.imus.resize(imus_.size());
   for (std::size_t i = 0; i < imus_.size(); ++i) {
+    FrameInputs::Segment& s = out.imus[i];
+    s.valid = false;
     const BodyCalibration::Imu& c = calibration_.imus[i];
     if (!c.calibrated) continue;
     const auto q = imus_[i]->at(t_ns);
     if (!q) continue;
     const Quaterniond earth_to_w = yaw(-c.heading);
-    const Quaterniond q_wg = (earth_to_w * q->state.orientation * c.segment_to_sensor).normalized();
-    const Vector3d omega = earth_to_w * (q->state.orientation * q->state.omega);
-    seg[config_.imus[i].segment] = Seg{q_wg, omega, q->source};
+    s.q = (earth_to_w * q->state.orientation * c.segment_to_sensor).normalized();
+    s.omega = earth_to_w * (q->state.orientation * q->state.omega);
+    s.source = q->source;
+    s.valid = true;
   }
-
   // Gloves at the frame time, and a little earlier for the finger rates.
-  // set_hand writes every joint of its side that is read below (the
-  // fingers), so the arrays need no reset between frames.
-  std::array<bool, 2> has_now{false, false}, has_before{false, false};
-  std::array<PoseSource, 2> hand_source{PoseSource::invalid, PoseSource::invalid};
   for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
     const auto k = static_cast<std::size_t>(side);
+    FrameInputs::Hand& h = out.hands[k];
     PoseSource src = PoseSource::invalid, src_before = PoseSource::invalid;
-    const auto now = glove_at(gloves_[k], t_ns, &src);
-    const auto before = glove_at(gloves_[k], t_ns - kFingerRateStep, &src_before);
-    if (now) {
-      if (before) {
-        // When the frame period equals the rate step, the earlier angles
-        // are often exactly last frame's: reuse its rotations.
-        if (last_now_valid_[k] && same_bits(*before, last_now_angles_[k])) {
-          std::swap(hand_before_[k], hand_now_[k]);
-        } else {
-          anat::set_hand(skeleton_, side, *before, hand_before_[k]);
-        }
-        has_before[k] = true;
-      }
-      anat::set_hand(skeleton_, side, *now, hand_now_[k]);
-      last_now_angles_[k] = *now;
-      has_now[k] = true;
-      hand_source[k] = src;
-    }
-    last_now_valid_[k] = has_now[k];
+    h.now = glove_at(gloves_[k], t_ns, &src);
+    h.before = h.now ? glove_at(gloves_[k], t_ns - FrameAssembler::kFingerRateStep, &src_before)
+                     : std::nullopt;
+    h.source = src;
   }
+}
 
-  // 3–5. Walk the skeleton parents first.
-  std::array<Quaterniond, skel::kJointCount> world_q;
-  std::array<Vector3d, skel::kJointCount> world_omega;
-  for (const JointIndex j : skeleton_.kinematic_order()) {
-    const skel::JointInfo& info = skeleton_.info(j);
-    JointState& js = f.joints[j];
-    const bool root = info.parent == skel::kNoParent;
-    const Quaterniond parent_q = root ? Quaterniond::Identity() : world_q[info.parent];
-    const Vector3d parent_omega = root ? Vector3d::Zero() : world_omega[info.parent];
-
-    Quaterniond local = Quaterniond::Identity();
-    Vector3d omega_rel = Vector3d::Zero();  // parent frame
-    PoseSource source = PoseSource::fixed;
-    bool tracked_by_design = false;
-    bool rate_valid = true;
-
-    if (imu_of_segment_[j] >= 0) {
-      tracked_by_design = true;
-      if (seg[j]) {
-        local = (parent_q.conjugate() * seg[j]->q).normalized();
-        omega_rel = parent_q.conjugate() * (seg[j]->omega - parent_omega);
-        source = seg[j]->source;
-      }
-    } else if (is_finger(j) && gloves_[static_cast<std::size_t>(side_of(j))].bound) {
-      tracked_by_design = true;
-      const auto k = static_cast<std::size_t>(side_of(j));
-      if (has_now[k]) {
-        local = hand_now_[k][j];
-        source = hand_source[k];
-        if (has_before[k]) {
-          omega_rel = dem::log_rot(local * hand_before_[k][j].conjugate()) /
-                      (static_cast<double>(kFingerRateStep) * 1e-9);
-        } else {
-          rate_valid = false;
-        }
-      }
-    }
-    // A tracked joint is only as fresh as its parent's value too.
-    if (tracked_by_design && source != PoseSource::fixed && !root &&
-        worse(f.joints[info.parent].flags.source, source) &&
-        f.joints[info.parent].flags.source != PoseSource::fixed) {
-      source = f.joints[info.parent].flags.source;
-    }
-
-    if (tracked_by_design && source == PoseSource::fixed) {
-      // No data for this frame: hold, decay, invalidate.
-      Held& h = held_[j];
-      const std::int64_t age =
-          h.ever ? t_ns - h.good_ns : config_.degrade.hold_ns + config_.degrade.decay_ns + 1;
-      omega_rel = Vector3d::Zero();
-      rate_valid = false;
-      if (age <= config_.degrade.hold_ns) {
-        local = h.local;
-        source = PoseSource::held;
-      } else if (age <= config_.degrade.hold_ns + config_.degrade.decay_ns) {
-        const double w = static_cast<double>(age - config_.degrade.hold_ns) /
-                         static_cast<double>(config_.degrade.decay_ns);
-        local = h.local.slerp(w, neutral_[j]).normalized();
-        source = PoseSource::decaying;
-      } else {
-        local = neutral_[j];
-        source = PoseSource::invalid;
-      }
-    } else if (tracked_by_design) {
-      held_[j].local = local;
-      held_[j].good_ns = t_ns;
-      held_[j].ever = true;
-    }
-
-    // Limit, local pose, DEM and rates: a pure function of (local,
-    // omega_rel) per joint, so a repeat of last frame's inputs (joints at
-    // rest, held or untracked) reuses last frame's result bit for bit.
-    bool limited = false;
-    LocalMemo& memo = memo_[j];
-    if (memo.set && same_bits(memo.in_local, local) && same_bits(memo.in_omega, omega_rel)) {
-      limited = memo.limited;
-      local = memo.local;
-      js.local = memo.sigma;
-      js.pose = memo.pose;
-      js.twist = memo.twist;
-      js.rates = memo.rates;
-    } else {
-      const Quaterniond in_local = local;
-      const Vector3d in_omega = omega_rel;
-      if (config_.joint_limits && tracked_by_design && !root) {
-        const LimitResult lr = apply_limit(local, info.bone_axis, limits_[j], limit_interior_[j]);
-        limited = lr.active;
-        local = lr.rotation;
-      }
-      const bool finite = local.coeffs().allFinite();
-      if (!finite) {  // belt and braces: never emit NaN
-        local = neutral_[j];
-        omega_rel = Vector3d::Zero();
-        source = PoseSource::invalid;
-        rate_valid = false;
-      }
-      js.local = dem::from_rotation_translation(local, info.rest_offset);
-      js.pose = dem::log(js.local);
-      js.twist.ang = omega_rel;
-      js.twist.lin = -omega_rel.cross(info.rest_offset);  // ṫ = 0: segment lengths are fixed
-      js.rates = dem::dem_rates_from_spatial_twist(js.pose, js.twist);
-      if (finite) {
-        memo = {in_local, in_omega, local, limited, true, js.local, js.pose, js.twist, js.rates};
-      } else {
-        memo.set = false;  // the reset also changes the flags: always take this path
-      }
-    }
-
-    world_q[j] = (parent_q * local).normalized();
-    world_omega[j] = parent_omega + parent_q * omega_rel;
-
-    js.world = root ? js.local : f.joints[info.parent].world * js.local;
-    js.angular_velocity_world = world_omega[j];
-    if (root) {
-      js.velocity_world = Vector3d::Zero();
-    } else {
-      const Vector3d r = dem::translation(js.world) - dem::translation(f.joints[info.parent].world);
-      js.velocity_world = f.joints[info.parent].velocity_world + parent_omega.cross(r);
-    }
-    const bool valid = source != PoseSource::invalid;
-    js.flags.source = source;
-    js.flags.orientation_valid = valid;
-    js.flags.orientation_tracked = source == PoseSource::exact ||
-                                   source == PoseSource::interpolated ||
-                                   source == PoseSource::predicted;
-    js.flags.angular_velocity_valid = valid && rate_valid;
-    js.flags.linear_velocity_valid = js.flags.angular_velocity_valid &&
-                                     (root || f.joints[info.parent].flags.linear_velocity_valid);
-    js.flags.limit_active = limited;
-  }
-  return f;
+const Frame& Fuser::frame_at(std::int64_t t_ns) {
+  sample(t_ns, inputs_);
+  return assembler_.assemble(inputs_);
 }
 
 }  // namespace demtrack::fusion

@@ -34,6 +34,7 @@
 
 #include "fusion/anatomy.hpp"
 #include "fusion/frame.hpp"
+#include "fusion/frame_assembler.hpp"
 #include "fusion/glove_calibration.hpp"
 #include "fusion/imu_track.hpp"
 #include "fusion/joint_limits.hpp"
@@ -114,15 +115,25 @@ class Fuser {
   /// The newest glove sample of a side (for capturing calibration poses).
   std::optional<GloveSample> latest_glove(skel::Side side) const;
 
-  /// The frame at host time t_ns. Frames should be asked for in
-  /// increasing time (velocities of the fingers and the degradation
-  /// policy use the previous frame).
+  /// The frame at host time t_ns: sample(t_ns) then assembler().assemble.
+  /// Frames should be asked for in increasing time (velocities of the
+  /// fingers and the degradation policy use the previous frame).
   const Frame& frame_at(std::int64_t t_ns);
+  /// The first half of frame_at: the trackers' values at t_ns into `out`
+  /// (counted as a frame). Reads the tracks and calibration, never the
+  /// assembler, so assembler().assemble(out) may run on another thread
+  /// while samples keep coming in here — as long as frame_at is not
+  /// called meanwhile.
+  void sample(std::int64_t t_ns, FrameInputs& out);
+  /// The second half of frame_at.
+  FrameAssembler& assembler() { return assembler_; }
 
   const skel::Skeleton& skeleton() const { return skeleton_; }
   const FuserConfig& config() const { return config_; }
   const FuserCounters& counters() const { return counters_; }
   const ImuTrack& imu_track(std::size_t binding) const { return *imus_[binding]; }
+  /// For calibration steps that act on a track (magnetometer hard iron).
+  ImuTrack& imu_track(std::size_t binding) { return *imus_[binding]; }
 
  private:
   struct GloveTrack {
@@ -131,49 +142,17 @@ class Fuser {
     std::optional<GloveSample> latest;
     bool bound = false;
   };
-  struct Held {  // per joint, for the degradation policy
-    Eigen::Quaterniond local = Eigen::Quaterniond::Identity();
-    std::int64_t good_ns = 0;
-    bool ever = false;
-  };
-
   std::optional<std::size_t> imu_binding(const std::string& device, std::uint8_t sensor) const;
   std::optional<anat::HandAngles> glove_at(const GloveTrack& g, std::int64_t t_ns,
                                            PoseSource* source) const;
 
   FuserConfig config_;
   skel::Skeleton skeleton_;
-  std::array<JointLimit, skel::kJointCount> limits_;
   std::vector<std::unique_ptr<ImuTrack>> imus_;
   std::array<GloveTrack, 2> gloves_;
-  std::array<int, skel::kJointCount> imu_of_segment_{};  // binding index or −1
   BodyCalibration calibration_;
-  std::array<Held, skel::kJointCount> held_{};
-  std::array<Eigen::Quaterniond, skel::kJointCount> neutral_{};
-  std::array<LimitInterior, skel::kJointCount> limit_interior_{};
-  /// Per joint, the last inputs (local rotation before its limit, relative
-  /// rate) of frame_at's local-pose step and what it gave: the step is a
-  /// pure function of them, so a repeat (rest-pose, held or untracked
-  /// joints) reuses the result bit for bit.
-  struct LocalMemo {
-    Eigen::Quaterniond in_local;
-    Eigen::Vector3d in_omega;
-    Eigen::Quaterniond local;  ///< after the limit
-    bool limited = false;
-    bool set = false;
-    dem::DualQuat sigma;
-    dem::Dem pose;
-    dem::Twist twist;
-    dem::Dem rates;
-  };
-  std::array<LocalMemo, skel::kJointCount> memo_{};
-  /// Per side, frame_at's finger rotations at the frame time and one rate
-  /// step earlier (only that side's joints are meaningful), and the angles
-  /// the former came from.
-  std::array<std::array<Eigen::Quaterniond, skel::kJointCount>, 2> hand_now_{}, hand_before_{};
-  std::array<anat::HandAngles, 2> last_now_angles_{};
-  std::array<bool, 2> last_now_valid_{false, false};
-  Frame frame_;
+  FrameAssembler assembler_;
+  FrameInputs inputs_;  ///< frame_at's scratch
   FuserCounters counters_;
 };
 

@@ -14,6 +14,23 @@ bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
 ImuTrack::ImuTrack(ImuTrackOptions options) : options_(options), filter_(options.sample_period_s) {}
 
+void ImuTrack::start_mag_calibration() { mag_fit_.emplace(); }
+
+std::optional<MagSphere> ImuTrack::finish_mag_calibration(const MagSphereOptions& o,
+                                                          std::string* error) {
+  if (!mag_fit_) {
+    if (error) *error = "no magnetometer calibration started";
+    return std::nullopt;
+  }
+  auto sphere = mag_fit_->fit(o, error);
+  mag_fit_.reset();
+  if (!sphere) return std::nullopt;
+  mag_offset_ = sphere->offset;
+  mag_correction_ = sphere->correction;
+  filter_.restart_heading_average();
+  return sphere;
+}
+
 Eigen::Quaterniond ImuTrack::to_enu(EarthFrame f) {
   switch (f) {
     case EarthFrame::enu: return Eigen::Quaterniond::Identity();
@@ -53,8 +70,12 @@ void ImuTrack::push(const ImuSample& s) {
       ++ignored_;
       return;
     }
-    const Eigen::Vector3d* mag =
-        options_.use_magnetometer && s.mag && finite(*s.mag) ? &*s.mag : nullptr;
+    std::optional<Eigen::Vector3d> corrected;
+    if (options_.use_magnetometer && s.mag && finite(*s.mag)) {
+      if (mag_fit_) mag_fit_->add(*s.mag);
+      corrected = mag_correction_ * (*s.mag - mag_offset_);
+    }
+    const Eigen::Vector3d* mag = corrected ? &*corrected : nullptr;
     filter_.update(t, *s.gyro, *s.accel, mag);
     st.orientation = filter_.orientation();
     st.omega = *s.gyro - filter_.gyro_bias();

@@ -12,6 +12,7 @@
 #include "fusion/clock_sync.hpp"
 #include "fusion/frame.hpp"
 #include "fusion/orientation_filter.hpp"
+#include "fusion/orientation_mag_calibration.hpp"
 #include "fusion/samples.hpp"
 
 namespace demtrack::fusion {
@@ -50,6 +51,19 @@ class ImuTrack {
   /// rate), nullopt beyond that or before any sample.
   std::optional<ImuQuery> at(std::int64_t t_ns) const;
 
+  /// Magnetometer hard-iron calibration: from start_mag_calibration() on,
+  /// every raw reading (in the sample's unit) is collected; then
+  /// finish_mag_calibration() fits the sphere (or ellipsoid), and on
+  /// success corrects every later reading (W (m − b)) and restarts the filter's first-
+  /// heading averaging. nullopt and `error` when the fit is not trusted
+  /// (the readings stay as they were).
+  void start_mag_calibration();
+  std::optional<MagSphere> finish_mag_calibration(const MagSphereOptions& o, std::string* error);
+  /// The hard-iron offset subtracted from the readings (zero until
+  /// calibrated) and the soft-iron correction applied after it.
+  const Eigen::Vector3d& mag_offset() const { return mag_offset_; }
+  const Eigen::Matrix3d& mag_correction() const { return mag_correction_; }
+
   std::optional<std::int64_t> newest_ns() const;
   const OrientationFilter& filter() const { return filter_; }
   std::uint64_t ignored() const { return ignored_; }
@@ -60,6 +74,9 @@ class ImuTrack {
   ClockSync clock_;
   std::deque<ImuState> history_;
   std::uint64_t ignored_ = 0;
+  Eigen::Vector3d mag_offset_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d mag_correction_ = Eigen::Matrix3d::Identity();
+  std::optional<MagSphereFit> mag_fit_;  // collecting while set
   /// The device's earth frame → ENU, for device orientations in NED/NWU.
   static Eigen::Quaterniond to_enu(EarthFrame f);
 };

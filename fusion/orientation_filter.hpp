@@ -113,6 +113,14 @@ class OrientationFilter {
   bool mag_disturbed() const { return mag_dist_.disturbed(); }
   /// True once a magnetometer sample has corrected the heading.
   bool mag_used() const { return mag_used_; }
+  /// Starts the fast first-heading averaging again (gains 1, 1/2, ... over
+  /// tau_mag): for when the magnetometer readings have just become
+  /// better (a hard-iron calibration was applied), so the heading moves to
+  /// the corrected field at once instead of over several tau_mag.
+  void restart_heading_average() {
+    k_mag_init_ = 1.0;
+    mag_init_time_s_ = 0.0;
+  }
 
   const OrientationFilterCounters& counters() const { return counters_; }
   const OrientationFilterParams& params() const { return params_; }

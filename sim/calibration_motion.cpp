@@ -22,8 +22,47 @@ std::string step_name(const CalibrationStep& s) {
     case CalibrationStepKind::hand_pose:
       return "calibration_" + std::string(fusion::to_string(s.hand_pose));
     case CalibrationStepKind::elbow_flexion: return "calibration_elbow_flexion";
+    case CalibrationStepKind::mag_rotation: return "calibration_mag_rotation";
   }
   return "calibration";
+}
+
+// The poses the magnetometer step passes through, in order (from and back
+// to neutral_pose()): every arm segment turns about all three of its axes
+// (elevation, forward swing, humeral and forearm twist, wrist), and the
+// trainee turns on the spot and twists and bends the torso, so every
+// sensor's readings cover a wide part of the field sphere.
+std::vector<BodyAngles> mag_rotation_poses() {
+  const BodyAngles n = neutral_pose();
+  struct Pose {
+    double heading, spine_twist, spine_flexion, spine_lateral;
+    double elevation, azimuth, humeral_twist, elbow, forearm_twist, wrist_flexion, wrist_dev;
+  };
+  const Pose poses[] = {
+      {0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.2, 1.0, 0.6, 0.0},
+      {1.2, -0.4, 0.3, 0.0, 0.0, 1.4, 0.6, 0.4, -1.0, -0.6, 0.3},
+      {2.2, 0.0, 0.0, 0.25, 1.1, 0.7, -0.6, 0.9, 1.2, 0.4, -0.3},
+      {1.0, 0.5, 0.4, -0.25, 0.0, 0.0, 0.8, 0.3, -1.2, -0.5, 0.2},
+      {-0.6, -0.5, 0.2, 0.0, -0.8, 1.0, -0.8, 1.2, 0.8, 0.6, -0.2},
+      {-1.4, 0.3, 0.0, 0.2, 0.4, -0.3, 0.4, 0.5, -0.8, -0.4, 0.3},
+  };
+  std::vector<BodyAngles> out;
+  for (const Pose& p : poses) {
+    BodyAngles a = n;
+    a.heading = p.heading;
+    a.spine = {p.spine_flexion, p.spine_lateral, p.spine_twist};
+    for (auto& arm : a.arms) {
+      arm.elevation = p.elevation;
+      arm.azimuth = p.azimuth;
+      arm.humeral_twist = p.humeral_twist;
+      arm.elbow_flexion = p.elbow;
+      arm.forearm_twist = p.forearm_twist;
+      arm.wrist_flexion = p.wrist_flexion;
+      arm.wrist_deviation = p.wrist_dev;
+    }
+    out.push_back(a);
+  }
+  return out;
 }
 
 // Appends a key at t, unless t does not advance (a zero-length phase).
@@ -49,6 +88,7 @@ BodyAngles calibration_step_pose(const CalibrationStep& step, const BodyAngles& 
       p.hands = {fusion::reference_hand(step.hand_pose), fusion::reference_hand(step.hand_pose)};
       break;
     case CalibrationStepKind::elbow_flexion: p.hands = neutral.hands; break;
+    case CalibrationStepKind::mag_rotation: p = neutral; break;
   }
   return p;
 }
@@ -75,6 +115,16 @@ std::unique_ptr<Session> calibration_prelude(const fusion::CalibrationPlan& plan
       const double quarter = (end - settle) / 4.0;
       key(keys, settle, target);
       for (int k = 1; k <= 4; ++k) key(keys, settle + k * quarter, k % 2 == 1 ? flexed : target);
+    }
+    if (step.kind == CalibrationStepKind::mag_rotation) {
+      // Through the poses and back to the step's pose, evenly over the
+      // window, minimum-jerk between them.
+      const std::vector<BodyAngles> poses = mag_rotation_poses();
+      const double each = (end - settle) / static_cast<double>(poses.size() + 1);
+      key(keys, settle, target);
+      for (std::size_t k = 0; k < poses.size(); ++k)
+        key(keys, settle + static_cast<double>(k + 1) * each, poses[k]);
+      key(keys, end, target);
     }
     if (last) {
       key(keys, end, target);

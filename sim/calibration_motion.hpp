@@ -10,6 +10,9 @@
 //                  in the last body pose
 //   elbow_flexion  both elbows flex to ~110° and back twice, upper arms,
 //                  forearm twist and hands still
+//   mag_rotation   from neutral_pose() through six poses that turn every
+//                  arm segment about all its axes while the trainee turns
+//                  on the spot (±~120°) and twists the torso, and back
 // Each step moves from the previous pose into its own with a minimum-jerk
 // transition that ends before the step's averaging window
 // (settle_fraction), and holds it to the end; the last step returns to

@@ -89,6 +89,10 @@ class ImuModel {
   const ImuErrors& errors() const { return errors_; }
   /// The current gyro bias (rad/s, sensor frame), for scoring estimators.
   const Eigen::Vector3d& gyro_bias() const { return gyro_bias_; }
+  /// The magnetometer's hard-iron offset (µT, sensor frame) and soft-iron
+  /// matrix, for scoring magnetometer calibrations.
+  const Eigen::Vector3d& hard_iron() const { return hard_iron_; }
+  const Eigen::Matrix3d& soft_iron() const { return soft_iron_; }
 
  private:
   Eigen::Vector3d disturbance(double t) const;

@@ -372,6 +372,10 @@ bool Reader::load_chunk(std::size_t i, std::vector<std::uint8_t>& out, std::stri
   return decompress_chunk(i, out, err, options_.validate_crcs);
 }
 
+std::shared_ptr<const std::vector<std::uint8_t>> Reader::retained_chunk(std::size_t i) const {
+  return i < retained_.size() ? retained_[i] : nullptr;
+}
+
 bool Reader::decompress_chunk(std::size_t i, std::vector<std::uint8_t>& out, std::string& err,
                               bool check_crc) const {
   if (i >= chunks_.size()) {
@@ -527,6 +531,12 @@ void Reader::scan_chunk(std::uint64_t pos, std::uint64_t length, View content) {
   }
   c.valid = true;
   ++scanned_.chunk_count;
+  if (retained_bytes_ + records_buf.size() <= options_.retain_chunk_bytes) {
+    retained_bytes_ += records_buf.size();
+    retained_.resize(chunks_.size());
+    retained_[index] = std::make_shared<const std::vector<std::uint8_t>>(std::move(records_buf));
+    records_buf = {};
+  }
 }
 
 void Reader::scan_message_index(std::uint64_t pos, std::uint64_t length, View content) {
@@ -871,6 +881,8 @@ std::uint64_t Reader::for_each_message(Order order,
     View record;
     if (m.chunk == kNoChunk) {
       record = data_.subspan(static_cast<std::size_t>(m.offset));
+    } else if (m.chunk < retained_.size() && retained_[m.chunk]) {
+      record = View(*retained_[m.chunk]).subspan(static_cast<std::size_t>(m.offset));
     } else {
       auto it = loaded.find(m.chunk);
       if (it == loaded.end()) {
@@ -901,10 +913,10 @@ std::uint64_t Reader::for_each_message(Order order,
     ref.channel = &channels_.at(mv.channel_id);
     ref.in_chunk = m.chunk != kNoChunk;
     ref.record_offset = ref.in_chunk ? chunks_[m.chunk].offset : m.offset;
+    ref.chunk = ref.in_chunk ? m.chunk : 0;
     ++delivered;
     const bool go_on = fn(ref);
-    if (m.chunk != kNoChunk && last_use[m.chunk] == i) {
-      const auto done = loaded.find(m.chunk);
+    if (const auto done = loaded.find(m.chunk); done != loaded.end() && last_use[m.chunk] == i) {
       spare.push_back(std::move(done->second));
       loaded.erase(done);
     }

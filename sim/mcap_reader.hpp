@@ -21,9 +21,11 @@
 // ReaderOptions::max_chunk_bytes (checked before allocating).
 //
 // Memory: open_file() reads the file into memory; the scan keeps 32 bytes
-// per message (its position), never the decompressed chunks. Iteration
-// decompresses each chunk again when its messages are due and drops it
-// after its last one (without a second CRC check: the scan checked the
+// per message (its position) and the decompressed records of valid
+// chunks up to ReaderOptions::retain_chunk_bytes in all, so iteration
+// (replay) does not decompress them a second time. Chunks past that
+// budget are decompressed again when their messages are due and dropped
+// after their last one (without a second CRC check: the scan checked the
 // same bytes, which the reader never changes). Deterministic; not
 // thread-safe.
 #pragma once
@@ -71,6 +73,9 @@ struct ReaderOptions {
   std::size_t max_errors_kept = 1000;
   /// Look for the next good record after a damaged one (see above).
   bool resync = true;
+  /// Decompressed chunk records kept from the scan for iteration, bytes in
+  /// all (0 = keep none: least memory, every chunk decompressed twice).
+  std::uint64_t retain_chunk_bytes = 256ULL << 20;
 };
 
 /// What the scan learned about one Chunk record.
@@ -97,6 +102,8 @@ struct MessageRef {
   /// itself when it is outside any chunk (`in_chunk` false).
   std::uint64_t record_offset = 0;
   bool in_chunk = false;
+  /// Index of the enclosing chunk in Reader::chunks() (in_chunk only).
+  std::size_t chunk = 0;
 };
 
 /// The summary section as stored (present only when the footer is intact).
@@ -173,6 +180,11 @@ class Reader {
 
   /// Decompresses and CRC-checks chunk `i` of chunks() into `out`.
   bool load_chunk(std::size_t i, std::vector<std::uint8_t>& out, std::string& error) const;
+  /// The decompressed records of chunk i kept from the scan (see
+  /// ReaderOptions::retain_chunk_bytes), or nullptr. A MessageRef's `data`
+  /// of that chunk points into it, so a holder of the pointer may keep
+  /// such views beyond the callback (and beyond the Reader).
+  std::shared_ptr<const std::vector<std::uint8_t>> retained_chunk(std::size_t i) const;
 
  private:
   struct Located {
@@ -230,6 +242,9 @@ class Reader {
   std::vector<std::pair<std::size_t, std::size_t>>
       chunk_messages_;                     ///< per chunk: range in messages_
   std::vector<std::uint8_t> scan_buffer_;  ///< the scan's decompressed chunk, reused
+  /// Per chunk: its decompressed records when retained (else null).
+  std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> retained_;
+  std::uint64_t retained_bytes_ = 0;
 };
 
 }  // namespace demtrack::mcap

@@ -185,37 +185,42 @@ std::vector<std::uint8_t> encode_packet(const Packet& p) {
   return b;
 }
 
-std::optional<Packet> decode_packet(View data, std::string device_id, std::string& error) {
+bool decode_packet_view(View data, Packet& p, View& payload, std::string& error) {
   In in(data);
   std::uint8_t version = 0, transport = 0, kind = 0, pad = 0;
-  Packet p;
-  p.device_id = std::move(device_id);
   std::uint32_t n = 0;
-  View bytes;
   if (!(in.u8(version) && in.u8(transport) && in.u8(kind) && in.u8(p.can_flags) &&
         in.u8(p.endpoint) && in.u8(pad) && in.u8(pad) && in.u8(pad) && in.i64(p.t_ns) &&
         in.u64(p.seq) && in.u32(p.can_id) && in.u32(n))) {
     error = "packet.v1: " + std::to_string(data.size()) + " bytes, shorter than its 32-byte header";
-    return std::nullopt;
+    return false;
   }
   if (version != kVersion) {
     error = "packet.v1: version " + std::to_string(version) + ", expected 1";
-    return std::nullopt;
+    return false;
   }
   if (transport > static_cast<std::uint8_t>(Transport::can) ||
       kind > static_cast<std::uint8_t>(PacketKind::can_error)) {
     error = "packet.v1: transport " + std::to_string(transport) + " or kind " +
             std::to_string(kind) + " out of range";
-    return std::nullopt;
+    return false;
   }
-  if (in.remaining() != n || !in.view(n, bytes)) {
+  if (in.remaining() != n || !in.view(n, payload)) {
     error = "packet.v1: declares " + std::to_string(n) + " payload bytes, holds " +
             std::to_string(in.remaining());
-    return std::nullopt;
+    return false;
   }
   p.transport = static_cast<Transport>(transport);
   p.kind = static_cast<PacketKind>(kind);
-  p.bytes.assign(bytes.begin(), bytes.end());
+  return true;
+}
+
+std::optional<Packet> decode_packet(View data, std::string device_id, std::string& error) {
+  Packet p;
+  p.device_id = std::move(device_id);
+  View payload;
+  if (!decode_packet_view(data, p, payload, error)) return std::nullopt;
+  p.bytes.assign(payload.begin(), payload.end());
   return p;
 }
 

@@ -71,6 +71,10 @@ std::vector<std::uint8_t> encode_packet(const Packet& p);
 /// `error` set) on a wrong version, bad enum value or length mismatch.
 std::optional<Packet> decode_packet(std::span<const std::uint8_t> data, std::string device_id,
                                     std::string& error);
+/// decode_packet without copying the payload: the header fields go into
+/// `p` (its device_id and bytes untouched), `payload` views into `data`.
+bool decode_packet_view(std::span<const std::uint8_t> data, Packet& p,
+                        std::span<const std::uint8_t>& payload, std::string& error);
 
 std::vector<std::uint8_t> encode_imu_sample(const ImuSample& s);
 std::optional<ImuSample> decode_imu_sample(std::span<const std::uint8_t> data,

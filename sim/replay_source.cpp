@@ -6,9 +6,16 @@
 #include <limits>
 #include <map>
 
+#include "sim/frame_worker.hpp"
+
 namespace demtrack::sim {
 
 namespace {
+
+// Frames that may wait for the assembly worker: 32, 64 and 256 measured
+// alike (bench/sim/replay_bench.cpp); a short ring keeps a pause() from
+// the frame callback prompt (ReplayOptions::assemble_on_worker).
+constexpr std::size_t kWorkerRingFrames = 64;
 
 std::int64_t monotonic_now() {
   timespec ts{};
@@ -148,14 +155,9 @@ std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
     }
   };
   s->entries_.reserve(static_cast<std::size_t>(reader.scanned_statistics().message_count));
-  // The packet bytes fit in the chunks' records: reserving that much up
-  // front (address space; untouched pages cost nothing) avoids copying
-  // the buffer as it grows.
-  std::uint64_t records = 0;
-  for (const auto& c : reader.chunks())
-    if (c.valid) records += c.header.uncompressed_size;
-  s->bytes_.reserve(static_cast<std::size_t>(
-      std::min<std::uint64_t>(records, std::numeric_limits<std::uint32_t>::max())));
+  s->chunks_.resize(reader.chunks().size());
+  for (std::size_t i = 0; i < reader.chunks().size(); ++i) s->chunks_[i] = reader.retained_chunk(i);
+  Packet header;  // the fields of each packet; its bytes stay where they are
   reader.for_each_message(mcap::Order::log_time, [&](const mcap::MessageRef& m) {
     if (m.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 4)) {
       skip(m, "log time out of range");
@@ -163,27 +165,34 @@ std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
     }
     if (const auto dev = device_of_channel.find(m.channel_id); dev != device_of_channel.end()) {
       std::string why;
-      const auto p = mcap::decode_packet(m.data, {}, why);
-      if (!p) {
+      std::span<const std::uint8_t> payload;
+      if (!mcap::decode_packet_view(m.data, header, payload, why)) {
         skip(m, why);
         return true;
       }
-      if (s->bytes_.size() + p->bytes.size() > std::numeric_limits<std::uint32_t>::max()) {
-        skip(m, "recording too large to replay (4 GiB of packet bytes)");
-        return true;
-      }
       Entry e{};
+      const auto* retained = m.in_chunk ? s->chunks_[m.chunk].get() : nullptr;
+      if (retained) {
+        e.chunk = static_cast<std::uint32_t>(m.chunk);
+        e.offset = static_cast<std::uint32_t>(payload.data() - retained->data());
+      } else {
+        if (s->bytes_.size() + payload.size() > std::numeric_limits<std::uint32_t>::max()) {
+          skip(m, "recording too large to replay (4 GiB of packet bytes)");
+          return true;
+        }
+        e.chunk = kCopied;
+        e.offset = static_cast<std::uint32_t>(s->bytes_.size());
+        s->bytes_.insert(s->bytes_.end(), payload.begin(), payload.end());
+      }
       e.t_ns = static_cast<std::int64_t>(m.log_time);
-      e.seq = p->seq;
-      e.offset = static_cast<std::uint32_t>(s->bytes_.size());
-      e.size = static_cast<std::uint32_t>(p->bytes.size());
-      e.can_id = p->can_id;
+      e.seq = header.seq;
+      e.size = static_cast<std::uint32_t>(payload.size());
+      e.can_id = header.can_id;
       e.device = dev->second;
-      e.transport = static_cast<std::uint8_t>(p->transport);
-      e.kind = static_cast<std::uint8_t>(p->kind);
-      e.can_flags = p->can_flags;
-      e.endpoint = p->endpoint;
-      s->bytes_.insert(s->bytes_.end(), p->bytes.begin(), p->bytes.end());
+      e.transport = static_cast<std::uint8_t>(header.transport);
+      e.kind = static_cast<std::uint8_t>(header.kind);
+      e.can_flags = header.can_flags;
+      e.endpoint = header.endpoint;
       s->entries_.push_back(e);
       ++s->packet_count_;
       return true;
@@ -250,7 +259,8 @@ void ReplaySource::play(const Entry& e, const FrameCallback& on_frame) {
   scratch_.can_id = e.can_id;
   scratch_.can_flags = e.can_flags;
   scratch_.endpoint = e.endpoint;
-  scratch_.bytes.assign(bytes_.begin() + e.offset, bytes_.begin() + e.offset + e.size);
+  const std::uint8_t* base = e.chunk == kCopied ? bytes_.data() : chunks_[e.chunk]->data();
+  scratch_.bytes.assign(base + e.offset, base + e.offset + e.size);
   pipeline_->push(scratch_, on_frame);
   pushed_ = true;
 }
@@ -307,6 +317,11 @@ std::uint64_t ReplaySource::run(const FrameCallback& on_frame) {
     if (on_frame) on_frame(f);
   };
   const double speed = options_.speed;
+  std::optional<FrameWorker> worker;
+  if (speed <= 0 && !options_.loop && options_.assemble_on_worker) {
+    worker.emplace(pipeline_->fuser().assembler(), cb, kWorkerRingFrames);
+    pipeline_->set_frame_inputs_receiver(&*worker);
+  }
   // Anchor: the next entry's log time plays now.
   std::optional<std::int64_t> anchor_log;
   std::int64_t anchor_wall = 0;
@@ -326,6 +341,10 @@ std::uint64_t ReplaySource::run(const FrameCallback& on_frame) {
       if (options_.now() < wall) options_.sleep_until(wall);
     }
     if (!step_packet(cb)) break;
+  }
+  if (worker) {
+    worker->finish();  // every frame delivered before `frames` is read
+    pipeline_->set_frame_inputs_receiver(nullptr);
   }
   return frames;
 }

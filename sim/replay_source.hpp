@@ -32,8 +32,10 @@
 // Packets that do not decode as packet.v1 are skipped and counted
 // (skipped_messages(), first_skip()).
 //
-// Memory: open() copies every packet's bytes into one contiguous buffer
-// (~40 bytes of index per packet beside the bytes).
+// Memory: packets stay in the reader's retained chunks
+// (mcap::ReaderOptions::retain_chunk_bytes), which the source keeps alive;
+// bytes of chunks beyond that budget are copied into one buffer. About 40
+// bytes of index per packet beside them.
 //
 // Determinism: the same recording (and the same calls) gives bit-identical
 // frames, at any speed and however the calls are split.
@@ -64,6 +66,11 @@ struct ReplayOptions {
   /// TIMER_ABSTIME). Only run() uses it.
   std::function<void(std::int64_t t_ns)> sleep_until;
   mcap::ReaderOptions reader;
+  /// With speed 0 and no loop: run() assembles frames on a second thread
+  /// (sim/frame_worker.hpp; same frames, on_frame then runs there, and a
+  /// pause() from it takes effect after the frames already sampled, at
+  /// most the worker's ring of 256, have been delivered).
+  bool assemble_on_worker = true;
 };
 
 class ReplaySource {
@@ -132,8 +139,9 @@ class ReplaySource {
   struct Entry {
     std::int64_t t_ns;
     std::uint64_t seq;
-    std::uint32_t offset;  ///< into bytes_ (packets)
+    std::uint32_t offset;  ///< into the buffer `chunk` names (packets)
     std::uint32_t size;
+    std::uint32_t chunk;  ///< index into chunks_, or kCopied: the bytes are in bytes_
     std::uint32_t can_id;
     std::uint16_t device;  ///< index into device_ids_; kCalibration for events
     std::uint8_t transport;
@@ -143,6 +151,7 @@ class ReplaySource {
     bool functional;  ///< calibration events: the plan
   };
   static constexpr std::uint16_t kCalibration = 0xFFFF;
+  static constexpr std::uint32_t kCopied = 0xFFFFFFFFU;
 
   ReplaySource() = default;
   bool build(std::string& error);
@@ -154,6 +163,9 @@ class ReplaySource {
   RecordedPipeline recorded_;
   std::unique_ptr<Pipeline> pipeline_;
   std::vector<Entry> entries_;
+  /// Packet bytes: views into the reader's retained chunks (kept alive
+  /// here, so the Reader may go), else copies in bytes_.
+  std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> chunks_;
   std::vector<std::uint8_t> bytes_;
   std::vector<std::string> device_ids_;
   std::size_t next_ = 0;

@@ -3,8 +3,10 @@
 // simulated session recorded in memory.
 //
 //   BM_Replay/<period ns>    open + replay as fast as possible through
-//                            decode and fusion; counter "rtf" = recorded
+//                            decode and fusion (frames assembled on the
+//                            frame worker); counter "rtf" = recorded
 //                            seconds per wall second (real-time factor)
+//   BM_ReplayOneThread/<p>   the same with frames assembled inline
 //   BM_ReplayDecodeOnly      the same with a 1 s output period: decode and
 //                            sample intake only (frames ≈ free); the gap to
 //                            BM_Replay is the per-frame (Fuser::frame_at) cost
@@ -69,7 +71,7 @@ const Data& data() {
   return d;
 }
 
-void replay(benchmark::State& state, std::int64_t period_ns) {
+void replay(benchmark::State& state, std::int64_t period_ns, bool worker = true) {
   const std::vector<std::uint8_t> file = record(data(), period_ns);
   std::uint64_t frames = 0;
   for (auto _ : state) {
@@ -77,6 +79,7 @@ void replay(benchmark::State& state, std::int64_t period_ns) {
     std::string error;
     sim::ReplayOptions o;
     o.speed = 0;
+    o.assemble_on_worker = worker;
     auto src = sim::ReplaySource::open(r, o, error);
     if (!src) {
       state.SkipWithError(error.c_str());
@@ -93,11 +96,19 @@ void replay(benchmark::State& state, std::int64_t period_ns) {
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// Wall time: with the frame worker two threads work (rates are per wall second).
 void BM_Replay(benchmark::State& state) { replay(state, state.range(0)); }
-BENCHMARK(BM_Replay)->Arg(10'000'000)->Arg(1'000'000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Replay)->Arg(10'000'000)->Arg(1'000'000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_ReplayOneThread(benchmark::State& state) { replay(state, state.range(0), false); }
+BENCHMARK(BM_ReplayOneThread)
+    ->Arg(10'000'000)
+    ->Arg(1'000'000)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_ReplayDecodeOnly(benchmark::State& state) { replay(state, 1'000'000'000); }
-BENCHMARK(BM_ReplayDecodeOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ReplayDecodeOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_ReplayOpen(benchmark::State& state) {
   for (auto _ : state) {

@@ -2,7 +2,8 @@
 // searching with no device, hotplugged devices streaming frames, one
 // device unplugged and replugged while the other keeps streaming,
 // garbage counted as decode errors without a NaN in any frame, and the
-// permission hint in the status.
+// permission hint in the status; an Xsens MTi configured on open, or
+// refusing the configuration.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -188,6 +189,46 @@ TEST_F(LiveStation, PermissionHintInTheStatus) {
   ASSERT_TRUE(wait_for([&] { return locked->attempts.load() >= 3; }));
   EXPECT_EQ(log.count(spdlog::level::err, "no permission to open /dev/hidraw-G1"), 1u);
   ASSERT_TRUE(wait_for([&] { return state_is("right_hand_imu", "streaming"); }));
+}
+
+// An MTi that powered up streaming another configuration: configured by
+// the live source, then decoded without a single error (no MTData2 of the
+// old layout reaches the decoder).
+TEST_F(LiveStation, XsensInAnotherConfigurationIsConfiguredThenDecodesCleanly) {
+  xbus::OutputConfiguration other;
+  xbus::OutputItem q;
+  q.type = xbus::DataType::quaternion;
+  q.rate_hz = 400;
+  other.items.push_back(q);
+  auto mti = std::make_shared<test::FakeMti>(other, /*measuring=*/true);
+  fakes_.usb->add(xsens_spec("03880001", std::chrono::milliseconds(5), mti));
+  start(fakes_.factory());
+  ASSERT_TRUE(wait_for(
+      [&] { return state_is("right_hand_imu", "streaming") && packets("right_hand_imu") > 20; }));
+  const auto d = *device("right_hand_imu");
+  EXPECT_EQ(d.decode_errors, 0u) << d.last_error;
+  EXPECT_EQ(d.reason, "xbus setup: measuring, 7 outputs configured");
+}
+
+// An MTi that refuses the configuration: its slot says why and stays
+// unused, the daemon runs on.
+TEST_F(LiveStation, XsensRefusingTheSetupShowsSetupFailedWithTheReason) {
+  auto mti = std::make_shared<test::FakeMti>(xbus::OutputConfiguration{}, /*measuring=*/false);
+  mti->before_answer = [](const xbus::Message& m, xbus::DeviceResponder& r) {
+    if (m.mid == xbus::mid::kSetOutputConfiguration)
+      r.fail_next(m.mid, xbus::error_code::kInvalidParameter);
+  };
+  fakes_.usb->add(xsens_spec("03880001", std::chrono::milliseconds(5), mti));
+  start(fakes_.factory());
+  ASSERT_TRUE(wait_for([&] { return state_is("right_hand_imu", "setup_failed"); }));
+  const auto d = *device("right_hand_imu");
+  EXPECT_EQ(d.reason,
+            "xbus setup: device error 0x21 (invalid parameter) in reply to "
+            "SetOutputConfiguration (0xc0)");
+  EXPECT_EQ(d.packets, 0u);
+  const auto frames_before = frames_.load();
+  ASSERT_TRUE(wait_for([&] { return frames_.load() > frames_before + 5; }));
+  EXPECT_TRUE(state_is("right_hand_imu", "setup_failed"));
 }
 
 }  // namespace

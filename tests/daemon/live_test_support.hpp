@@ -17,6 +17,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -26,6 +27,7 @@
 #include "daemon/device_backends.hpp"
 #include "daemon/station_source.hpp"
 #include "devices/glove_5dt.hpp"
+#include "devices/xbus_config.hpp"
 #include "devices/xbus_frame.hpp"
 #include "devices/xbus_mtdata2.hpp"
 #include "drivers/fake_transport.hpp"
@@ -66,10 +68,78 @@ inline drivers::FakeDeviceSpec glove_spec(
   return s;
 }
 
-/// An Xsens MTi on direct USB streaming MTData2 in the output
-/// configuration of the xsens-mti-usb profile: a slow rotation about z.
+/// The output configuration of the xsens-mti-usb profile (what the start
+/// sequence sets).
+inline xbus::OutputConfiguration mti_profile_configuration() {
+  return builtin_profile("xsens-mti-usb").xbus->output;
+}
+
+/// What a unit configured with MT Manager might stream instead:
+/// orientation and rate of turn at 400 Hz only.
+inline xbus::OutputConfiguration mt_manager_configuration() {
+  xbus::OutputConfiguration c;
+  for (const auto type : {xbus::DataType::quaternion, xbus::DataType::rate_of_turn}) {
+    xbus::OutputItem item;
+    item.type = type;
+    item.rate_hz = 400;
+    c.items.push_back(item);
+  }
+  return c;
+}
+
+/// The device side of a fake Xsens MTi: an xbus::DeviceResponder answers
+/// the host's usb_out writes (each reply read back as one IN transfer) and
+/// MTData2 flows only while it measures, in its current configuration. Has
+/// its own lock, so tests may look and steer while the device runs.
+struct FakeMti {
+  /// An MTi powers up measuring with its stored configuration.
+  explicit FakeMti(xbus::OutputConfiguration stored, bool measuring = true)
+      : responder(std::move(stored), measuring) {}
+
+  mutable std::mutex mutex;
+  xbus::DeviceResponder responder;
+  bool silent = false;  ///< true: writes are never answered
+  /// Called before each host message is answered (fault injection, e.g.
+  /// re-arming responder.fail_next).
+  std::function<void(const xbus::Message&, xbus::DeviceResponder&)> before_answer;
+  std::vector<std::uint8_t> host_mids;     ///< every message the host sent, in order
+  std::uint64_t mtdata2_unconfigured = 0;  ///< MTData2 sent before any SetOutputConfiguration
+  bool configured = false;                 ///< a SetOutputConfiguration was accepted
+  /// Packet n of the first MTData2 after the last GoToMeasurementAck.
+  std::optional<std::uint64_t> first_measured_n;
+  bool ack_pending = false;
+
+  std::vector<std::uint8_t> mids() const {
+    std::lock_guard lock(mutex);
+    return host_mids;
+  }
+  std::uint64_t unconfigured_mtdata2() const {
+    std::lock_guard lock(mutex);
+    return mtdata2_unconfigured;
+  }
+};
+
+/// The sample an MTi sends as packet n: a slow rotation about z.
+inline ImuSample mti_sample(std::uint64_t n) {
+  ImuSample imu;
+  imu.counter = static_cast<std::uint32_t>(n);
+  imu.device_ns = static_cast<std::int64_t>(n) * 10'000'000;
+  const double angle = 0.001 * static_cast<double>(n);
+  imu.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()));
+  imu.gyro = Eigen::Vector3d(0, 0, 0.1);
+  imu.accel = Eigen::Vector3d(0, 0, 9.81);
+  imu.mag = Eigen::Vector3d(0.4, 0, -0.2);
+  return imu;
+}
+
+/// An Xsens MTi on direct USB, answering the Xbus start sequence through
+/// `mti` (default: powered up measuring in the xsens-mti-usb profile's own
+/// output configuration) and streaming MTData2 every `period` while it
+/// measures.
 inline drivers::FakeDeviceSpec xsens_spec(
-    const std::string& serial, std::chrono::nanoseconds period = std::chrono::milliseconds(5)) {
+    const std::string& serial, std::chrono::nanoseconds period = std::chrono::milliseconds(5),
+    std::shared_ptr<FakeMti> mti = nullptr) {
+  if (!mti) mti = std::make_shared<FakeMti>(mti_profile_configuration());
   drivers::FakeDeviceSpec s;
   s.info.transport = Transport::usb;
   s.info.vendor_id = 0x2639;
@@ -79,20 +149,49 @@ inline drivers::FakeDeviceSpec xsens_spec(
   s.info.manufacturer = "Xsens";
   s.info.product = "MTi-300";
   s.period = period;
-  const auto config = builtin_profile("xsens-mti-usb").xbus->output;
-  s.payload = [config](std::uint64_t n) {
-    ImuSample imu;
-    imu.counter = static_cast<std::uint32_t>(n);
-    imu.device_ns = static_cast<std::int64_t>(n) * 10'000'000;
-    const double angle = 0.001 * static_cast<double>(n);
-    imu.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()));
-    imu.gyro = Eigen::Vector3d(0, 0, 0.1);
-    imu.accel = Eigen::Vector3d(0, 0, 9.81);
-    imu.mag = Eigen::Vector3d(0.4, 0, -0.2);
-    std::vector<std::uint8_t> data;
-    const std::string why = xbus::encode_mtdata2(imu, config, data);
-    if (!why.empty()) throw std::runtime_error("encode_mtdata2: " + why);
-    return xbus::encode(xbus::Message{xbus::kMasterBusId, xbus::mid::kMtData2, data});
+  s.streaming = [mti] {
+    std::lock_guard lock(mti->mutex);
+    return mti->responder.measuring();
+  };
+  s.on_write = [mti](const drivers::OutMessage& w) {
+    std::vector<std::vector<std::uint8_t>> out;
+    if (w.request != drivers::Request::usb_out) return out;
+    std::lock_guard lock(mti->mutex);
+    DecodeErrors errors;
+    xbus::StreamReassembler host(errors);
+    host.feed(w.data);
+    xbus::Message m;
+    while (host.next(m)) {
+      mti->host_mids.push_back(m.mid);
+      if (mti->silent) continue;
+      if (mti->before_answer) mti->before_answer(m, mti->responder);
+      std::vector<xbus::Message> replies;
+      mti->responder.on_host_message(m, replies);
+      for (const auto& r : replies) {
+        if (r.mid == xbus::mid::kOutputConfiguration && !m.data.empty()) mti->configured = true;
+        if (r.mid == xbus::mid::kGoToMeasurementAck) {
+          mti->ack_pending = true;
+          mti->first_measured_n.reset();
+        }
+        out.push_back(xbus::encode(r));
+      }
+    }
+    return out;
+  };
+  s.payload = [mti](std::uint64_t n) {
+    std::lock_guard lock(mti->mutex);
+    std::string why;
+    // Config mode is excluded by `streaming` (same lock as on_write), unless
+    // a test switched it in between: then an empty transfer.
+    if (!mti->responder.measuring()) return std::vector<std::uint8_t>{};
+    const auto m = mti->responder.measurement(mti_sample(n), why);
+    if (!m) throw std::runtime_error("fake MTi: " + why);
+    if (!mti->configured) ++mti->mtdata2_unconfigured;
+    if (mti->ack_pending) {
+      mti->ack_pending = false;
+      mti->first_measured_n = n;
+    }
+    return xbus::encode(*m);
   };
   return s;
 }

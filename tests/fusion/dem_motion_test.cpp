@@ -66,6 +66,31 @@ TEST(DemRates, AgreeWithFiniteDifferencesOfExpAlongATrajectory) {
   }
 }
 
+// dem_rates_from_spatial_twist applies J_l⁻¹ and its derivative to
+// vectors without forming them: it must equal the matrix definitions
+// (left_jacobian_inv, d_left_jacobian_inv) from the identity through the
+// series region of the scalars to angles near π.
+TEST(DemRates, VectorFormMatchesTheJacobianMatrices) {
+  rng().seed(90411);  // each test alone gives the same inputs as in the full run
+  const double angles[] = {0.0, 1e-9, 1e-5, 1e-3, 0.05, 0.3, 1.0, 2.0, 3.0, 3.1};
+  for (const double angle : angles) {
+    for (int i = 0; i < 20; ++i) {
+      Eigen::Vector3d rot = random_vec(1.0);
+      rot = rot.norm() > 0 ? Eigen::Vector3d(rot.normalized() * angle) : rot;
+      const Dem e{rot, random_vec(1.5)};
+      const Twist spatial{random_vec(2.0), random_vec(1.0)};
+      const Dem got = dem_rates_from_spatial_twist(e, spatial);
+      const Eigen::Matrix3d jinv = left_jacobian_inv(e.rot);
+      const Eigen::Vector3d want_rot = jinv * spatial.ang;
+      const Eigen::Vector3d want_lin =
+          jinv * spatial.lin + d_left_jacobian_inv(e.rot, e.lin) * spatial.ang;
+      const double scale = 1.0 + want_rot.norm() + want_lin.norm();
+      EXPECT_LE((got.rot - want_rot).norm(), 1e-12 * scale) << "angle " << angle << " i " << i;
+      EXPECT_LE((got.lin - want_lin).norm(), 1e-12 * scale) << "angle " << angle << " i " << i;
+    }
+  }
+}
+
 TEST(DemSclerp, HitsBothEndsAndHasConstantTwist) {
   rng().seed(16751);  // each test alone gives the same inputs as in the full run
   for (int i = 0; i < 40; ++i) {

@@ -7,12 +7,16 @@
 // finger joints a 14-sensor glove measures.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 
+#include "fusion/calibration_procedure.hpp"
 #include "fusion/fuser.hpp"
+#include "fusion/mounting_calibration.hpp"
+#include "sim/calibration_motion.hpp"
 #include "sim/glove_model.hpp"
 #include "sim/ground_truth.hpp"
 #include "sim/imu_model.hpp"
@@ -28,9 +32,7 @@ using skel::HandJoint;
 using skel::joint;
 using skel::Side;
 
-constexpr double kSettle = 4.0;     // s in the N-pose before the body calibration
-constexpr double kGlovePose = 1.2;  // s per glove calibration pose
-constexpr double kSessionStart = kSettle + 4 * kGlovePose + 0.8;
+constexpr double kBack = 0.8;          // s of neutral pose between the plan and the session
 constexpr double kSessionBlend = 0.5;  // s, cross-fade from the N-pose into the session
 constexpr double kRad = 180.0 / 3.14159265358979323846;
 constexpr double kRateBoundDegS = 100.0;     // placeholder, set from measurement
@@ -38,24 +40,30 @@ constexpr double kWristSpeedBoundMS = 10.0;  // placeholder
 
 std::int64_t ns(double t) { return static_cast<std::int64_t>(std::llround(t * 1e9)); }
 
-// N-pose, then the four glove poses on both hands, then a session.
-std::unique_ptr<Session> scenario(std::uint64_t seed, double session_s) {
-  auto s = std::make_unique<Session>();
-  BodyAngles n = neutral_pose();
-  s->add(std::make_unique<KeyframeMotion>("n_pose",
-                                          std::vector<KeyframeMotion::Key>{{0.0, n}, {kSettle, n}}),
-         0);
-  for (const auto pose : {HandCalibrationPose::open, HandCalibrationPose::grip,
-                          HandCalibrationPose::fist, HandCalibrationPose::spread}) {
-    BodyAngles p = n;
-    p.hands = {fusion::reference_hand(pose), fusion::reference_hand(pose)};
-    s->add(std::make_unique<KeyframeMotion>(
-               std::string(fusion::to_string(pose)),
-               std::vector<KeyframeMotion::Key>{{0.0, p}, {kGlovePose, p}}),
-           0);
+// The calibration plans the rig compares: the N-pose alone (the old
+// standard), T-pose + N-pose, and the full plan (magnetometer rotations
+// first).
+enum class Plan { n_pose, two_pose, full };
+
+fusion::CalibrationPlan plan_of(Plan p) {
+  switch (p) {
+    case Plan::n_pose: return fusion::CalibrationPlan::standard();
+    case Plan::two_pose: return fusion::CalibrationPlan::standard(false, true);
+    case Plan::full: return fusion::CalibrationPlan::full();
   }
+  return {};
+}
+
+double session_start(Plan p) { return plan_of(p).duration_s() + kBack; }
+
+// The plan's motions (as the simulated trainee performs them), a moment
+// of neutral pose, then a session.
+std::unique_ptr<Session> scenario(Plan plan, std::uint64_t seed, double session_s) {
+  auto s = std::make_unique<Session>();
+  s->add(calibration_prelude(plan_of(plan)), 0);
+  const BodyAngles n = neutral_pose();
   s->add(std::make_unique<KeyframeMotion>("back",
-                                          std::vector<KeyframeMotion::Key>{{0.0, n}, {0.8, n}}),
+                                          std::vector<KeyframeMotion::Key>{{0.0, n}, {kBack, n}}),
          0);
   // Cross-faded, not cut: the session's first motion starts mid-sway, so a
   // hard cut would be a pose jump, which the IMU model differentiates into
@@ -144,6 +152,18 @@ struct Result {
   Errors wrist_lin;     // wrist linear velocity error, m/s (use rmse())
   bool failed = false;  // a fatal assertion inside run()
   std::map<std::string, std::pair<double, int>> arm_rate_truth;  // Σ|ω_true|², n
+  // Per IMU (rig order), for diagnosing where arm errors come from: the
+  // calibrated mounting against the true one (rad), and the filter's
+  // sensor orientation against the true one over the scored session,
+  // split into heading (about the vertical) and inclination (rad).
+  std::vector<double> mount_error, mount_heading;
+  std::vector<Errors> sensor;       // "heading", "tilt"
+  std::vector<double> heading_sum;  // Σ signed heading error, rad (mean = sum / n)
+  std::vector<fusion::MultiPoseImuResult> mounting;   // the two-pose solve, per IMU
+  std::vector<std::optional<fusion::MagSphere>> mag;  // the hard-iron fits, per IMU
+  std::string messages;                               // the procedure's
+  std::vector<Eigen::Vector3d> mag_truth_sum;         // Σ (reading − true field), µT
+  std::vector<int> mag_truth_n;
 };
 
 using test::arm_joint_error;
@@ -152,17 +172,17 @@ double rms(const std::pair<double, int>& v) { return std::sqrt(v.first / v.secon
 
 // Runs the scenario (calibrations, then the session) through the fuser
 // and scores every tracked frame after the calibration phase.
-void run(Result* out, bool with_torso) {
+void run(Result* out, bool with_torso, Plan plan) {
   Rig rig = make_rig(2024, with_torso);
-  auto motion = scenario(77, 30.0);
+  auto motion = scenario(plan, 77, 30.0);
   fusion::Fuser fuser(rig.config);
+  fusion::CalibrationProcedure procedure(plan_of(plan), 0);
   const double end = motion->duration();
   const double dt_frame = 0.01;
+  const double start = session_start(plan);
   Errors& arm = out->arm;
   Errors& finger = out->finger;
-  bool body_calibrated = false, gloves_calibrated = false;
-  // Per side: pose → (sum of samples, count).
-  std::array<std::map<HandCalibrationPose, std::pair<GloveSample, int>>, 2> glove_means;
+  bool recorded = false;
 
   const double glove_period = 1.0 / GloveErrors{}.rate_hz;
   double next_glove = 0;
@@ -177,6 +197,17 @@ void run(Result* out, bool with_torso) {
         s.accel = r.accel;
         s.mag = r.mag;
         fuser.push(s);
+        // The readings' offset from the true field (hard iron, plus the
+        // soft iron's share, which averages out over many orientations).
+        if (out->mag_truth_n.size() != rig.imus.size()) {
+          out->mag_truth_n.assign(rig.imus.size(), 0);
+          out->mag_truth_sum.assign(rig.imus.size(), Eigen::Vector3d::Zero());
+        }
+        if (r.t < start) {
+          out->mag_truth_sum[i] +=
+              r.mag - r.true_orientation.conjugate() * rig.imus[i].errors().earth_field;
+          ++out->mag_truth_n[i];
+        }
       }
     }
     while (next_glove < t) {
@@ -193,45 +224,44 @@ void run(Result* out, bool with_torso) {
             g.set(static_cast<GloveSensor>(i), (*read)[i], (*read)[i]);
         }
         fuser.push(g);
-        // While a calibration pose is held (its middle half), average it.
-        for (int k = 0; k < 4; ++k) {
-          const double start = kSettle + k * kGlovePose;
-          if (next_glove > start + 0.3 * kGlovePose && next_glove < start + 0.8 * kGlovePose) {
-            auto& [sum, n] = glove_means[side][static_cast<HandCalibrationPose>(k)];
-            if (n == 0)
-              sum = g;
-            else {
-              for (std::size_t i = 0; i < kGloveSensorCount; ++i)
-                sum.normalized[i] += g.normalized[i];
-            }
-            ++n;
-          }
-        }
       }
       next_glove += glove_period;
     }
-    if (!gloves_calibrated && t >= kSettle + 4 * kGlovePose) {
-      for (std::size_t side = 0; side < 2; ++side) {
-        auto& cal = fuser.glove_calibration(static_cast<Side>(side));
-        for (auto& [pose, mean] : glove_means[side]) {
-          GloveSample m = mean.first;
-          for (double& v : m.normalized) v /= mean.second;
-          cal.capture(pose, m);
-        }
-        const auto err = cal.fit();
-        ASSERT_FALSE(err.has_value()) << *err;
+    procedure.update(fuser, ns(t));
+    if (!recorded && procedure.status() != fusion::CalibrationStatus::running) {
+      recorded = true;
+      for (const auto& m : procedure.messages()) out->messages += m + "; ";
+      out->mounting = procedure.mounting_refinement();
+      out->mag = procedure.mag_calibration();
+      for (std::size_t i = 0; i < rig.imus.size(); ++i) {
+        const auto& c = fuser.body_calibration().imus[i];
+        const Eigen::Quaterniond truth_s2s = rig.imus[i].mount().sensor_to_segment.conjugate();
+        out->mount_error.push_back(c.segment_to_sensor.angularDistance(truth_s2s));
+        out->mount_heading.push_back(c.heading);
       }
-      gloves_calibrated = true;
-    }
-    if (!body_calibrated && t >= kSettle - 0.05) {
-      const auto err = fuser.calibrate(anat::n_pose(), ns(t));
-      ASSERT_FALSE(err.has_value()) << *err;
-      body_calibrated = true;
+      out->sensor.resize(rig.imus.size());
+      out->heading_sum.assign(rig.imus.size(), 0.0);
     }
     const fusion::Frame& f = fuser.frame_at(ns(t));
-    if (t < kSessionStart) continue;
+    if (t < start) continue;
+    ASSERT_TRUE(recorded) << "calibration still running at the session's start";
     const BodyPose truth = motion->pose(rig.skeleton, t);
     const TruthFrame kin = truth_at(*motion, rig.skeleton, t);
+    for (std::size_t i = 0; i < rig.imus.size(); ++i) {
+      const auto q = fuser.imu_track(i).at(ns(t));
+      if (!q) continue;
+      const Eigen::Quaterniond want =
+          imu_truth(*motion, rig.skeleton, rig.imus[i].mount(), ImuErrors{}.earth_field, t)
+              .orientation;
+      const Eigen::Quaterniond e = q->state.orientation * want.conjugate();  // in ENU
+      const double heading = 2 * std::atan2(e.z(), e.w());
+      const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+      const double tilt = std::acos(std::clamp(
+          (q->state.orientation.conjugate() * up).dot(want.conjugate() * up), -1.0, 1.0));
+      out->sensor[i].add("heading", std::remainder(heading, 2 * 3.14159265358979323846));
+      out->heading_sum[i] += std::remainder(heading, 2 * 3.14159265358979323846);
+      out->sensor[i].add("tilt", tilt);
+    }
     for (const auto j : test::scored_arm_joints()) {
       ASSERT_TRUE(f.joints[j].flags.orientation_tracked) << skel::joint_name(j) << " t=" << t;
       const std::string name(skel::joint_name(j));
@@ -263,16 +293,19 @@ void run(Result* out, bool with_torso) {
   }
 }
 
-// The scenario is simulated once for all tests of this suite (~40 s of
-// motion through six IMUs and two gloves).
-const Result& result() {
-  static const Result r = [] {
-    Result x;
-    run(&x, true);
-    x.failed = ::testing::Test::HasFatalFailure();
-    return x;
-  }();
-  return r;
+// The scenario is simulated once per plan for all tests of this suite
+// (~60 s of motion through seven IMUs and two gloves). The full plan is
+// the one asserted; the others are printed for comparison.
+Result simulate(Plan plan) {
+  Result x;
+  run(&x, true, plan);
+  x.failed = ::testing::Test::HasFatalFailure();
+  return x;
+}
+const Result& result(Plan plan = Plan::full) {
+  static const std::array<Result, 3> r = {simulate(Plan::n_pose), simulate(Plan::two_pose),
+                                          simulate(Plan::full)};
+  return r[static_cast<std::size_t>(plan)];
 }
 
 TEST(FusionAccuracy, ScenarioHasNoPoseJumps) {
@@ -282,7 +315,7 @@ TEST(FusionAccuracy, ScenarioHasNoPoseJumps) {
   // is not human motion; the sensors' true specific force must stay within a
   // consumer IMU's 16 g full scale everywhere.
   const Rig rig = make_rig(2024, true);
-  const auto motion = scenario(77, 30.0);
+  const auto motion = scenario(Plan::full, 77, 30.0);
   const double period = 1.0 / ImuErrors{}.rate_hz;
   for (std::size_t i = 0; i < rig.imus.size(); ++i) {
     double worst = 0, worst_t = 0;
@@ -314,15 +347,17 @@ TEST(FusionAccuracy, FingerJointsWithinThreeDegrees) {
 // Not met yet (figures with --gtest_also_run_disabled_tests). Removed
 // causes: the untracked torso (the rig has a chest IMU now; the session
 // flexes and twists the spine by up to ~9°), the clavicle shrug no sensor
-// sees (the shoulder is scored as the shoulder complex), and a magnetic
-// disturbance during the first-heading averaging (left upper arm 33° off
-// for the whole session before the first heading kept to the first field).
-// What remains is heading: the magnetometers are uncalibrated (hard/soft
-// iron: static heading errors of -9° to +5° per IMU at the N-pose, changing
-// by several degrees with orientation), the first heading forms while the
-// N-pose is held, so the body calibration takes those errors in, and
-// transient fields perpendicular to the earth field's horizontal part
-// change neither its norm nor its dip and pass the disturbance detector.
+// sees (the shoulder is scored as the shoulder complex), a magnetic
+// disturbance during the first-heading averaging, the mounting yaw a
+// single static pose cannot see (the full plan's T-pose + N-pose solve:
+// mounting errors 0.3–2.7° on the arms), and most of the hard iron (the
+// full plan's sphere/ellipsoid fit). What remains is heading, 0.5–2.9°
+// RMSE per arm IMU over the session (PerImuDiagnostics): a hard-iron fit
+// spoiled by a transient field during the rotations (left upper arm: the
+// fit is off by ~4 µT), one the fit refused (left forearm), the soft
+// iron's rotation part, which magnitudes cannot show, and transient
+// fields perpendicular to the earth field's horizontal part, which change
+// neither its norm nor its dip and pass the disturbance detector.
 TEST(FusionAccuracy, DISABLED_ArmJointsWithinOneDegree) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
@@ -332,18 +367,63 @@ TEST(FusionAccuracy, DISABLED_ArmJointsWithinOneDegree) {
   }
 }
 
-// The measured figures (seeds 2024/77, release and ASan+UBSan identical),
-// asserted with a little room so a regression shows: left upper arm 4.49°,
-// left forearm 6.59°, left wrist 1.12°, right upper arm 1.62°, right
-// forearm 1.78°, right wrist 6.23°.
+// The measured figures of the full plan (magnetometer rotations, T-pose,
+// N-pose; seeds 2024/77), asserted with a little room so a regression
+// shows: left upper arm 2.74°, left forearm 5.43°, left wrist 3.55°, right
+// upper arm 1.72°, right forearm 1.51°, right wrist 1.84° (N-pose alone:
+// 4.50, 6.65, 1.17, 1.59, 1.79, 6.20; PerImuDiagnostics prints all three
+// plans).
 TEST(FusionAccuracy, ArmJointsWithinTheMeasuredBound) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
-  const std::map<std::string, double> bound = {{"left_upper_arm", 5.0}, {"left_forearm", 7.0},
-                                               {"left_wrist", 1.5},     {"right_upper_arm", 2.0},
-                                               {"right_forearm", 2.0},  {"right_wrist", 7.0}};
+  const std::map<std::string, double> bound = {{"left_upper_arm", 3.2}, {"left_forearm", 6.0},
+                                               {"left_wrist", 4.0},     {"right_upper_arm", 2.1},
+                                               {"right_forearm", 1.9},  {"right_wrist", 2.2}};
   ASSERT_EQ(r.arm.sum.size(), bound.size());
   for (const auto& [name, b] : bound) EXPECT_LE(r.arm.rmse_deg(name), b) << name;
+}
+
+// Where the arm errors come from (printed, for the report): per IMU the
+// calibrated mounting against the true one and the filter's sensor
+// orientation against the truth over the scored session.
+TEST(FusionAccuracy, PerImuDiagnostics) {
+  const Rig rig = make_rig(2024, true);
+  for (const Plan plan : {Plan::n_pose, Plan::two_pose, Plan::full}) {
+    const Result& r = result(plan);
+    ASSERT_FALSE(r.failed);
+    ASSERT_EQ(r.mount_error.size(), rig.imus.size());
+    std::printf(" plan %s: %s\n",
+                plan == Plan::n_pose     ? "N-pose"
+                : plan == Plan::two_pose ? "T+N-pose"
+                                         : "full",
+                r.messages.c_str());
+    for (const auto& [name, v] : r.arm.sum)
+      std::printf("  %-24s RMSE %.3f deg\n", name.c_str(), r.arm.rmse_deg(name));
+    for (std::size_t i = 0; i < r.mag.size(); ++i)
+      if (r.mag[i])
+        std::printf("  %-12s hard iron fit %.2f %.2f %.2f uT (sigma %.3f, rms %.3f, %s)\n",
+                    rig.imu_ids[i].c_str(), r.mag[i]->offset.x(), r.mag[i]->offset.y(),
+                    r.mag[i]->offset.z(), r.mag[i]->offset_sigma, r.mag[i]->rms_residual,
+                    r.mag[i]->ellipsoid ? "ellipsoid" : "sphere");
+    for (std::size_t i = 0; i < r.mag_truth_sum.size(); ++i) {
+      const Eigen::Vector3d b = r.mag_truth_sum[i] / r.mag_truth_n[i];
+      const Eigen::Vector3d h = rig.imus[i].hard_iron();
+      std::printf(
+          "  %-12s mean reading - true field %.2f %.2f %.2f uT, true hard iron %.2f %.2f "
+          "%.2f\n",
+          rig.imu_ids[i].c_str(), b.x(), b.y(), b.z(), h.x(), h.y(), h.z());
+    }
+    for (std::size_t i = 0; i < rig.imus.size(); ++i) {
+      std::printf(
+          "  %-12s mount err %6.3f deg, cal heading %7.3f deg, sensor heading RMSE %6.3f "
+          "deg (mean %6.3f), tilt RMSE %6.3f deg\n",
+          rig.imu_ids[i].c_str(), r.mount_error[i] * kRad, r.mount_heading[i] * kRad,
+          r.sensor[i].rmse_deg("heading"),
+          r.heading_sum[i] / r.sensor[i].sum.at("heading").second * kRad,
+          r.sensor[i].rmse_deg("tilt"));
+      EXPECT_TRUE(std::isfinite(r.mount_error[i]));
+    }
+  }
 }
 
 TEST(FusionAccuracy, ArmJointVelocities) {

@@ -7,6 +7,7 @@
 
 #include <cstring>
 
+#include "sim/frame_worker.hpp"
 #include "sim/recorded_pipeline.hpp"
 #include "sim/recording.hpp"
 #include "tests/devices/pipeline_station.hpp"
@@ -204,6 +205,60 @@ TEST(ReplaySource, TwiceIsBitIdentical) {
   std::vector<Digest> fb;
   b->run([&](const fusion::Frame& f) { fb.push_back(digest(f)); });
   EXPECT_EQ(fa, fb);
+}
+
+// run() as fast as possible assembles frames on a second thread: the
+// frames must be those of inline assembly, and of the reader keeping no
+// decompressed chunk (every chunk decompressed again for iteration).
+TEST(ReplaySource, WorkerAssemblyAndChunkRetentionChangeNoBit) {
+  ReplayOptions inline_assembly = fast_options();
+  inline_assembly.assemble_on_worker = false;
+  std::vector<Digest> worker, one_thread, re_decompressed;
+  auto a = open(session().bytes, fast_options());
+  auto b = open(session().bytes, inline_assembly);
+  mcap::ReaderOptions keep_none;
+  keep_none.retain_chunk_bytes = 0;
+  const mcap::Reader r = mcap::Reader::open(session().bytes, keep_none);
+  std::string error;
+  auto c = ReplaySource::open(r, fast_options(), error);
+  ASSERT_TRUE(a && b && c) << error;
+  const std::uint64_t delivered =
+      a->run([&](const fusion::Frame& f) { worker.push_back(digest(f)); });
+  EXPECT_EQ(delivered, worker.size());
+  b->run([&](const fusion::Frame& f) { one_thread.push_back(digest(f)); });
+  c->run([&](const fusion::Frame& f) { re_decompressed.push_back(digest(f)); });
+  ASSERT_GT(worker.size(), 50U);
+  EXPECT_EQ(worker, direct());
+  EXPECT_EQ(one_thread, direct());
+  EXPECT_EQ(re_decompressed, direct());
+}
+
+// The worker's ring at its smallest: the producer waits on a full ring at
+// nearly every tick, and frames still arrive complete and in order.
+TEST(FrameWorker, TinyRingDeliversEveryFrameInOrder) {
+  const Session& s = session();
+  std::string error;
+  auto p = Pipeline::create(s.config, error);
+  ASSERT_TRUE(p) << error;
+  for (const auto& [slot, id] : s.attached) ASSERT_FALSE(p->attach(slot, id).has_value());
+  std::vector<Digest> out;
+  {
+    FrameWorker worker(
+        p->fuser().assembler(), [&](const fusion::Frame& f) { out.push_back(digest(f)); }, 1);
+    p->set_frame_inputs_receiver(&worker);
+    bool calibrated = false;
+    for (const Packet& pk : s.packets) {
+      if (!calibrated && pk.t_ns > kCalibrationAt) {
+        p->start_calibration(fusion::CalibrationPlan::standard(false), kCalibrationAt);
+        calibrated = true;
+      }
+      p->push(pk, {});
+    }
+    p->advance_to(s.packets.back().t_ns, {});
+    worker.finish();
+    p->set_frame_inputs_receiver(nullptr);
+  }
+  EXPECT_EQ(out, direct());
 }
 
 TEST(ReplaySource, SeekContinuesExactly) {

@@ -1,0 +1,242 @@
+#include "fusion/frame_assembler.hpp"
+
+#include <cstring>
+#include <utility>
+
+#include "fusion/dem.hpp"
+#include "fusion/fuser.hpp"
+#include "fusion/glove_calibration.hpp"
+
+namespace demtrack::fusion {
+namespace {
+
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
+using skel::JointIndex;
+
+bool is_finger(JointIndex j) {
+  if (j < skel::kBodyJointCount) return false;
+  const auto h = static_cast<skel::HandJoint>((j - skel::kBodyJointCount) % skel::kHandJointCount);
+  return h != skel::HandJoint::wrist && h != skel::HandJoint::palm;
+}
+
+skel::Side side_of(JointIndex j) {
+  return (j - skel::kBodyJointCount) < skel::kHandJointCount ? skel::Side::left : skel::Side::right;
+}
+
+bool worse(PoseSource a, PoseSource b) { return static_cast<int>(a) > static_cast<int>(b); }
+
+// Bitwise equality (so −0 ≠ +0 and NaN equals itself: a memo hit must
+// reproduce the exact bits).
+bool same_bits(const Quaterniond& a, const Quaterniond& b) {
+  return std::memcmp(a.coeffs().data(), b.coeffs().data(), 4 * sizeof(double)) == 0;
+}
+bool same_bits(const Vector3d& a, const Vector3d& b) {
+  return std::memcmp(a.data(), b.data(), 3 * sizeof(double)) == 0;
+}
+static_assert(sizeof(anat::HandAngles) == 20 * sizeof(double), "HandAngles: doubles only");
+bool same_bits(const anat::HandAngles& a, const anat::HandAngles& b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+}  // namespace
+
+FrameAssembler::FrameAssembler(const FuserConfig& config, const skel::Skeleton& skeleton)
+    : skeleton_(skeleton),
+      hold_ns_(config.degrade.hold_ns),
+      decay_ns_(config.degrade.decay_ns),
+      joint_limits_(config.joint_limits),
+      limits_(default_joint_limits()) {
+  imu_of_segment_.fill(-1);
+  for (std::size_t i = 0; i < config.imus.size(); ++i) {
+    imu_segment_.push_back(config.imus[i].segment);
+    imu_of_segment_[config.imus[i].segment] = static_cast<int>(i);
+  }
+  for (const GloveBinding& g : config.gloves) glove_bound_[static_cast<std::size_t>(g.side)] = true;
+
+  neutral_.fill(Quaterniond::Identity());
+  const anat::PostureAngles n = anat::n_pose();
+  anat::set_spine(n.spine, neutral_);
+  for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
+    anat::set_arm(skeleton_, side, n.arms[static_cast<std::size_t>(side)], neutral_);
+    anat::set_hand(skeleton_, side, reference_hand(HandCalibrationPose::open), neutral_);
+  }
+  for (std::size_t j = 0; j < skel::kJointCount; ++j) {
+    held_[j].local = neutral_[j];
+    limit_interior_[j] = limit_interior(limits_[j]);
+  }
+}
+
+const Frame& FrameAssembler::assemble(const FrameInputs& in) {
+  Frame& f = frame_;
+  const std::int64_t t_ns = in.t_ns;
+  f.t_ns = t_ns;
+  ++f.seq;
+
+  // Segments driven by an IMU (the last valid binding of a segment wins).
+  std::array<const FrameInputs::Segment*, skel::kJointCount> seg{};
+  for (std::size_t i = 0; i < in.imus.size() && i < imu_segment_.size(); ++i) {
+    if (in.imus[i].valid) seg[imu_segment_[i]] = &in.imus[i];
+  }
+
+  // Finger rotations at the frame time and a little earlier for the
+  // rates. set_hand writes every joint of its side that is read below
+  // (the fingers), so the arrays need no reset between frames.
+  std::array<bool, 2> has_now{false, false}, has_before{false, false};
+  std::array<PoseSource, 2> hand_source{PoseSource::invalid, PoseSource::invalid};
+  for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
+    const auto k = static_cast<std::size_t>(side);
+    const FrameInputs::Hand& h = in.hands[k];
+    if (h.now) {
+      if (h.before) {
+        // When the frame period equals the rate step, the earlier angles
+        // are often exactly last frame's: reuse its rotations.
+        if (last_now_valid_[k] && same_bits(*h.before, last_now_angles_[k])) {
+          std::swap(hand_before_[k], hand_now_[k]);
+        } else {
+          anat::set_hand(skeleton_, side, *h.before, hand_before_[k]);
+        }
+        has_before[k] = true;
+      }
+      anat::set_hand(skeleton_, side, *h.now, hand_now_[k]);
+      last_now_angles_[k] = *h.now;
+      has_now[k] = true;
+      hand_source[k] = h.source;
+    }
+    last_now_valid_[k] = has_now[k];
+  }
+
+  // Walk the skeleton parents first.
+  std::array<Quaterniond, skel::kJointCount> world_q;
+  std::array<Vector3d, skel::kJointCount> world_omega;
+  std::array<Vector3d, skel::kJointCount> world_t;  // translation of js.world
+  for (const JointIndex j : skeleton_.kinematic_order()) {
+    const skel::JointInfo& info = skeleton_.info(j);
+    JointState& js = f.joints[j];
+    const bool root = info.parent == skel::kNoParent;
+    const Quaterniond parent_q = root ? Quaterniond::Identity() : world_q[info.parent];
+    const Vector3d parent_omega = root ? Vector3d::Zero() : world_omega[info.parent];
+
+    Quaterniond local = Quaterniond::Identity();
+    Vector3d omega_rel = Vector3d::Zero();  // parent frame
+    PoseSource source = PoseSource::fixed;
+    bool tracked_by_design = false;
+    bool rate_valid = true;
+
+    if (imu_of_segment_[j] >= 0) {
+      tracked_by_design = true;
+      if (seg[j]) {
+        local = (parent_q.conjugate() * seg[j]->q).normalized();
+        omega_rel = parent_q.conjugate() * (seg[j]->omega - parent_omega);
+        source = seg[j]->source;
+      }
+    } else if (is_finger(j) && glove_bound_[static_cast<std::size_t>(side_of(j))]) {
+      tracked_by_design = true;
+      const auto k = static_cast<std::size_t>(side_of(j));
+      if (has_now[k]) {
+        local = hand_now_[k][j];
+        source = hand_source[k];
+        if (has_before[k]) {
+          omega_rel = dem::log_rot(local * hand_before_[k][j].conjugate()) /
+                      (static_cast<double>(kFingerRateStep) * 1e-9);
+        } else {
+          rate_valid = false;
+        }
+      }
+    }
+    // A tracked joint is only as fresh as its parent's value too.
+    if (tracked_by_design && source != PoseSource::fixed && !root &&
+        worse(f.joints[info.parent].flags.source, source) &&
+        f.joints[info.parent].flags.source != PoseSource::fixed) {
+      source = f.joints[info.parent].flags.source;
+    }
+
+    if (tracked_by_design && source == PoseSource::fixed) {
+      // No data for this frame: hold, decay, invalidate.
+      Held& h = held_[j];
+      const std::int64_t age = h.ever ? t_ns - h.good_ns : hold_ns_ + decay_ns_ + 1;
+      omega_rel = Vector3d::Zero();
+      rate_valid = false;
+      if (age <= hold_ns_) {
+        local = h.local;
+        source = PoseSource::held;
+      } else if (age <= hold_ns_ + decay_ns_) {
+        const double w = static_cast<double>(age - hold_ns_) / static_cast<double>(decay_ns_);
+        local = h.local.slerp(w, neutral_[j]).normalized();
+        source = PoseSource::decaying;
+      } else {
+        local = neutral_[j];
+        source = PoseSource::invalid;
+      }
+    } else if (tracked_by_design) {
+      held_[j].local = local;
+      held_[j].good_ns = t_ns;
+      held_[j].ever = true;
+    }
+
+    // Limit, local pose, DEM and rates: a pure function of (local,
+    // omega_rel) per joint, so a repeat of last frame's inputs (joints at
+    // rest, held or untracked) reuses last frame's result bit for bit.
+    bool limited = false;
+    LocalMemo& memo = memo_[j];
+    if (memo.set && same_bits(memo.in_local, local) && same_bits(memo.in_omega, omega_rel)) {
+      limited = memo.limited;
+      local = memo.local;
+      js.local = memo.sigma;
+      js.pose = memo.pose;
+      js.twist = memo.twist;
+      js.rates = memo.rates;
+    } else {
+      const Quaterniond in_local = local;
+      const Vector3d in_omega = omega_rel;
+      if (joint_limits_ && tracked_by_design && !root) {
+        const LimitResult lr = apply_limit(local, info.bone_axis, limits_[j], limit_interior_[j]);
+        limited = lr.active;
+        local = lr.rotation;
+      }
+      const bool finite = local.coeffs().allFinite();
+      if (!finite) {  // belt and braces: never emit NaN
+        local = neutral_[j];
+        omega_rel = Vector3d::Zero();
+        source = PoseSource::invalid;
+        rate_valid = false;
+      }
+      js.local = dem::from_rotation_translation(local, info.rest_offset);
+      js.pose = dem::log(js.local);
+      js.twist.ang = omega_rel;
+      js.twist.lin = -omega_rel.cross(info.rest_offset);  // ṫ = 0: segment lengths are fixed
+      js.rates = dem::dem_rates_from_spatial_twist(js.pose, js.twist);
+      if (finite) {
+        memo = {in_local, in_omega, local, limited, true, js.local, js.pose, js.twist, js.rates};
+      } else {
+        memo.set = false;  // the reset also changes the flags: always take this path
+      }
+    }
+
+    world_q[j] = (parent_q * local).normalized();
+    world_omega[j] = parent_omega + parent_q * omega_rel;
+
+    js.world = root ? js.local : f.joints[info.parent].world * js.local;
+    js.angular_velocity_world = world_omega[j];
+    world_t[j] = dem::translation(js.world);
+    if (root) {
+      js.velocity_world = Vector3d::Zero();
+    } else {
+      const Vector3d r = world_t[j] - world_t[info.parent];
+      js.velocity_world = f.joints[info.parent].velocity_world + parent_omega.cross(r);
+    }
+    const bool valid = source != PoseSource::invalid;
+    js.flags.source = source;
+    js.flags.orientation_valid = valid;
+    js.flags.orientation_tracked = source == PoseSource::exact ||
+                                   source == PoseSource::interpolated ||
+                                   source == PoseSource::predicted;
+    js.flags.angular_velocity_valid = valid && rate_valid;
+    js.flags.linear_velocity_valid = js.flags.angular_velocity_valid &&
+                                     (root || f.joints[info.parent].flags.linear_velocity_valid);
+    js.flags.limit_active = limited;
+  }
+  return f;
+}
+
+}  // namespace demtrack::fusion

@@ -1,0 +1,101 @@
+// Frame assembly, the second half of Fuser::frame_at: from the trackers'
+// values at the frame time (FrameInputs) to the Frame — local rotations,
+// degraded-tracking policy, joint limits, DEM poses and rates, forward
+// kinematics. It reads nothing of the tracks, so the two halves can run
+// one after the other (Fuser::frame_at) or in two threads (replay as fast
+// as possible), with the same bits either way: assembly is a function of
+// the inputs and of its own state from earlier frames (held values,
+// finger rotations, per-joint memo), taken in frame order.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "fusion/anatomy.hpp"
+#include "fusion/frame.hpp"
+#include "fusion/joint_limits.hpp"
+#include "fusion/skeleton.hpp"
+
+namespace demtrack::fusion {
+
+struct FuserConfig;
+
+/// What the trackers say at one frame time.
+struct FrameInputs {
+  std::int64_t t_ns = 0;  ///< CLOCK_MONOTONIC ns
+  struct Segment {
+    Eigen::Quaterniond q = Eigen::Quaterniond::Identity();  ///< segment → W (calibrated)
+    Eigen::Vector3d omega = Eigen::Vector3d::Zero();        ///< rad/s, in W
+    PoseSource source = PoseSource::invalid;
+    bool valid = false;  ///< false: IMU not calibrated or no value at t_ns
+  };
+  /// One per FuserConfig::imus binding, in binding order.
+  std::vector<Segment> imus;
+  struct Hand {
+    std::optional<anat::HandAngles> now;      ///< glove angles at t_ns
+    std::optional<anat::HandAngles> before;   ///< at t_ns − FrameAssembler::kFingerRateStep
+    PoseSource source = PoseSource::invalid;  ///< of `now`
+  };
+  std::array<Hand, 2> hands;  ///< indexed by skel::Side
+};
+
+class FrameAssembler {
+ public:
+  /// Span of the finger-rate difference, ns.
+  static constexpr std::int64_t kFingerRateStep = 10'000'000;
+
+  FrameAssembler(const FuserConfig& config, const skel::Skeleton& skeleton);
+
+  /// The frame for `in`. Inputs must come in increasing time (the
+  /// degradation policy and the finger rates use earlier frames).
+  const Frame& assemble(const FrameInputs& in);
+  /// The last frame assembled.
+  const Frame& frame() const { return frame_; }
+
+ private:
+  struct Held {  // per joint, for the degradation policy
+    Eigen::Quaterniond local = Eigen::Quaterniond::Identity();
+    std::int64_t good_ns = 0;
+    bool ever = false;
+  };
+  /// Per joint, the last inputs (local rotation before its limit, relative
+  /// rate) of the local-pose step and what it gave: the step is a pure
+  /// function of them, so a repeat (rest-pose, held or untracked joints)
+  /// reuses the result bit for bit.
+  struct LocalMemo {
+    Eigen::Quaterniond in_local;
+    Eigen::Vector3d in_omega;
+    Eigen::Quaterniond local;  ///< after the limit
+    bool limited = false;
+    bool set = false;
+    dem::DualQuat sigma;
+    dem::Dem pose;
+    dem::Twist twist;
+    dem::Dem rates;
+  };
+
+  skel::Skeleton skeleton_;
+  std::vector<skel::JointIndex> imu_segment_;            ///< per binding
+  std::array<int, skel::kJointCount> imu_of_segment_{};  ///< binding index or −1
+  std::array<bool, 2> glove_bound_{false, false};
+  std::int64_t hold_ns_ = 0;
+  std::int64_t decay_ns_ = 0;
+  bool joint_limits_ = true;
+  std::array<JointLimit, skel::kJointCount> limits_;
+  std::array<LimitInterior, skel::kJointCount> limit_interior_{};
+  std::array<Eigen::Quaterniond, skel::kJointCount> neutral_{};
+  std::array<Held, skel::kJointCount> held_{};
+  std::array<LocalMemo, skel::kJointCount> memo_{};
+  /// Per side, the finger rotations at the frame time and one rate step
+  /// earlier (only that side's joints are meaningful), and the angles the
+  /// former came from.
+  std::array<std::array<Eigen::Quaterniond, skel::kJointCount>, 2> hand_now_{}, hand_before_{};
+  std::array<anat::HandAngles, 2> last_now_angles_{};
+  std::array<bool, 2> last_now_valid_{false, false};
+  Frame frame_;
+};
+
+}  // namespace demtrack::fusion

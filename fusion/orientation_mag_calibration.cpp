@@ -1,0 +1,208 @@
+#include "fusion/orientation_mag_calibration.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+namespace demtrack::fusion {
+namespace {
+
+struct Pass {
+  Eigen::Vector3d offset;
+  double radius = 0;
+  double sigma = 0;  // worst-direction standard error of the offset
+  double rms = 0;    // geometric residual over the used readings
+  std::size_t used = 0;
+};
+
+// One least-squares pass over the readings with keep[i] set; readings
+// are centred on `centre` first, for conditioning.
+std::optional<Pass> solve(const std::vector<Eigen::Vector3d>& m, const std::vector<bool>& keep,
+                          const Eigen::Vector3d& centre) {
+  Eigen::Matrix4d n = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d rhs = Eigen::Vector4d::Zero();
+  std::size_t used = 0;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    if (!keep[i]) continue;
+    const Eigen::Vector3d p = m[i] - centre;
+    const Eigen::Vector4d a(2 * p.x(), 2 * p.y(), 2 * p.z(), 1.0);
+    n += a * a.transpose();
+    rhs += a * p.squaredNorm();
+    ++used;
+  }
+  if (used < 5) return std::nullopt;
+  const Eigen::LDLT<Eigen::Matrix4d> ldlt(n);
+  if (ldlt.info() != Eigen::Success) return std::nullopt;
+  const Eigen::Vector4d x = ldlt.solve(rhs);
+  if (!x.allFinite()) return std::nullopt;
+  const Eigen::Vector3d b = x.head<3>();
+  const double r2 = x[3] + b.squaredNorm();
+  if (!(r2 > 0)) return std::nullopt;
+  Pass out;
+  out.offset = b + centre;
+  out.radius = std::sqrt(r2);
+  out.used = used;
+  double algebraic = 0, geometric = 0;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    if (!keep[i]) continue;
+    const Eigen::Vector3d p = m[i] - centre;
+    const Eigen::Vector4d a(2 * p.x(), 2 * p.y(), 2 * p.z(), 1.0);
+    const double e = a.dot(x) - p.squaredNorm();
+    algebraic += e * e;
+    const double g = (m[i] - out.offset).norm() - out.radius;
+    geometric += g * g;
+  }
+  out.rms = std::sqrt(geometric / static_cast<double>(used));
+  // cov(x) = σ² N⁻¹ with σ² the algebraic residual variance.
+  const double var = algebraic / static_cast<double>(used - 4);
+  const Eigen::Matrix4d cov = var * ldlt.solve(Eigen::Matrix4d::Identity());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov.topLeftCorner<3, 3>());
+  out.sigma = std::sqrt(std::max(0.0, eig.eigenvalues().maxCoeff()));
+  if (!std::isfinite(out.sigma) || !std::isfinite(out.rms)) return std::nullopt;
+  return out;
+}
+
+struct Ellipsoid {
+  Eigen::Vector3d offset;
+  Eigen::Matrix3d correction;  // volume-preserving W: |W (m − b)| ≈ radius
+  double sigma = 0;            // worst-direction standard error of the offset
+  double axis_deviation = 0;   // max |semi-axis / mean − 1|
+  double rms = 0;              // geometric residual |W (m − b)| − radius
+};
+
+// Centre of the quadric v = (a b c d e f g h i) of
+//   a x² + b y² + c z² + 2d xy + 2e xz + 2f yz + 2g x + 2h y + 2i z = 1.
+Eigen::Vector3d quadric_centre(const Eigen::Matrix<double, 9, 1>& v, Eigen::Matrix3d* q_out) {
+  Eigen::Matrix3d q;
+  q << v[0], v[3], v[4], v[3], v[1], v[5], v[4], v[5], v[2];
+  if (q_out) *q_out = q;
+  return -q.ldlt().solve(Eigen::Vector3d(v[6], v[7], v[8]));
+}
+
+std::optional<Ellipsoid> fit_ellipsoid(const std::vector<Eigen::Vector3d>& m,
+                                       const std::vector<bool>& keep,
+                                       const Eigen::Vector3d& centre) {
+  using Vec9 = Eigen::Matrix<double, 9, 1>;
+  using Mat9 = Eigen::Matrix<double, 9, 9>;
+  Mat9 n = Mat9::Zero();
+  Vec9 rhs = Vec9::Zero();
+  std::size_t used = 0;
+  const auto row = [](const Eigen::Vector3d& p) {
+    Vec9 a;
+    a << p.x() * p.x(), p.y() * p.y(), p.z() * p.z(), 2 * p.x() * p.y(), 2 * p.x() * p.z(),
+        2 * p.y() * p.z(), 2 * p.x(), 2 * p.y(), 2 * p.z();
+    return a;
+  };
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    if (!keep[i]) continue;
+    const Vec9 a = row(m[i] - centre);
+    n += a * a.transpose();
+    rhs += a;
+    ++used;
+  }
+  if (used < 20) return std::nullopt;
+  const Eigen::LDLT<Mat9> ldlt(n);
+  if (ldlt.info() != Eigen::Success) return std::nullopt;
+  const Vec9 v = ldlt.solve(rhs);
+  if (!v.allFinite()) return std::nullopt;
+  Eigen::Matrix3d q;
+  const Eigen::Vector3d o = quadric_centre(v, &q);
+  const double k = 1.0 + o.dot(q * o);
+  if (!(k > 0) || !o.allFinite()) return std::nullopt;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> shape(q / k);
+  const Eigen::Vector3d lambda = shape.eigenvalues();
+  if (!(lambda.minCoeff() > 0)) return std::nullopt;  // not an ellipsoid
+  Ellipsoid e;
+  e.offset = o + centre;
+  // Semi-axes 1/√λ; W = R · (Q/k)^½ with R their geometric mean.
+  const Eigen::Vector3d axes = lambda.cwiseSqrt().cwiseInverse();
+  const double radius = std::cbrt(axes.prod());
+  e.axis_deviation = (axes / (axes.sum() / 3.0) - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
+  e.correction = radius * shape.eigenvectors() * lambda.cwiseSqrt().asDiagonal() *
+                 shape.eigenvectors().transpose();
+  double algebraic = 0, geometric = 0;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    if (!keep[i]) continue;
+    const double r = row(m[i] - centre).dot(v) - 1.0;
+    algebraic += r * r;
+    const double g = (e.correction * (m[i] - e.offset)).norm() - radius;
+    geometric += g * g;
+  }
+  e.rms = std::sqrt(geometric / static_cast<double>(used));
+  // Offset covariance: J cov(v) Jᵀ, cov(v) = σ² N⁻¹, J by central
+  // differences of the centre in the parameters.
+  const Mat9 cov = (algebraic / static_cast<double>(used - 9)) * ldlt.solve(Mat9::Identity());
+  Eigen::Matrix<double, 3, 9> j;
+  for (int c = 0; c < 9; ++c) {
+    const double h = 1e-6 * std::max(1e-12, std::abs(v[c]));
+    Vec9 vp = v, vm = v;
+    vp[c] += h;
+    vm[c] -= h;
+    j.col(c) = (quadric_centre(vp, nullptr) - quadric_centre(vm, nullptr)) / (2 * h);
+  }
+  const Eigen::Matrix3d cov_o = j * cov * j.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov_o);
+  e.sigma = std::sqrt(std::max(0.0, eig.eigenvalues().maxCoeff()));
+  if (!std::isfinite(e.sigma) || !std::isfinite(e.rms) || !e.correction.allFinite())
+    return std::nullopt;
+  return e;
+}
+
+}  // namespace
+
+void MagSphereFit::add(const Eigen::Vector3d& m) {
+  if (!m.allFinite()) {
+    ++rejected_;
+    return;
+  }
+  samples_.push_back(m);
+}
+
+void MagSphereFit::clear() {
+  samples_.clear();
+  rejected_ = 0;
+}
+
+std::optional<MagSphere> MagSphereFit::fit(const MagSphereOptions& o, std::string* error) const {
+  const auto fail = [&](const char* why) -> std::optional<MagSphere> {
+    if (error) *error = why;
+    return std::nullopt;
+  };
+  if (samples_.size() < std::max<std::size_t>(o.min_samples, 5)) return fail("too few readings");
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& m : samples_) centre += m;
+  centre /= static_cast<double>(samples_.size());
+
+  std::vector<bool> keep(samples_.size(), true);
+  const auto first = solve(samples_, keep, centre);
+  if (!first) return fail("the readings do not determine a sphere");
+  const double limit = std::max(o.outlier_factor * first->rms, o.min_outlier);
+  for (std::size_t i = 0; i < samples_.size(); ++i)
+    keep[i] = std::abs((samples_[i] - first->offset).norm() - first->radius) <= limit;
+  const auto second = solve(samples_, keep, centre);
+  if (!second || second->used < std::max<std::size_t>(o.min_samples, 5))
+    return fail("too few readings on the sphere");
+  if (!(second->sigma <= o.max_offset_sigma))
+    return fail("the orientations do not span the sphere");
+  if (!(second->rms <= o.max_rms_fraction * second->radius))
+    return fail("the readings do not lie on a sphere");
+  MagSphere s;
+  s.offset = second->offset;
+  s.radius = second->radius;
+  s.rms_residual = second->rms;
+  s.offset_sigma = second->sigma;
+  s.used = second->used;
+  if (o.ellipsoid) {
+    const auto e = fit_ellipsoid(samples_, keep, centre);
+    if (e && e->sigma <= o.max_offset_sigma && e->axis_deviation <= o.max_axis_deviation) {
+      s.offset = e->offset;
+      s.correction = e->correction;
+      s.rms_residual = e->rms;
+      s.offset_sigma = e->sigma;
+      s.ellipsoid = true;
+    }
+  }
+  return s;
+}
+
+}  // namespace demtrack::fusion

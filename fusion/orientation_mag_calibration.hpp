@@ -1,0 +1,87 @@
+// Magnetometer hard-iron calibration: a sphere fit to raw readings taken
+// while the sensor turns through many orientations.
+//
+// A magnetometer on a tracker reads m = S·B_sensor + b: the earth field B
+// turned into the sensor frame, distorted by the soft-iron matrix S (close
+// to identity) and offset by the hard-iron vector b (fields of the
+// tracker's own parts, fixed in the sensor frame). An offset of a few µT
+// against the ~20 µT horizontal field turns the measured heading by
+// several degrees, differently in every orientation, which no heading
+// offset can absorb. With S ≈ I the readings lie on a sphere of radius
+// |B| about b: |m − b|² = r², linear in (b, r² − |b|²):
+//   2 mᵀ b + c = |m|²,  c = r² − |b|².
+// Solved by least squares, twice: the second pass leaves out the readings
+// the first fit does not explain (a tool brought near the sensor).
+//
+// Soft iron (S ≠ I) makes the surface an ellipsoid; a second fit of the
+// general ellipsoid (centre and symmetric shape, 9 parameters) removes
+// it when the orientations determine it.
+//
+// The fit is trusted only when the orientations span enough of the
+// sphere: the offset's standard error from the normal equations and the
+// residual must be small (rotating about one axis only leaves the offset
+// along that axis free).
+//
+// Units: whatever the readings use (µT in the fuser). Frame: the sensor's.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace demtrack::fusion {
+
+struct MagSphereOptions {
+  std::size_t min_samples = 200;  ///< readings before a fit is tried
+  /// Largest accepted standard error of the offset in its worst direction
+  /// (µT): about 1° of heading in a 20 µT horizontal field is 0.35 µT.
+  double max_offset_sigma = 0.3;
+  /// A reading whose distance from the sphere exceeds this many RMS
+  /// residuals of the first pass (and at least min_outlier) is left out.
+  double outlier_factor = 3.0;
+  double min_outlier = 0.5;  ///< µT
+  /// Largest accepted RMS residual of the final fit, as a fraction of the
+  /// radius (soft iron and noise stay well below; a disturbance does not).
+  double max_rms_fraction = 0.03;
+  /// Also fit an ellipsoid (soft iron: the readings lie on mᵀQm-type
+  /// surfaces, not spheres, and a sphere fit to part of one is pulled off
+  /// centre by up to radius × distortion). Used when its offset's standard
+  /// error is at most max_offset_sigma and its axes differ from their mean
+  /// by at most max_axis_deviation; otherwise the sphere stands.
+  bool ellipsoid = true;
+  double max_axis_deviation = 0.1;
+};
+
+struct MagSphere {
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< hard-iron b, sensor frame
+  /// Soft-iron correction W (symmetric, volume-preserving): corrected
+  /// readings are W (m − b). Identity for a sphere fit; from the ellipsoid
+  /// fit when the readings determine one (see MagSphereOptions).
+  Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
+  bool ellipsoid = false;   ///< the correction came from an ellipsoid fit
+  double radius = 0;        ///< |B| as measured
+  double rms_residual = 0;  ///< of |m − b| − r over the kept readings
+  double offset_sigma = 0;  ///< standard error of b in its worst direction
+  std::size_t used = 0;     ///< readings kept in the final pass
+};
+
+class MagSphereFit {
+ public:
+  /// Non-finite readings are counted and ignored.
+  void add(const Eigen::Vector3d& m);
+  std::size_t samples() const { return samples_.size(); }
+  std::size_t rejected() const { return rejected_; }
+  void clear();
+
+  /// The fit, or nullopt and `error` ("too few readings", "the
+  /// orientations do not span the sphere", ...).
+  std::optional<MagSphere> fit(const MagSphereOptions& o, std::string* error) const;
+
+ private:
+  std::vector<Eigen::Vector3d> samples_;
+  std::size_t rejected_ = 0;
+};
+
+}  // namespace demtrack::fusion
