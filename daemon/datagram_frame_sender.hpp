@@ -9,6 +9,7 @@
 #include <mutex>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "daemon/datagram_socket.hpp"
 #include "daemon/frame_sink.hpp"
@@ -21,26 +22,20 @@ class DatagramFrameSender {
       : socket_(std::move(socket)) {}
 
   /// Sends `count` datagrams, `datagram(i)` giving the i-th as a byte
-  /// span, and counts them as one frame. A failed send is counted and the
-  /// rest are still sent (one lost part does not lose the frame's others).
+  /// span, in one batch (DatagramSocket::send_batch), and counts them as
+  /// one frame. A failed send is counted and the rest are still sent (one
+  /// lost part does not lose the frame's others).
   template <typename DatagramAt>
   void send_frame(std::size_t count, DatagramAt&& datagram) {
-    std::uint64_t sent = 0, bytes = 0, errors = 0;
-    for (std::size_t i = 0; i < count; ++i) {
-      const std::span<const std::uint8_t> d = datagram(i);
-      if (socket_->send(d, error_scratch_)) {
-        ++sent;
-        bytes += d.size();
-      } else {
-        ++errors;
-      }
-    }
+    parts_.clear();
+    for (std::size_t i = 0; i < count; ++i) parts_.push_back(datagram(i));
+    const DatagramSocket::BatchResult r = socket_->send_batch(parts_, error_scratch_);
     std::lock_guard lock(mutex_);
     ++stats_.frames;
-    stats_.messages += sent;
-    stats_.bytes += bytes;
-    stats_.errors += errors;
-    if (errors > 0) stats_.last_error = error_scratch_;
+    stats_.messages += r.sent;
+    stats_.bytes += r.bytes;
+    stats_.errors += r.failed;
+    if (r.failed > 0) stats_.last_error = error_scratch_;
   }
 
   SinkStats stats() const {
@@ -50,7 +45,8 @@ class DatagramFrameSender {
 
  private:
   std::unique_ptr<DatagramSocket> socket_;
-  std::string error_scratch_;  // only the sending thread touches it
+  std::string error_scratch_;  // only the sending thread touches these two
+  std::vector<std::span<const std::uint8_t>> parts_;
   mutable std::mutex mutex_;
   SinkStats stats_;
 };

@@ -8,6 +8,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <vector>
 
 namespace demtrack::daemon {
 
@@ -70,33 +71,66 @@ std::unique_ptr<DatagramSocket> DatagramSocket::unix_path(const std::string& pat
   return s;
 }
 
+struct DatagramSocket::Batch {
+  std::vector<mmsghdr> headers;
+  std::vector<iovec> parts;
+  sockaddr_un unix_addr{};
+};
+
 DatagramSocket::~DatagramSocket() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-bool DatagramSocket::send(std::span<const std::uint8_t> datagram, std::string& error) {
-  ssize_t n = 0;
-  if (connected_) {
-    n = ::send(fd_, datagram.data(), datagram.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
-  } else {
-    // Unix: sendto every time, so a receiver that binds later (or
+DatagramSocket::BatchResult DatagramSocket::send_batch(
+    std::span<const std::span<const std::uint8_t>> datagrams, std::string& error) {
+  if (!batch_) batch_ = std::make_unique<Batch>();
+  Batch& b = *batch_;
+  const std::size_t n = datagrams.size();
+  b.headers.assign(n, mmsghdr{});
+  b.parts.resize(n);
+  if (!connected_) {
+    // Unix: addressed every time, so a receiver that binds later (or
     // restarts) is picked up without reconnecting.
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::memcpy(addr.sun_path, unix_path_.data(), unix_path_.size());
-    n = ::sendto(fd_, datagram.data(), datagram.size(), MSG_DONTWAIT | MSG_NOSIGNAL,
-                 reinterpret_cast<const sockaddr*>(&addr), sizeof(addr));
+    b.unix_addr = {};
+    b.unix_addr.sun_family = AF_UNIX;
+    std::memcpy(b.unix_addr.sun_path, unix_path_.data(), unix_path_.size());
   }
-  if (n < 0) {
-    error = "send to " + peer_ + ": " + std::strerror(errno);
-    return false;
+  for (std::size_t i = 0; i < n; ++i) {
+    // iovec's base is not const; sendmmsg only reads it.
+    b.parts[i].iov_base = const_cast<std::uint8_t*>(datagrams[i].data());
+    b.parts[i].iov_len = datagrams[i].size();
+    msghdr& h = b.headers[i].msg_hdr;
+    h.msg_iov = &b.parts[i];
+    h.msg_iovlen = 1;
+    if (!connected_) {
+      h.msg_name = &b.unix_addr;
+      h.msg_namelen = sizeof(b.unix_addr);
+    }
   }
-  if (static_cast<std::size_t>(n) != datagram.size()) {
-    error = "send to " + peer_ + ": short datagram (" + std::to_string(n) + " of " +
-            std::to_string(datagram.size()) + " bytes)";
-    return false;
+  BatchResult r;
+  std::size_t i = 0;
+  while (i < n) {
+    const int done =
+        ::sendmmsg(fd_, &b.headers[i], static_cast<unsigned>(n - i), MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (done < 0) {
+      // Datagram i failed: count it, go on with the next.
+      error = "send to " + peer_ + ": " + std::strerror(errno);
+      ++r.failed;
+      ++i;
+      continue;
+    }
+    for (int k = 0; k < done; ++k, ++i) {
+      if (b.headers[i].msg_len == datagrams[i].size()) {
+        ++r.sent;
+        r.bytes += datagrams[i].size();
+      } else {
+        error = "send to " + peer_ + ": short datagram (" + std::to_string(b.headers[i].msg_len) +
+                " of " + std::to_string(datagrams[i].size()) + " bytes)";
+        ++r.failed;
+      }
+    }
   }
-  return true;
+  return r;
 }
 
 }  // namespace demtrack::daemon

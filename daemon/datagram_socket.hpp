@@ -3,6 +3,7 @@
 // buffer or an absent receiver is a failed send the caller counts.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -24,9 +25,18 @@ class DatagramSocket {
   DatagramSocket(const DatagramSocket&) = delete;
   DatagramSocket& operator=(const DatagramSocket&) = delete;
 
-  /// Sends one datagram without blocking. False and `error` (errno text)
-  /// when it was not sent.
-  bool send(std::span<const std::uint8_t> datagram, std::string& error);
+  struct BatchResult {
+    std::size_t sent = 0;    ///< datagrams sent whole
+    std::size_t bytes = 0;   ///< their bytes
+    std::size_t failed = 0;  ///< datagrams not sent (or cut short)
+  };
+  /// Sends every datagram of `datagrams` in order without blocking, with
+  /// as few system calls as the kernel allows (sendmmsg: one for a whole
+  /// frame's parts, where send() takes one each). A datagram that fails is
+  /// counted and skipped, the rest are still sent; `error` gets the last
+  /// failure's text.
+  BatchResult send_batch(std::span<const std::span<const std::uint8_t>> datagrams,
+                         std::string& error);
 
  private:
   DatagramSocket() = default;
@@ -34,6 +44,9 @@ class DatagramSocket {
   std::string peer_;  // for messages
   bool connected_ = false;
   std::string unix_path_;
+  // send_batch's scratch, reused frame to frame.
+  struct Batch;
+  std::unique_ptr<Batch> batch_;
 };
 
 }  // namespace demtrack::daemon

@@ -33,6 +33,8 @@ class DemStreamSink final : public FrameSink {
                 double rate_hz);
   std::string name() const override { return name_; }
   void write(const fusion::Frame& frame) override;
+  /// Non-blocking datagram sends (daemon/datagram_socket.hpp).
+  bool never_waits() const override { return true; }
   SinkStats stats() const override;
 
  private:

@@ -1,7 +1,10 @@
 // Where frames go: VMC/OSC, the native DEM stream, DDS, the recorder.
-// A sink never runs on the pipeline thread: SinkRunner gives each sink a
-// bounded drop-oldest queue and a thread of its own, so a slow or broken
-// output costs frames of that output only (counted), never the pipeline.
+// A sink never blocks the pipeline thread: SinkRunner gives a sink that may
+// wait (disk, DDS) a bounded drop-oldest queue and a thread of its own, so
+// a slow or broken output costs frames of that output only (counted),
+// never the pipeline; a sink that never waits (non-blocking datagram
+// sends) is written on the offering thread, which saves the hand-over to
+// another thread (a wake-up, tens to hundreds of µs) from its latency.
 #pragma once
 
 #include <cstdint>
@@ -26,9 +29,14 @@ class FrameSink {
   virtual ~FrameSink() = default;
   /// Short name for logs and status ("vmc 127.0.0.1:39539").
   virtual std::string name() const = 0;
-  /// Called on the sink's thread, for frames in increasing time. May
-  /// block on I/O. Must not throw.
+  /// Called on the sink's thread (or, if never_waits(), the offering
+  /// thread), for frames in increasing time, one call at a time. May block
+  /// on I/O unless never_waits(). Must not throw.
   virtual void write(const fusion::Frame& frame) = 0;
+  /// True when write() only encodes and sends without waiting (datagrams
+  /// on a non-blocking socket: a full buffer is a counted failed send).
+  /// SinkRunner then calls it inline, with no queue or thread.
+  virtual bool never_waits() const { return false; }
   /// Flush buffered output (SIGTERM, SIGHUP, end of replay).
   virtual void flush() {}
   virtual SinkStats stats() const = 0;

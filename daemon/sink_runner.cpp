@@ -15,9 +15,13 @@ namespace {
 constexpr auto kIdleWait = std::chrono::milliseconds(5);
 }  // namespace
 
-SinkRunner::SinkRunner(std::unique_ptr<FrameSink> sink, std::size_t capacity, int realtime_priority)
-    : sink_(std::move(sink)), queue_(capacity), realtime_priority_(realtime_priority) {
-  thread_ = std::thread([this] { run(); });
+SinkRunner::SinkRunner(std::unique_ptr<FrameSink> sink, std::size_t capacity, int realtime_priority,
+                       bool allow_inline)
+    : sink_(std::move(sink)),
+      queue_(capacity),
+      realtime_priority_(realtime_priority),
+      inline_(allow_inline && sink_->never_waits()) {
+  if (!inline_) thread_ = std::thread([this] { run(); });
 }
 
 SinkRunner::~SinkRunner() { stop(); }
@@ -25,10 +29,23 @@ SinkRunner::~SinkRunner() { stop(); }
 bool SinkRunner::offer(FramePtr frame) {
   if (stopping_.load(std::memory_order_relaxed) || !frame) return true;
   offered_.fetch_add(1, std::memory_order_relaxed);
+  if (inline_) {
+    // Uncontended but for a flush() or stop() from another thread.
+    std::lock_guard lock(inline_mutex_);
+    if (stopping_.load(std::memory_order_relaxed)) return true;
+    sink_->write(*frame);
+    written_.fetch_add(1, std::memory_order_relaxed);
+    return true;
+  }
   return !queue_.push(std::move(frame));
 }
 
 void SinkRunner::flush() {
+  if (inline_) {
+    std::lock_guard lock(inline_mutex_);
+    if (!stopping_.load()) sink_->flush();
+    return;
+  }
   std::unique_lock lock(flush_mutex_);
   if (finished_) return;
   const std::uint64_t wanted = ++flush_requested_;
@@ -37,6 +54,11 @@ void SinkRunner::flush() {
 
 void SinkRunner::stop() {
   // Called by the runner's owner only (not concurrently with itself).
+  if (inline_) {
+    std::lock_guard lock(inline_mutex_);
+    if (!stopping_.exchange(true)) sink_->flush();
+    return;
+  }
   stopping_.store(true);
   queue_.close();
   if (thread_.joinable()) thread_.join();

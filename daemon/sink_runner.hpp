@@ -2,6 +2,13 @@
 // FrameSink, so the pipeline thread hands a frame over in O(1) and never
 // waits for the network or the disk. A slow sink loses its oldest frames
 // (counted in dropped()), never the pipeline's time.
+//
+// A sink that never waits (FrameSink::never_waits(): non-blocking datagram
+// outputs) gets no thread: offer() writes it at once on the caller's
+// thread, which takes the hand-over (waking another thread, often on
+// another CPU) out of the output's latency; its cost on the pipeline
+// thread is the encoding and the send calls (bench/daemon/output_bench,
+// latency_bench).
 #pragma once
 
 #include <atomic>
@@ -29,15 +36,21 @@ class SinkRunner {
   /// `realtime_priority` > 0 runs the thread under SCHED_FIFO
   /// (daemon/thread_priority.hpp); when that is not permitted the thread
   /// runs normally and a warning names the reason.
+  ///
+  /// `allow_inline` false: a thread even for a sink that never waits (for
+  /// comparison in benchmarks).
   explicit SinkRunner(std::unique_ptr<FrameSink> sink, std::size_t capacity = 256,
-                      int realtime_priority = 0);
+                      int realtime_priority = 0, bool allow_inline = true);
   ~SinkRunner();  ///< stop()
   SinkRunner(const SinkRunner&) = delete;
   SinkRunner& operator=(const SinkRunner&) = delete;
 
   /// Never blocks: queues the frame, dropping the oldest waiting one when
-  /// full. Returns false if a frame was dropped. Ignored after stop().
+  /// full (or, inline(), writes it now). Returns false if a frame was
+  /// dropped. Ignored after stop(). One offering thread at a time.
   bool offer(FramePtr frame);
+  /// True when the sink is written on the offering thread (see above).
+  bool is_inline() const { return inline_; }
 
   /// Waits until every frame offered before the call was written, then
   /// calls the sink's flush(). Not for the pipeline thread.
@@ -63,6 +76,8 @@ class SinkRunner {
   std::atomic<std::uint64_t> written_{0};
   std::atomic<bool> stopping_{false};
   int realtime_priority_ = 0;
+  bool inline_ = false;
+  std::mutex inline_mutex_;  // inline: offer() against flush() and stop()
 
   // flush(): the caller asks for generation N, the thread reports each
   // generation it completed once the queue was empty.

@@ -31,6 +31,8 @@ class VmcSink final : public FrameSink {
           std::unique_ptr<DatagramSocket> socket);
   std::string name() const override { return name_; }
   void write(const fusion::Frame& frame) override;
+  /// Non-blocking datagram sends (daemon/datagram_socket.hpp).
+  bool never_waits() const override { return true; }
   SinkStats stats() const override;
 
   /// What /VMC/Ext/OK reports as the calibration state; any thread. Until

@@ -1,20 +1,30 @@
 // Added latency from a packet reaching the pipeline to the frame it
-// completes being written by an output: the simulated standard station
-// (two gloves, six IMUs) played in real time (paced by the packets' own
-// times) at 1 kHz output through Pipeline::push → SinkRunner (bounded
-// queue, its own thread) → a sink that timestamps write(). Reported as
-// p50 / p99 / max in µs (target p99 ≤ 200 µs), plus the CPU time the
-// pipeline thread spent per second of stream.
+// completes leaving the process: the simulated standard station (two
+// gloves, six IMUs) played in real time (paced by the packets' own times)
+// at 1 kHz output through Pipeline::push → SinkRunner → the native DEM
+// stream (every frame, UDP to a loopback port, 11 datagrams a frame),
+// timed when its send calls have returned. Reported as p50 / p99 / max in
+// µs (target p99 ≤ 200 µs), split into the pipeline (push → offer) and the
+// output (offer → sent), plus the CPU time the pipeline thread spent per
+// second of stream (with an inline output, its encoding and sends too).
 //
 // Arguments: seconds of stream, pacing (0: the pushing thread spins until
 // each packet's time; 1: it sleeps until then, as a device reader blocked
 // in read() does), real-time (0: normal scheduling; 1: the pushing thread
 // and the output thread under SCHED_FIFO, as demtrackd
-// --realtime-priority runs them). Compare the variants of one run.
+// --realtime-priority runs them), inline (1: the output is written on the
+// pipeline thread, as demtrackd does for datagram outputs; 0: on its own
+// thread behind the queue, as for the recorder and DDS), dem (1: the DEM
+// stream behind the probe; 0: nothing, the probe times the bare hand-over).
+// Compare the variants of one run.
+#include <arpa/inet.h>
 #include <benchmark/benchmark.h>
+#include <netinet/in.h>
 #include <pthread.h>
 #include <sched.h>
+#include <sys/socket.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -23,6 +33,7 @@
 #include <vector>
 
 #include "daemon/daemon_config.hpp"
+#include "daemon/dem_stream_sink.hpp"
 #include "daemon/frame_sink.hpp"
 #include "daemon/sim_source.hpp"
 #include "daemon/sink_runner.hpp"
@@ -40,17 +51,21 @@ std::int64_t now_ns() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-// Records, per frame, the time write() saw it minus the time the packet
-// that completed it was handed to the pipeline; and its two parts: in the
-// pipeline (push → offer) and the hand-over to the output's thread
-// (offer → write).
+// Writes each frame through `inner` (a real output) and records, per
+// frame, the time its write returned minus the time the packet that
+// completed it was handed to the pipeline; and its two parts: in the
+// pipeline (push → offer) and the output (offer → sent).
 class LatencySink final : public daemon::FrameSink {
  public:
   struct Sample {
-    std::int64_t total = 0, pipeline = 0, handoff = 0;
+    std::int64_t total = 0, pipeline = 0, output = 0;
   };
-  std::string name() const override { return "latency"; }
+  LatencySink(std::unique_ptr<daemon::FrameSink> inner, bool never_waits)
+      : inner_(std::move(inner)), never_waits_(never_waits) {}
+  std::string name() const override { return inner_ ? "latency " + inner_->name() : "latency"; }
+  bool never_waits() const override { return never_waits_; }
   void write(const fusion::Frame& f) override {
+    if (inner_) inner_->write(f);
     const std::int64_t t = now_ns();
     std::lock_guard lock(mutex_);
     if (f.seq < marks_.size() && marks_[f.seq].pushed > 0) {
@@ -58,7 +73,9 @@ class LatencySink final : public daemon::FrameSink {
       samples_.push_back({t - m.pushed, m.offered - m.pushed, t - m.offered});
     }
   }
-  daemon::SinkStats stats() const override { return {}; }
+  daemon::SinkStats stats() const override {
+    return inner_ ? inner_->stats() : daemon::SinkStats{};
+  }
   void mark(std::uint64_t seq, std::int64_t pushed, std::int64_t offered) {
     std::lock_guard lock(mutex_);
     if (marks_.size() <= seq) marks_.resize(seq + 1);
@@ -73,9 +90,44 @@ class LatencySink final : public daemon::FrameSink {
   struct Mark {
     std::int64_t pushed = 0, offered = 0;
   };
+  std::unique_ptr<daemon::FrameSink> inner_;
+  bool never_waits_;
   std::mutex mutex_;
   std::vector<Mark> marks_;
   std::vector<Sample> samples_;
+};
+
+// The DEM stream to a loopback port bound here (and never read: the
+// kernel drops what overflows the receive buffer, the sender never waits).
+struct DemStreamTarget {
+  int fd = -1;
+  std::uint16_t port = 0;
+  DemStreamTarget() {
+    fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof a;
+    if (fd >= 0 && ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+        ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0)
+      port = ntohs(a.sin_port);
+  }
+  ~DemStreamTarget() {
+    if (fd >= 0) ::close(fd);
+  }
+  DemStreamTarget(const DemStreamTarget&) = delete;
+  DemStreamTarget& operator=(const DemStreamTarget&) = delete;
+  /// `with_output` false: no output behind the probe (the pipeline and
+  /// the hand-over alone).
+  std::unique_ptr<LatencySink> sink(const skel::Skeleton& skeleton, bool never_waits,
+                                    bool with_output, std::string& error) const {
+    if (!with_output) return std::make_unique<LatencySink>(nullptr, never_waits);
+    daemon::DemStreamOptions o;
+    o.port = port;
+    auto inner = daemon::make_dem_stream_sink(o, skeleton, error);
+    if (!inner) return nullptr;
+    return std::make_unique<LatencySink>(std::move(inner), never_waits);
+  }
 };
 
 constexpr int kBenchPriority = 20;  // what the shipped systemd unit uses
@@ -92,6 +144,8 @@ void BM_PacketToSinkLatency(benchmark::State& state) {
   const double seconds = static_cast<double>(state.range(0));
   const bool sleep_pacing = state.range(1) != 0;
   const int priority = state.range(2) != 0 ? kBenchPriority : 0;
+  const bool inline_output = state.range(3) != 0;
+  const bool with_output = state.range(4) != 0;
   if (priority > 0) {
     if (auto why = daemon::make_this_thread_realtime(priority)) {
       state.SkipWithError(why->c_str());
@@ -119,14 +173,23 @@ void BM_PacketToSinkLatency(benchmark::State& state) {
   std::vector<Packet> packets;
   trainee.advance(static_cast<std::int64_t>(seconds * 1e9), packets);
 
+  const DemStreamTarget target;
+  if (target.port == 0) {
+    state.SkipWithError("cannot bind a loopback UDP port");
+    return;
+  }
   std::vector<LatencySink::Sample> all;
   double cpu_per_stream_s = 0;
   for (auto _ : state) {
     auto pipeline = Pipeline::create(*pc, error);
     for (const auto& d : trainee.devices()) pipeline->attach(d.slot, d.device_id);
-    auto sink = std::make_unique<LatencySink>();
+    auto sink = target.sink(pipeline->fuser().skeleton(), inline_output, with_output, error);
+    if (!sink) {
+      state.SkipWithError(error.c_str());
+      return;
+    }
     LatencySink* probe = sink.get();
-    daemon::SinkRunner runner(std::move(sink), 256, priority);
+    daemon::SinkRunner runner(std::move(sink), 256, priority, inline_output);
     const std::int64_t wall0 = now_ns();
     const std::int64_t stream0 = packets.front().t_ns;
     std::uint64_t seq = 0;
@@ -156,7 +219,9 @@ void BM_PacketToSinkLatency(benchmark::State& state) {
   {
     auto pipeline = Pipeline::create(*pc, error);
     for (const auto& d : trainee.devices()) pipeline->attach(d.slot, d.device_id);
-    daemon::SinkRunner runner(std::make_unique<LatencySink>());
+    daemon::SinkRunner runner(
+        target.sink(pipeline->fuser().skeleton(), inline_output, with_output, error), 256, 0,
+        inline_output);
     timespec c0{}, c1{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
     for (const Packet& p : packets) {
@@ -191,16 +256,20 @@ void BM_PacketToSinkLatency(benchmark::State& state) {
   };
   percentiles("", &LatencySink::Sample::total);
   percentiles("pipe_", &LatencySink::Sample::pipeline);
-  percentiles("handoff_", &LatencySink::Sample::handoff);
+  percentiles("output_", &LatencySink::Sample::output);
   state.counters["frames"] = static_cast<double>(all.size());
   state.counters["pipeline_cpu_pct"] = 100.0 * cpu_per_stream_s;
 }
 BENCHMARK(BM_PacketToSinkLatency)
-    ->ArgNames({"s", "sleep", "rt"})
-    ->Args({3, 0, 0})
-    ->Args({3, 1, 0})
-    ->Args({3, 0, 1})
-    ->Args({3, 1, 1})
+    ->ArgNames({"s", "sleep", "rt", "inline", "dem"})
+    ->Args({3, 1, 0, 0, 0})  // no output behind the probe: pipeline + hand-over
+    ->Args({3, 1, 0, 1, 0})
+    ->Args({3, 1, 0, 0, 1})  // the DEM stream
+    ->Args({3, 1, 0, 1, 1})
+    ->Args({3, 1, 1, 0, 1})
+    ->Args({3, 1, 1, 1, 1})
+    ->Args({3, 0, 0, 0, 1})
+    ->Args({3, 0, 0, 1, 1})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 

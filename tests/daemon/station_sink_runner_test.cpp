@@ -1,6 +1,7 @@
 // SinkRunner: frames reach the sink in order on its own thread, a slow
 // sink loses its oldest frames (counted) without ever blocking offer(),
-// flush() and stop() write everything queued first.
+// flush() and stop() write everything queued first; a sink that never
+// waits is written on the offering thread.
 #include "daemon/sink_runner.hpp"
 
 #include <gtest/gtest.h>
@@ -8,6 +9,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
+#include <thread>
 #include <vector>
 
 namespace demtrack::daemon {
@@ -134,6 +136,79 @@ TEST(SinkRunner, StopWritesWhatIsQueuedAndIgnoresLaterOffers) {
   runner.flush();  // returns at once after stop
   EXPECT_EQ(s->seqs().size(), 100U);
   runner.stop();  // idempotent
+}
+
+// A sink that never waits, noting the thread of each write.
+class InlineSink : public FrameSink {
+ public:
+  explicit InlineSink(bool waits_never) : never_waits_(waits_never) {}
+  std::string name() const override { return "inline"; }
+  void write(const fusion::Frame& frame) override {
+    std::lock_guard lock(mutex_);
+    seqs_.push_back(frame.seq);
+    threads_.push_back(std::this_thread::get_id());
+  }
+  bool never_waits() const override { return never_waits_; }
+  void flush() override {
+    std::lock_guard lock(mutex_);
+    ++flushes_;
+  }
+  SinkStats stats() const override { return {}; }
+  std::vector<std::uint64_t> seqs() const {
+    std::lock_guard lock(mutex_);
+    return seqs_;
+  }
+  std::vector<std::thread::id> threads() const {
+    std::lock_guard lock(mutex_);
+    return threads_;
+  }
+  int flushes() const {
+    std::lock_guard lock(mutex_);
+    return flushes_;
+  }
+
+ private:
+  const bool never_waits_;
+  mutable std::mutex mutex_;
+  std::vector<std::uint64_t> seqs_;
+  std::vector<std::thread::id> threads_;
+  int flushes_ = 0;
+};
+
+TEST(SinkRunner, ASinkThatNeverWaitsIsWrittenOnTheOfferingThread) {
+  auto sink = std::make_unique<InlineSink>(true);
+  InlineSink* probe = sink.get();
+  SinkRunner runner(std::move(sink));
+  EXPECT_TRUE(runner.is_inline());
+  for (std::uint64_t i = 0; i < 5; ++i) EXPECT_TRUE(runner.offer(frame(i)));
+  // Written before offer() returned: no flush or wait needed.
+  EXPECT_EQ(probe->seqs(), (std::vector<std::uint64_t>{0, 1, 2, 3, 4}));
+  for (const auto id : probe->threads()) EXPECT_EQ(id, std::this_thread::get_id());
+  EXPECT_EQ(runner.written(), 5U);
+  EXPECT_EQ(runner.offered(), 5U);
+  runner.flush();
+  EXPECT_EQ(probe->flushes(), 1);
+  runner.stop();
+  EXPECT_EQ(probe->flushes(), 2);  // stop() flushes once
+  EXPECT_TRUE(runner.offer(frame(5)));
+  runner.stop();
+  runner.flush();
+  EXPECT_EQ(probe->seqs().size(), 5U);  // ignored after stop()
+  EXPECT_EQ(probe->flushes(), 2);
+  EXPECT_EQ(runner.status().dropped, 0U);
+}
+
+TEST(SinkRunner, InlineCanBeRefusedAndASinkThatMayWaitGetsAThread) {
+  for (const bool never_waits : {true, false}) {
+    auto sink = std::make_unique<InlineSink>(never_waits);
+    InlineSink* probe = sink.get();
+    SinkRunner runner(std::move(sink), 16, 0, /*allow_inline=*/!never_waits);
+    EXPECT_FALSE(runner.is_inline());
+    for (std::uint64_t i = 0; i < 3; ++i) runner.offer(frame(i));
+    runner.flush();
+    EXPECT_EQ(probe->seqs(), (std::vector<std::uint64_t>{0, 1, 2}));
+    for (const auto id : probe->threads()) EXPECT_NE(id, std::this_thread::get_id());
+  }
 }
 
 }  // namespace
