@@ -365,9 +365,10 @@ void LiveSource::on_connection_event(Device& d, const drivers::ConnectionEvent& 
       // a missing device is just "searching".
       if (const auto kind = d.backend->last_error()) {
         e.error = true;
-        if (*kind == drivers::ErrorKind::permission_denied && !d.permission_logged) {
-          spdlog::error("{}: {}", d.slot, ev.detail);
+        if (*kind == drivers::ErrorKind::permission_denied) {
+          if (!d.permission_logged) spdlog::error("{}: {}", d.slot, ev.detail);
           d.permission_logged = true;
+          e.logged = true;
         }
       }
       break;

@@ -396,7 +396,7 @@ void Station::apply_event(SourceEvent& e) {
   SlotState& st = slots_[e.slot];
   if (!e.state.empty()) st.state = e.state;
   st.reason = e.reason;
-  log_event(e);
+  if (!e.logged) log_event(e);
   if (recording_) {
     recording_->event(e.t_ns, e.error ? mcap::EventKind::error : mcap::EventKind::state, e.slot,
                       e.device_id + " " + e.state + ": " + e.reason);

@@ -23,6 +23,10 @@ struct SourceEvent {
   std::int64_t t_ns = 0;  ///< CLOCK_MONOTONIC ns
   Action action = Action::none;
   bool error = false;  ///< an error rather than a state change
+  /// The source has logged it already (a permission refusal, at error
+  /// level with its fix): the station records it but does not log it
+  /// a second time.
+  bool logged = false;
   /// HID devices: the report descriptor read at open (attach only).
   std::vector<std::uint8_t> report_descriptor;
 };

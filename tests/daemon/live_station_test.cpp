@@ -188,6 +188,8 @@ TEST_F(LiveStation, PermissionHintInTheStatus) {
   EXPECT_NE(d.reason.find("sudo usermod -aG demtrack $USER"), std::string::npos) << d.reason;
   ASSERT_TRUE(wait_for([&] { return locked->attempts.load() >= 3; }));
   EXPECT_EQ(log.count(spdlog::level::err, "no permission to open /dev/hidraw-G1"), 1u);
+  // Logged once in all: the station does not repeat it as a warning.
+  EXPECT_EQ(log.count(spdlog::level::warn, "no permission"), 0u);
   ASSERT_TRUE(wait_for([&] { return state_is("right_hand_imu", "streaming"); }));
 }
 
