@@ -35,6 +35,7 @@ struct Progress {
   double progress = 0;
   fusion::CalibrationStatus status = fusion::CalibrationStatus::running;
   std::vector<std::string> messages;
+  std::vector<std::string> notes;  // not failures (CalibrationProcedure::notes)
 };
 
 Progress read_progress(Station& station, std::int64_t plan_start, std::int64_t now) {
@@ -47,6 +48,7 @@ Progress read_progress(Station& station, std::int64_t plan_start, std::int64_t n
     p.progress = c->step_progress(now);
     p.status = c->status();
     p.messages = c->messages();
+    p.notes = c->notes();
   });
   return p;
 }
@@ -88,7 +90,12 @@ int run_calibrate_command(const CalibrateCommandOptions& o, std::ostream& out, s
     return kExitConfigError;
   }
 
-  const fusion::CalibrationPlan plan = fusion::CalibrationPlan::standard(o.functional);
+  const auto named = fusion::CalibrationPlan::named(o.plan + (o.functional ? "+functional" : ""));
+  if (!named || o.plan.ends_with("+functional")) {
+    err << me << ": --plan '" << o.plan << "': expected standard, two-pose or full\n";
+    return kExitConfigError;
+  }
+  const fusion::CalibrationPlan& plan = *named;
   const bool simulated = config->source == SourceKind::simulated;
   if (simulated) {
     // The trainee performs exactly this plan from the station's start.
@@ -189,6 +196,7 @@ int run_calibrate_command(const CalibrateCommandOptions& o, std::ostream& out, s
     err << me << ": " << *why << "\n";
     return kExitRuntimeError;
   }
+  for (const std::string& n : p.notes) out << me << ": note: " << n << "\n";
   out << me << ": wrote " << output << " (" << captured.imus.size()
       << " IMUs, gloves: " << glove_names(captured) << ")\n";
   return kExitOk;
@@ -202,6 +210,9 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       "written");
   cmd->add_option("-c,--config", opts->config_file,
                   "configuration file (default: $DEMTRACK_CONFIG or daemon/config/demtrackd.toml)");
+  cmd->add_option("--plan", opts->plan,
+                  "standard (N-pose, hand poses; default), two-pose (T-pose first: arm mountings "
+                  "about the vertical) or full (magnetometer rotations first: hard iron)");
   cmd->add_flag("--functional", opts->functional,
                 "also the functional step: flex and extend both elbows (refines the forearm IMUs)");
   cmd->add_option("--output", opts->output,

@@ -1,7 +1,10 @@
-// `demtrack calibrate [-c FILE] [--functional] [--output CAL.toml]`: the
-// guided calibration. Runs the station of the configuration (no outputs,
-// no recording), and for each step of fusion::CalibrationPlan::standard
-// (with --functional also the elbow-flexion step) tells the person what
+// `demtrack calibrate [-c FILE] [--plan NAME] [--functional] [--output CAL.toml]`:
+// the guided calibration. Runs the station of the configuration (no
+// outputs, no recording), and for each step of the plan (--plan: standard,
+// the default, N-pose and hand poses; two-pose, a T-pose first, which fixes
+// every arm IMU's mounting about the vertical; full, magnetometer rotations
+// first, which also remove each 9D IMU's hard iron; with --functional also
+// the elbow-flexion step: fusion::CalibrationPlan) tells the person what
 // to do and for how long, with a countdown on a terminal
 // (daemon/calibration_prompt.hpp), while the station's pipeline runs the
 // plan (Pipeline::start_calibration). Each step's result is reported
@@ -33,9 +36,10 @@ namespace demtrack::daemon {
 class Station;
 
 struct CalibrateCommandOptions {
-  std::string config_file;  ///< "" = default_config_path()
-  std::string output;       ///< "" = the configuration's user.calibration_file
-  bool functional = false;  ///< add the elbow-flexion step
+  std::string config_file;        ///< "" = default_config_path()
+  std::string output;             ///< "" = the configuration's user.calibration_file
+  std::string plan = "standard";  ///< fusion::CalibrationPlan::base_names()
+  bool functional = false;        ///< add the elbow-flexion step
   std::string log_level = "warn";
   bool terminal = false;  ///< countdown redrawn in place (set when stdout is a terminal)
   /// Live source: seconds of "get ready" before the first step.

@@ -110,8 +110,9 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
   double end_s = o.duration_s;
   if (tc.calibration) {
     pipeline->start_calibration(*tc.calibration, kStartNs);
-    recording->event(kStartNs, mcap::EventKind::state, std::string(sim::kCalibrationEventSource),
-                     sim::calibration_event_message(false));
+    if (const auto message = sim::calibration_event_message(*tc.calibration))
+      recording->event(kStartNs, mcap::EventKind::state, std::string(sim::kCalibrationEventSource),
+                       *message);
     end_s += tc.calibration->duration_s();
   }
   const std::int64_t end_ns = kStartNs + static_cast<std::int64_t>(std::llround(end_s * 1e9));

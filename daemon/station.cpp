@@ -260,14 +260,12 @@ bool Station::start(std::string& error) {
   if (config_.source == SourceKind::simulated && config_.simulation.auto_calibrate) {
     // The trainee performs the plan from its start; the pipeline runs it
     // in the same clock (fusion/calibration_procedure.hpp).
-    pipeline_->start_calibration(fusion::CalibrationPlan::standard(), start_ns_);
-    if (recording_) {
-      recording_->event(start_ns_, mcap::EventKind::state,
-                        std::string(sim::kCalibrationEventSource),
-                        sim::calibration_event_message(false));
-    }
-    spdlog::info("calibration started (standard plan, {:.1f} s)",
-                 fusion::CalibrationPlan::standard().duration_s());
+    // The plan the trainee performs (daemon/sim_source.cpp sets it).
+    const fusion::CalibrationPlan plan =
+        config_.simulation.trainee.calibration.value_or(fusion::CalibrationPlan::standard());
+    pipeline_->start_calibration(plan, start_ns_);
+    record_calibration_start(start_ns_, plan);
+    spdlog::info("calibration started ({} plan, {:.1f} s)", plan.name, plan.duration_s());
   }
 
   started_ = true;
@@ -360,14 +358,9 @@ void Station::advance_silent(std::int64_t now) {
   {
     std::lock_guard lock(command_mutex_);
     for (auto& plan : pending_calibrations_) {
-      spdlog::info("calibration started ({} steps, {:.1f} s)", plan.steps.size(),
-                   plan.duration_s());
-      if (recording_) {
-        const bool functional =
-            plan.steps.size() > fusion::CalibrationPlan::standard().steps.size();
-        recording_->event(now, mcap::EventKind::state, std::string(sim::kCalibrationEventSource),
-                          sim::calibration_event_message(functional));
-      }
+      spdlog::info("calibration started ({} plan, {} steps, {:.1f} s)",
+                   plan.name.empty() ? "unnamed" : plan.name, plan.steps.size(), plan.duration_s());
+      record_calibration_start(now, plan);
       pipeline_->start_calibration(std::move(plan), now);
     }
     pending_calibrations_.clear();
@@ -400,6 +393,18 @@ void Station::apply_event(SourceEvent& e) {
   if (recording_) {
     recording_->event(e.t_ns, e.error ? mcap::EventKind::error : mcap::EventKind::state, e.slot,
                       e.device_id + " " + e.state + ": " + e.reason);
+  }
+}
+
+void Station::record_calibration_start(std::int64_t t_ns, const fusion::CalibrationPlan& plan) {
+  if (!recording_) return;
+  if (const auto message = sim::calibration_event_message(plan)) {
+    recording_->event(t_ns, mcap::EventKind::state, std::string(sim::kCalibrationEventSource),
+                      *message);
+  } else {
+    spdlog::warn(
+        "recording: a calibration plan without a known name is not recorded; a replay "
+        "will not run it");
   }
 }
 

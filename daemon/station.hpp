@@ -147,6 +147,8 @@ class Station {
   bool build_outputs(const DaemonConfig& config, std::vector<std::unique_ptr<SinkRunner>>& out,
                      std::string& error);
   void load_calibration_file(const DaemonConfig& config);
+  // The calibration event a replay starts the same plan from.
+  void record_calibration_start(std::int64_t t_ns, const fusion::CalibrationPlan& plan);
   void log_event(const SourceEvent& e);
 
   DaemonConfig config_;

@@ -53,8 +53,12 @@ CalibrationStep hand_step(HandCalibrationPose pose, const char* instruction) {
 
 }  // namespace
 
+constexpr std::string_view kFunctionalSuffix = "+functional";
+
 CalibrationPlan CalibrationPlan::standard(bool functional, bool two_pose) {
   CalibrationPlan p;
+  p.name = std::string(two_pose ? "two-pose" : "standard") +
+           (functional ? std::string(kFunctionalSuffix) : std::string());
   if (two_pose) {
     p.steps.push_back(make_step(
         CalibrationStepKind::body_t_pose, 4.0,
@@ -91,7 +95,22 @@ CalibrationPlan CalibrationPlan::full(bool functional) {
       "twist your torso, as shown."));
   const CalibrationPlan rest = standard(functional, true);
   p.steps.insert(p.steps.end(), rest.steps.begin(), rest.steps.end());
+  p.name = "full" + (functional ? std::string(kFunctionalSuffix) : std::string());
   return p;
+}
+
+const std::vector<std::string_view>& CalibrationPlan::base_names() {
+  static const std::vector<std::string_view> names = {"standard", "two-pose", "full"};
+  return names;
+}
+
+std::optional<CalibrationPlan> CalibrationPlan::named(std::string_view name) {
+  const bool functional = name.ends_with(kFunctionalSuffix);
+  if (functional) name.remove_suffix(kFunctionalSuffix.size());
+  if (name == "standard") return standard(functional);
+  if (name == "two-pose") return standard(functional, true);
+  if (name == "full") return full(functional);
+  return std::nullopt;
 }
 
 double CalibrationPlan::duration_s() const {
@@ -182,8 +201,8 @@ void CalibrationProcedure::finish_mag(Fuser& fuser, const CalibrationStep& step)
     // Not a failure: the IMU keeps its uncalibrated magnetometer (the
     // torso may not turn far enough, or a tool was near).
     if (!m.mag[i])
-      messages_.push_back(step_label(step) + ": imu " + b.device_id + " hard iron not fitted (" +
-                          error + ")");
+      notes_.push_back(step_label(step) + ": imu " + b.device_id + " hard iron not fitted (" +
+                       error + ")");
   }
 }
 
@@ -225,8 +244,8 @@ CalibrationStatus CalibrationProcedure::update(Fuser& fuser, std::int64_t t_ns) 
               // Too little spread is expected (the torso stays upright);
               // a residual is worth telling, the single-pose result stays.
               if (!r.refined && r.fit.spread >= MultiPoseOptions{}.min_spread_rad)
-                messages_.push_back(step_label(step) + ": imu " + fuser.config().imus[i].device_id +
-                                    " mounting not refined (" + r.why_not + ")");
+                notes_.push_back(step_label(step) + ": imu " + fuser.config().imus[i].device_id +
+                                 " mounting not refined (" + r.why_not + ")");
             }
           }
         }

@@ -54,6 +54,11 @@ struct CalibrationStep {
 };
 
 struct CalibrationPlan {
+  /// The plan's name, which names() / named() map back to the same steps
+  /// (recordings store it, so a replay runs the very plan): "standard",
+  /// "two-pose" or "full", with "+functional" when the elbow step is in.
+  /// Empty for a plan built by hand.
+  std::string name;
   std::vector<CalibrationStep> steps;
   /// N-pose 4 s, open / grip / fist / spread 1.2 s each, then (with
   /// `functional`) elbow flexion 4 s. With `two_pose`, a T-pose of 4 s
@@ -66,6 +71,11 @@ struct CalibrationPlan {
   /// standard(functional, two_pose = true). Every 9D IMU's hard iron is
   /// removed before the static poses measure headings.
   static CalibrationPlan full(bool functional = false);
+  /// The plan called `name` (see `name`), nullopt for another name.
+  static std::optional<CalibrationPlan> named(std::string_view name);
+  /// The base names ("standard", "two-pose", "full"), each also with
+  /// "+functional".
+  static const std::vector<std::string_view>& base_names();
   double duration_s() const;
 };
 
@@ -92,6 +102,10 @@ class CalibrationProcedure {
   /// "imu 3: no data at the N-pose"); a failed step does not stop the
   /// others, the status ends `failed` if any step failed.
   const std::vector<std::string>& messages() const { return messages_; }
+  /// What a step could not refine, which the calibration stands without
+  /// (a hard-iron fit not trusted, a mounting left at its single-pose
+  /// value): worth telling, not a failure.
+  const std::vector<std::string>& notes() const { return notes_; }
   /// What the functional elbow step did to a side's forearm IMU (once
   /// the step has ended); nullopt when the plan has no such step or the
   /// side could not be refined (see messages()).
@@ -100,7 +114,7 @@ class CalibrationProcedure {
   /// binding (empty until a second static body pose has ended).
   const std::vector<MultiPoseImuResult>& mounting_refinement() const;
   /// Per IMU binding, the hard-iron fit of the last mag_rotation step
-  /// (nullopt: no such step yet, not 9D, or not trusted, see messages()).
+  /// (nullopt: no such step yet, not 9D, or not trusted, see notes()).
   const std::vector<std::optional<MagSphere>>& mag_calibration() const;
 
  private:
@@ -109,6 +123,7 @@ class CalibrationProcedure {
   std::size_t step_ = 0;
   CalibrationStatus status_ = CalibrationStatus::running;
   std::vector<std::string> messages_;
+  std::vector<std::string> notes_;
   void finish_mag(Fuser& fuser, const CalibrationStep& step);
   struct Impl;
   std::shared_ptr<Impl> impl_;  // per-step accumulators

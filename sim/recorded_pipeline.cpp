@@ -13,8 +13,6 @@ namespace demtrack::sim {
 namespace {
 
 constexpr std::string_view kStart = "start ";
-constexpr std::string_view kStandard = "standard";
-constexpr std::string_view kFunctional = "standard+functional";
 
 std::string number(double v) {
   std::array<char, 32> buf{};
@@ -91,19 +89,20 @@ const mcap::Attachment* find_attachment(const mcap::Reader& reader, const std::s
 
 }  // namespace
 
-std::string calibration_event_message(bool functional) {
-  return std::string(kStart) + std::string(functional ? kFunctional : kStandard);
+std::optional<std::string> calibration_event_message(const fusion::CalibrationPlan& plan) {
+  if (plan.name.empty() || !fusion::CalibrationPlan::named(plan.name)) return std::nullopt;
+  return std::string(kStart) + plan.name;
 }
 
 std::optional<fusion::CalibrationPlan> parse_calibration_event(std::string_view message,
                                                                std::string& error) {
   if (message.starts_with(kStart)) {
-    const std::string_view plan = message.substr(kStart.size());
-    if (plan == kStandard) return fusion::CalibrationPlan::standard(false);
-    if (plan == kFunctional) return fusion::CalibrationPlan::standard(true);
+    if (auto plan = fusion::CalibrationPlan::named(message.substr(kStart.size()))) return plan;
   }
-  error = "calibration event '" + std::string(message) +
-          "': expected 'start standard' or 'start standard+functional'";
+  std::string known;
+  for (const std::string_view n : fusion::CalibrationPlan::base_names())
+    known += std::string(known.empty() ? "" : ", ") + "'start " + std::string(n) + "[+functional]'";
+  error = "calibration event '" + std::string(message) + "': expected one of " + known;
   return std::nullopt;
 }
 

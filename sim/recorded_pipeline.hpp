@@ -24,9 +24,9 @@
 //   attachment "descriptors/<slot>.bin" the HID report descriptor of a slot
 //
 // Calibration runs are /events with source "calibration" and message
-// "start <plan>", <plan> = "standard" or "standard+functional"
-// (fusion::CalibrationPlan::standard(functional)); the event's log time is
-// the plan's start, in the pipeline clock. This is the one convention
+// "start <plan>", <plan> the plan's name (fusion::CalibrationPlan::name:
+// "standard", "two-pose", "full", each optionally "+functional"); the
+// event's log time is the plan's start, in the pipeline clock. This is the one convention
 // recorders and replay share (calibration_event_message() /
 // parse_calibration_event()).
 #pragma once
@@ -49,10 +49,12 @@ inline constexpr std::string_view kProfileAttachmentPrefix = "profiles/";
 inline constexpr std::string_view kDescriptorAttachmentPrefix = "descriptors/";
 inline constexpr std::string_view kCalibrationEventSource = "calibration";
 
-/// "start standard" or "start standard+functional".
-std::string calibration_event_message(bool functional);
+/// "start <plan.name>" ("start standard", "start full+functional", ...);
+/// nullopt for a plan without a name (built by hand: a replay could not
+/// run it again).
+std::optional<std::string> calibration_event_message(const fusion::CalibrationPlan& plan);
 /// The plan a calibration event's message names; nullopt (with `error`)
-/// for anything but the two messages above.
+/// for anything but "start <a known plan name>".
 std::optional<fusion::CalibrationPlan> parse_calibration_event(std::string_view message,
                                                                std::string& error);
 

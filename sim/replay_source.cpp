@@ -211,7 +211,8 @@ std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
       Entry e{};
       e.t_ns = static_cast<std::int64_t>(m.log_time);
       e.device = kCalibration;
-      e.functional = *message == calibration_event_message(true);
+      e.offset = static_cast<std::uint32_t>(s->plans_.size());
+      s->plans_.push_back(*plan);
       s->entries_.push_back(e);
       ++s->calibration_count_;
     }
@@ -248,7 +249,7 @@ bool ReplaySource::build(std::string& error) {
 void ReplaySource::play(const Entry& e, const FrameCallback& on_frame) {
   const std::int64_t t = e.t_ns + shift();
   if (e.device == kCalibration) {
-    pipeline_->start_calibration(fusion::CalibrationPlan::standard(e.functional), t);
+    pipeline_->start_calibration(plans_[e.offset], t);
     return;
   }
   scratch_.device_id = device_ids_[e.device];

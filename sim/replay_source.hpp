@@ -139,7 +139,7 @@ class ReplaySource {
   struct Entry {
     std::int64_t t_ns;
     std::uint64_t seq;
-    std::uint32_t offset;  ///< into the buffer `chunk` names (packets)
+    std::uint32_t offset;  ///< into the buffer `chunk` names (packets); calibration: into plans_
     std::uint32_t size;
     std::uint32_t chunk;  ///< index into chunks_, or kCopied: the bytes are in bytes_
     std::uint32_t can_id;
@@ -148,7 +148,6 @@ class ReplaySource {
     std::uint8_t kind;
     std::uint8_t can_flags;
     std::uint8_t endpoint;
-    bool functional;  ///< calibration events: the plan
   };
   static constexpr std::uint16_t kCalibration = 0xFFFF;
   static constexpr std::uint32_t kCopied = 0xFFFFFFFFU;
@@ -176,7 +175,8 @@ class ReplaySource {
   std::int64_t lap_ns_ = 0;
   std::size_t packet_count_ = 0;
   std::size_t calibration_count_ = 0;
-  bool pushed_ = false;  ///< the pipeline saw at least one packet this lap
+  std::vector<fusion::CalibrationPlan> plans_;  ///< of the calibration events, in order
+  bool pushed_ = false;                         ///< the pipeline saw at least one packet this lap
   std::atomic<bool> pause_{false};
   Packet scratch_;  ///< reused for every push (no per-packet allocation)
   std::vector<mcap::ReadError> reader_errors_;

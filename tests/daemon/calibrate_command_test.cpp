@@ -124,15 +124,24 @@ class CalibrateCommand : public ::testing::Test {
     o.log_level = "off";
     return o;
   }
+  double calibrate_to_true_mounting(const std::string& plan_name, bool functional,
+                                    double bound_deg);
 
   fs::path dir_;
   std::string config_;
 };
 
-TEST_F(CalibrateCommand, SimulatedTraineeCalibratesToItsTrueMounting) {
+// Runs `demtrack calibrate --plan <plan_name> [--functional]` on the
+// simulated trainee and checks the written file against the trainee's true
+// mountings: every IMU within bound_deg; returns the worst error (rad).
+double CalibrateCommand::calibrate_to_true_mounting(const std::string& plan_name, bool functional,
+                                                    double bound_deg) {
+  CalibrateCommandOptions o = options();
+  o.plan = plan_name;
+  o.functional = functional;
   std::ostringstream out, err;
-  ASSERT_EQ(run_calibrate_command(options(), out, err), kExitOk) << err.str() << out.str();
-  const auto plan = fusion::CalibrationPlan::standard();
+  EXPECT_EQ(run_calibrate_command(o, out, err), kExitOk) << err.str() << out.str();
+  const auto plan = *fusion::CalibrationPlan::named(plan_name + (functional ? "+functional" : ""));
   for (std::size_t i = 0; i < plan.steps.size(); ++i) {
     EXPECT_NE(out.str().find(step_heading(plan, i) + "\n  ok\n"), std::string::npos)
         << "step " << i << " in:\n"
@@ -143,7 +152,8 @@ TEST_F(CalibrateCommand, SimulatedTraineeCalibratesToItsTrueMounting) {
       << out.str();
 
   const auto loaded = load_calibration(cal_path());
-  ASSERT_TRUE(loaded.calibration) << (loaded.errors.empty() ? "" : loaded.errors[0].to_string());
+  EXPECT_TRUE(loaded.calibration) << (loaded.errors.empty() ? "" : loaded.errors[0].to_string());
+  if (!loaded.calibration) return 10.0;
   const UserCalibration& c = *loaded.calibration;
   EXPECT_EQ(c.user, "trainee-5");
   EXPECT_TRUE(c.gloves[0].has_value());
@@ -151,7 +161,8 @@ TEST_F(CalibrateCommand, SimulatedTraineeCalibratesToItsTrueMounting) {
 
   // The truth: the same configuration's trainee (mountings come from the seed).
   const auto config = load_config(config_);
-  ASSERT_TRUE(config.config);
+  EXPECT_TRUE(config.config);
+  if (!config.config) return 10.0;
   const sim::SimulatedTrainee trainee(resolve_trainee(*config.config, 1));
   std::map<std::string, Eigen::Quaterniond> truth;  // slot → segment → sensor
   for (std::size_t i = 0; i < trainee.devices().size(); ++i) {
@@ -159,30 +170,59 @@ TEST_F(CalibrateCommand, SimulatedTraineeCalibratesToItsTrueMounting) {
       truth[trainee.devices()[i].slot] = mount->sensor_to_segment.conjugate();
     }
   }
-  ASSERT_EQ(truth.size(), 6U);
-  ASSERT_EQ(c.imus.size(), 6U);
+  EXPECT_EQ(truth.size(), 6U);
+  EXPECT_EQ(c.imus.size(), 6U);
   std::set<std::string> slots;
   double worst = 0;
   for (const UserCalibration::Imu& imu : c.imus) {
     slots.insert(imu.slot);
-    ASSERT_TRUE(truth.count(imu.slot)) << imu.slot;
+    EXPECT_TRUE(truth.count(imu.slot)) << imu.slot;
+    if (!truth.count(imu.slot)) continue;
     EXPECT_TRUE(imu.calibration.calibrated) << imu.slot;
     const Eigen::Quaterniond& q = imu.calibration.segment_to_sensor;
     EXPECT_NEAR(q.norm(), 1.0, 1e-9) << imu.slot;
     const double err_rad = test::angle_between(q, truth[imu.slot]);
     worst = std::max(worst, err_rad);
-    std::printf("%-16s mounting error after calibration %.2f deg\n", imu.slot.c_str(),
-                err_rad / kDeg);
+    std::printf("%s: %-16s mounting error after calibration %.2f deg\n", plan.name.c_str(),
+                imu.slot.c_str(), err_rad / kDeg);
     // Seed 5 measured (dev build): 0.3° … 8.3°, worst the hand IMUs — the
     // N-pose calibration inherits the orientation filter's error at that
     // instant (heading shared by the 9D IMUs, gyro bias not yet settled).
     // The nominal mounting alone is off by up to mount_error = 0.2 rad
     // (11.5°), a wrong axis or side by ≥ 30°: 12° separates them and
     // leaves room for filter changes.
-    EXPECT_LT(err_rad, 12 * kDeg) << imu.slot;
+    EXPECT_LT(err_rad, bound_deg * kDeg) << plan.name << " " << imu.slot;
   }
   EXPECT_EQ(slots.size(), 6U);
-  std::printf("worst %.2f deg\n", worst / kDeg);
+  std::printf("%s: worst %.2f deg\n", plan.name.c_str(), worst / kDeg);
+  return worst;
+}
+
+TEST_F(CalibrateCommand, SimulatedTraineeCalibratesToItsTrueMounting) {
+  calibrate_to_true_mounting("standard", false, 12.0);
+}
+
+// The full plan (magnetometer rotations, T-pose, N-pose, hand poses,
+// elbows): the T-pose fixes each arm IMU's mounting about the vertical,
+// which the N-pose alone takes from the magnetometer heading. Seed 5
+// measured (release): 0.73° … 1.39° per IMU (standard: 0.29° … 8.30°);
+// asserted at 3°. (The left arm's hard-iron fits are not trusted here and
+// are reported as notes, not failures.)
+TEST_F(CalibrateCommand, FullPlanCalibratesCloserThanTheNPoseAlone) {
+  const double standard = calibrate_to_true_mounting("standard", false, 12.0);
+  const double full = calibrate_to_true_mounting("full", true, 3.0);
+  EXPECT_LT(full, standard);
+}
+
+TEST_F(CalibrateCommand, UnknownPlanIsAConfigurationError) {
+  CalibrateCommandOptions o = options();
+  o.plan = "sideways";
+  std::ostringstream out, err;
+  EXPECT_EQ(run_calibrate_command(o, out, err), kExitConfigError);
+  EXPECT_NE(err.str().find("--plan 'sideways': expected standard, two-pose or full"),
+            std::string::npos)
+      << err.str();
+  EXPECT_FALSE(std::filesystem::exists(cal_path()));
 }
 
 TEST_F(CalibrateCommand, MissingDeviceFailsTheStepAndWritesNothing) {

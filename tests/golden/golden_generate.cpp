@@ -63,7 +63,7 @@ bool generate(const Golden& g, const std::filesystem::path& dir) {
   const double prelude = g.calibration ? tc.calibration->duration_s() : 0.0;
   if (g.calibration) {
     rec->record_event(kStart, mcap::EventKind::state, sim::kCalibrationEventSource,
-                      sim::calibration_event_message(false), kStart);
+                      *sim::calibration_event_message(*tc.calibration), kStart);
   }
   const std::int64_t end = kStart + static_cast<std::int64_t>((prelude + g.seconds) * 1e9);
   std::vector<Packet> packets;

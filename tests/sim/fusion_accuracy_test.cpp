@@ -231,6 +231,7 @@ void run(Result* out, bool with_torso, Plan plan) {
     if (!recorded && procedure.status() != fusion::CalibrationStatus::running) {
       recorded = true;
       for (const auto& m : procedure.messages()) out->messages += m + "; ";
+      for (const auto& m : procedure.notes()) out->messages += "note: " + m + "; ";
       out->mounting = procedure.mounting_refinement();
       out->mag = procedure.mag_calibration();
       for (std::size_t i = 0; i < rig.imus.size(); ++i) {

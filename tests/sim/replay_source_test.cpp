@@ -81,7 +81,7 @@ const Session& session() {
     for (const Packet& p : out.packets) {
       if (!calibrated && p.t_ns > kCalibrationAt) {
         rec.record_event(kCalibrationAt, mcap::EventKind::state, kCalibrationEventSource,
-                         calibration_event_message(false), p.t_ns);
+                         *calibration_event_message(fusion::CalibrationPlan::standard()), p.t_ns);
         calibrated = true;
       }
       rec.record_packet(p, p.t_ns);
@@ -176,13 +176,36 @@ TEST(RecordedPipeline, MissingPieceIsNamed) {
 
 TEST(RecordedPipeline, CalibrationEventConvention) {
   std::string error;
-  EXPECT_EQ(calibration_event_message(false), "start standard");
-  EXPECT_EQ(calibration_event_message(true), "start standard+functional");
-  const auto a = parse_calibration_event("start standard+functional", error);
-  ASSERT_TRUE(a);
-  EXPECT_EQ(a->steps.size(), fusion::CalibrationPlan::standard(true).steps.size());
+  using fusion::CalibrationPlan;
+  EXPECT_EQ(calibration_event_message(CalibrationPlan::standard()), "start standard");
+  EXPECT_EQ(calibration_event_message(CalibrationPlan::standard(true)),
+            "start standard+functional");
+  EXPECT_EQ(calibration_event_message(CalibrationPlan::full(true)), "start full+functional");
+  // Every named plan reads back as the same steps.
+  for (const std::string_view base : CalibrationPlan::base_names()) {
+    for (const bool functional : {false, true}) {
+      const std::string name = std::string(base) + (functional ? "+functional" : "");
+      const auto plan = CalibrationPlan::named(name);
+      ASSERT_TRUE(plan) << name;
+      EXPECT_EQ(plan->name, name);
+      const auto back = parse_calibration_event(*calibration_event_message(*plan), error);
+      ASSERT_TRUE(back) << error;
+      ASSERT_EQ(back->steps.size(), plan->steps.size()) << name;
+      for (std::size_t i = 0; i < plan->steps.size(); ++i) {
+        EXPECT_EQ(back->steps[i].kind, plan->steps[i].kind) << name << " step " << i;
+        EXPECT_EQ(back->steps[i].duration_s, plan->steps[i].duration_s) << name << " step " << i;
+      }
+    }
+  }
+  // A plan built by hand has no name a replay could run again.
+  CalibrationPlan custom;
+  custom.steps = CalibrationPlan::standard().steps;
+  EXPECT_FALSE(calibration_event_message(custom));
   EXPECT_FALSE(parse_calibration_event("start sideways", error));
-  EXPECT_NE(error.find("'start sideways'"), std::string::npos);
+  EXPECT_EQ(error,
+            "calibration event 'start sideways': expected one of 'start standard[+functional]', "
+            "'start two-pose[+functional]', 'start full[+functional]'");
+  EXPECT_FALSE(parse_calibration_event("start full+functional+functional", error));
 }
 
 TEST(ReplaySource, EqualsFeedingThePipelineDirectly) {
