@@ -7,8 +7,10 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <thread>
 
 #include "sim/mcap_bytes.hpp"
+#include "sim/mcap_chunk_prefetch.hpp"
 #include "sim/mcap_compression.hpp"
 #include "sim/mcap_records.hpp"
 
@@ -166,6 +168,11 @@ void Reader::scan() {
               : "file does not start with the MCAP magic");
     return;
   }
+  const unsigned threads =
+      std::max(1U, std::min(options_.threads, std::max(1U, std::thread::hardware_concurrency())));
+  ChunkPrefetch prefetch(data_, threads, options_.max_chunk_bytes, options_.retain_chunk_bytes,
+                         options_.validate_crcs);
+  prefetch_ = &prefetch;
   std::uint64_t pos = kMagic.size();
   valid_end_ = pos;
   bool first = true;
@@ -217,6 +224,7 @@ void Reader::scan() {
     if (!go_on) break;
   }
   finish_chunk_indexes();
+  prefetch_ = nullptr;
   if (data_end_found_) {
     read_summary();
   } else if (!footer_without_data_end_ && error_count(ReadErrorKind::truncated) == 0) {
@@ -288,7 +296,9 @@ bool Reader::scan_record(std::uint64_t pos, std::uint8_t op, View content) {
       std::uint32_t crc = 0;
       if (!records::decode_data_end(content, crc)) return bad("shorter than its 4-byte CRC"), true;
       if (options_.validate_crcs && crc != 0) {
-        const std::uint32_t computed = crc32(0, data_.data(), static_cast<std::size_t>(pos));
+        const auto prefetched = prefetch_ ? prefetch_->data_crc(pos) : std::nullopt;
+        const std::uint32_t computed =
+            prefetched ? *prefetched : crc32(0, data_.data(), static_cast<std::size_t>(pos));
         if (computed != crc)
           error(ReadErrorKind::bad_crc, pos,
                 "data section CRC " + hex32(crc) + ", bytes 0.." + std::to_string(pos) + " give " +
@@ -418,15 +428,20 @@ void Reader::scan_chunk(std::uint64_t pos, std::uint64_t length, View content) {
   chunk_messages_.push_back({messages_.size(), messages_.size()});
   last_chunk_ = index;
   ChunkInfo& c = chunks_.back();
-  std::vector<std::uint8_t>& records_buf = scan_buffer_;  // capacity reused chunk to chunk
+  // Decompressed on another thread when prefetched (same result).
+  ChunkPrefetch::Chunk* pre = prefetch_ ? prefetch_->take(pos) : nullptr;
+  std::vector<std::uint8_t>& records_buf = pre ? pre->records : scan_buffer_;
   std::string err;
-  if (!decompress(c.header.compression, stored, c.header.uncompressed_size,
-                  options_.max_chunk_bytes, records_buf, err)) {
-    error(ReadErrorKind::bad_chunk, pos, "chunk: " + err);
+  const bool decompressed =
+      pre ? pre->ok
+          : decompress(c.header.compression, stored, c.header.uncompressed_size,
+                       options_.max_chunk_bytes, records_buf, err);
+  if (!decompressed) {
+    error(ReadErrorKind::bad_chunk, pos, "chunk: " + (pre ? pre->error : err));
     return;
   }
   if (options_.validate_crcs && c.header.uncompressed_crc != 0) {
-    const std::uint32_t crc = crc32(0, records_buf.data(), records_buf.size());
+    const std::uint32_t crc = pre ? pre->crc : crc32(0, records_buf.data(), records_buf.size());
     if (crc != c.header.uncompressed_crc) {
       error(ReadErrorKind::bad_crc, pos,
             "chunk CRC " + hex32(c.header.uncompressed_crc) + ", decompressed records give " +

@@ -27,7 +27,7 @@
 // budget are decompressed again when their messages are due and dropped
 // after their last one (without a second CRC check: the scan checked the
 // same bytes, which the reader never changes). Deterministic; not
-// thread-safe.
+// thread-safe (the scan's own helper threads end before open() returns).
 #pragma once
 
 #include <array>
@@ -76,6 +76,11 @@ struct ReaderOptions {
   /// Decompressed chunk records kept from the scan for iteration, bytes in
   /// all (0 = keep none: least memory, every chunk decompressed twice).
   std::uint64_t retain_chunk_bytes = 256ULL << 20;
+  /// Threads that decompress and CRC-check chunks while the scan parses
+  /// (this one included; 1 = this thread only). The scan's results do not
+  /// depend on it (sim/mcap_chunk_prefetch.hpp). Capped by the machine's
+  /// hardware threads.
+  unsigned threads = 2;
 };
 
 /// What the scan learned about one Chunk record.
@@ -134,6 +139,8 @@ enum class Order : std::uint8_t {
   file = 0,      ///< as stored
   log_time = 1,  ///< by log_time; ties keep file order
 };
+
+class ChunkPrefetch;
 
 class Reader {
  public:
@@ -242,6 +249,7 @@ class Reader {
   std::vector<std::pair<std::size_t, std::size_t>>
       chunk_messages_;                     ///< per chunk: range in messages_
   std::vector<std::uint8_t> scan_buffer_;  ///< the scan's decompressed chunk, reused
+  ChunkPrefetch* prefetch_ = nullptr;      ///< during scan() only
   /// Per chunk: its decompressed records when retained (else null).
   std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> retained_;
   std::uint64_t retained_bytes_ = 0;

@@ -6,11 +6,15 @@
 //                            decode and fusion (frames assembled on the
 //                            frame worker); counter "rtf" = recorded
 //                            seconds per wall second (real-time factor)
-//   BM_ReplayOneThread/<p>   the same with frames assembled inline
+//   BM_ReplayOneThread/<p>   the same on one thread: frames assembled inline,
+//                            chunks decompressed by the scan
 //   BM_ReplayDecodeOnly      the same with a 1 s output period: decode and
 //                            sample intake only (frames ≈ free); the gap to
 //                            BM_Replay is the per-frame (Fuser::frame_at) cost
-//   BM_ReplayOpen            reading the recording and extracting its packets
+//   BM_ReplaySerialOpen/<p>  BM_Replay with the reader's chunk decompression
+//                            on one thread (ReaderOptions::threads = 1)
+//   BM_ReplayOpen/<threads>  reading the recording and extracting its
+//                            packets, chunks decompressed on 1 or 2 threads
 //   BM_RecordPacket          Recorder::record_packet per packet (zstd, memory)
 //   BM_PipelinePush          Pipeline::push per packet at 100 Hz output
 #include <benchmark/benchmark.h>
@@ -71,11 +75,14 @@ const Data& data() {
   return d;
 }
 
-void replay(benchmark::State& state, std::int64_t period_ns, bool worker = true) {
+void replay(benchmark::State& state, std::int64_t period_ns, bool worker = true,
+            unsigned reader_threads = 2) {
   const std::vector<std::uint8_t> file = record(data(), period_ns);
   std::uint64_t frames = 0;
+  mcap::ReaderOptions ro;
+  ro.threads = reader_threads;
   for (auto _ : state) {
-    const mcap::Reader r = mcap::Reader::open(file);
+    const mcap::Reader r = mcap::Reader::open(file, ro);
     std::string error;
     sim::ReplayOptions o;
     o.speed = 0;
@@ -100,7 +107,11 @@ void replay(benchmark::State& state, std::int64_t period_ns, bool worker = true)
 void BM_Replay(benchmark::State& state) { replay(state, state.range(0)); }
 BENCHMARK(BM_Replay)->Arg(10'000'000)->Arg(1'000'000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-void BM_ReplayOneThread(benchmark::State& state) { replay(state, state.range(0), false); }
+void BM_ReplaySerialOpen(benchmark::State& state) { replay(state, state.range(0), true, 1); }
+BENCHMARK(BM_ReplaySerialOpen)->Arg(10'000'000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Everything on one thread: frames assembled inline, chunks decompressed by the scan.
+void BM_ReplayOneThread(benchmark::State& state) { replay(state, state.range(0), false, 1); }
 BENCHMARK(BM_ReplayOneThread)
     ->Arg(10'000'000)
     ->Arg(1'000'000)
@@ -111,8 +122,10 @@ void BM_ReplayDecodeOnly(benchmark::State& state) { replay(state, 1'000'000'000)
 BENCHMARK(BM_ReplayDecodeOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_ReplayOpen(benchmark::State& state) {
+  mcap::ReaderOptions ro;
+  ro.threads = static_cast<unsigned>(state.range(0));
   for (auto _ : state) {
-    const mcap::Reader r = mcap::Reader::open(data().recording);
+    const mcap::Reader r = mcap::Reader::open(data().recording, ro);
     std::string error;
     auto src = sim::ReplaySource::open(r, {}, error);
     benchmark::DoNotOptimize(src.get());
@@ -120,7 +133,7 @@ void BM_ReplayOpen(benchmark::State& state) {
   state.counters["rtf"] = benchmark::Counter(kSeconds * static_cast<double>(state.iterations()),
                                              benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_ReplayOpen)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ReplayOpen)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_RecordPacket(benchmark::State& state) {
   const auto& packets = data().packets;
