@@ -48,6 +48,15 @@ struct OrientationFilterParams {
   double rest_filter_tau_s = 0.5;        ///< low-pass giving the reference signals, s
   double rest_threshold_gyro_dps = 2.0;  ///< |gyro - lowpass(gyro)|, °/s
   double rest_threshold_acc_m_s2 = 0.5;  ///< |acc - lowpass(acc)|, m/s²
+  /// A slow, steady rotation passes both thresholds above and would be read
+  /// as bias: the direction of the low-pass filtered acceleration must also
+  /// stay within rest_tilt_floor_deg + rest_tilt_rate_dps · t of where it
+  /// was t seconds ago, compared against an anchor taken afresh every
+  /// rest_tilt_window_s (floor and rate 0 = no such check). Turns faster
+  /// than rate + floor / window about a horizontal axis end the rest.
+  double rest_tilt_floor_deg = 0.2;
+  double rest_tilt_rate_dps = 0.1;
+  double rest_tilt_window_s = 2.0;
 
   // --- Magnetic disturbance detection -------------------------------------------
   double mag_current_tau_s = 0.05;      ///< smoothing of the current norm and dip, s

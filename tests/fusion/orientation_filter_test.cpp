@@ -87,6 +87,45 @@ TEST(OrientationFilter, GyroBiasIsEstimatedAtRest) {
   EXPECT_LT(inclination_error(f.orientation(), truth), 0.1 * kDeg);
 }
 
+// A slow, steady turn passes the gyro and accelerometer rest thresholds
+// (its rate is far inside the bias range and nothing shakes) but turns the
+// gravity direction: it must not be taken for rest, or the turn rate
+// becomes the bias estimate.
+TEST(OrientationFilter, SlowSteadyTurnIsNotRest) {
+  OrientationFilter f(kTs);
+  SyntheticImu imu = noisy_imu(tilted(25.0, {0.2, 1, 0}));
+  imu.gyro_bias = Eigen::Vector3d(0.6, -0.4, 0.9) * kDeg;
+  run(f, imu, 2000, Eigen::Vector3d::Zero(), false);  // at rest: the bias converges
+  ASSERT_TRUE(f.at_rest());
+  ASSERT_LT((f.gyro_bias() - imu.gyro_bias).norm(), 0.03 * kDeg);
+  // 0.3 °/s about a horizontal axis of the sensor's for 8 s.
+  const Eigen::Vector3d turn_axis =
+      (imu.truth().conjugate() * Eigen::Vector3d::UnitX()).normalized();
+  bool rest_seen = false;
+  for (int i = 0; i < 800; ++i) {
+    const auto s = imu.step(turn_axis * (0.3 * kDeg));
+    f.update_dt(kTs, s.gyro, s.acc, nullptr);
+    if (i > 300) rest_seen = rest_seen || f.at_rest();  // the turn shows within ~2 s
+  }
+  EXPECT_FALSE(rest_seen);
+  EXPECT_LT((f.gyro_bias() - imu.gyro_bias).norm(), 0.06 * kDeg)
+      << "bias estimate pulled toward the turn rate";
+  // Without the tilt check the same turn is rest and corrupts the bias.
+  OrientationFilterParams p;
+  p.rest_tilt_floor_deg = 0;
+  p.rest_tilt_rate_dps = 0;
+  OrientationFilter g(kTs, p);
+  SyntheticImu imu2 = noisy_imu(tilted(25.0, {0.2, 1, 0}));
+  imu2.gyro_bias = imu.gyro_bias;
+  run(g, imu2, 2000, Eigen::Vector3d::Zero(), false);
+  for (int i = 0; i < 800; ++i) {
+    const auto s = imu2.step(turn_axis * (0.3 * kDeg));
+    g.update_dt(kTs, s.gyro, s.acc, nullptr);
+  }
+  EXPECT_TRUE(g.at_rest());
+  EXPECT_GT((g.gyro_bias() - imu2.gyro_bias).norm(), 0.1 * kDeg);
+}
+
 TEST(OrientationFilter, GyroBiasIsEstimatedInMotion) {
   // Never at rest (30 °/s about a skew body axis), no magnetometer: only the
   // inclination corrections carry the bias information.

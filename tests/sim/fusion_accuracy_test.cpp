@@ -370,9 +370,9 @@ TEST(FusionAccuracy, DISABLED_ArmJointsWithinOneDegree) {
 
 // The measured figures of the full plan (magnetometer rotations, T-pose,
 // N-pose; seeds 2024/77), asserted with a little room so a regression
-// shows: left upper arm 2.74°, left forearm 5.43°, left wrist 3.55°, right
-// upper arm 1.72°, right forearm 1.51°, right wrist 1.84° (N-pose alone:
-// 4.50, 6.65, 1.17, 1.59, 1.79, 6.20; PerImuDiagnostics prints all three
+// shows: left upper arm 2.74°, left forearm 5.41°, left wrist 3.50°, right
+// upper arm 1.51°, right forearm 1.64°, right wrist 1.92° (N-pose alone:
+// 4.49, 6.65, 1.15, 1.45, 1.65, 6.19; PerImuDiagnostics prints all three
 // plans).
 TEST(FusionAccuracy, ArmJointsWithinTheMeasuredBound) {
   const Result& r = result();

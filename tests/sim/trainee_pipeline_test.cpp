@@ -184,9 +184,9 @@ TEST(TraineePipeline, DISABLED_FingerJointsWithinThreeDegrees) {
 // Not the ≤ 1° target (see tests/sim/fusion_accuracy_test.cpp's disabled
 // arm test for what remains: uncalibrated magnetometers). Measured with
 // seed 21, shoulder scored as the shoulder complex (upper arm relative to
-// the chest): default station left 2.26° / 6.72° / 5.65° (upper arm /
+// the chest): default station left 2.25° / 6.73° / 5.72° (upper arm /
 // forearm / wrist), right 0.88° / 1.48° / 2.58°; with the chest IMU left
-// 2.39° / 6.65° / 5.65°, right 1.06° / 1.64° / 2.58° (its own heading
+// 2.41° / 6.66° / 5.72°, right 1.06° / 1.64° / 2.58° (its own heading
 // error enters the shoulder complex). Before the first
 // heading kept to the first field, a disturbance during the N-pose put the
 // left upper arm and forearm 19° and 22° off. Asserted against the
