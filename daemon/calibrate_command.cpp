@@ -210,9 +210,11 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       "written");
   cmd->add_option("-c,--config", opts->config_file,
                   "configuration file (default: $DEMTRACK_CONFIG or daemon/config/demtrackd.toml)");
-  cmd->add_option("--plan", opts->plan,
-                  "standard (N-pose, hand poses; default), two-pose (T-pose first: arm mountings "
-                  "about the vertical) or full (magnetometer rotations first: hard iron)");
+  cmd->add_option(
+      "--plan", opts->plan,
+      "standard (N-pose, hand poses; default), two-pose (T-pose first: arm mountings "
+      "about the vertical) or full (stand still, then magnetometer rotations: gyro bias, "
+      "hard iron)");
   cmd->add_flag("--functional", opts->functional,
                 "also the functional step: flex and extend both elbows (refines the forearm IMUs)");
   cmd->add_option("--output", opts->output,

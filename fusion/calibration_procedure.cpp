@@ -23,6 +23,7 @@ std::string step_label(const CalibrationStep& s) {
     case CalibrationStepKind::hand_pose: return std::string(to_string(s.hand_pose));
     case CalibrationStepKind::elbow_flexion: return "elbow flexion";
     case CalibrationStepKind::mag_rotation: return "magnetometer rotations";
+    case CalibrationStepKind::stand_still: return "stand still";
   }
   return "?";
 }
@@ -89,6 +90,9 @@ CalibrationPlan CalibrationPlan::standard(bool functional, bool two_pose) {
 
 CalibrationPlan CalibrationPlan::full(bool functional) {
   CalibrationPlan p;
+  p.steps.push_back(
+      make_step(CalibrationStepKind::stand_still, 3.0,
+                "Stand upright with your arms hanging relaxed at your sides and hold still."));
   p.steps.push_back(motion_step(
       CalibrationStepKind::mag_rotation, 10.0,
       "Slowly raise your arms, swing them forward and back, turn your forearms and hands over and "
@@ -246,6 +250,12 @@ CalibrationStatus CalibrationProcedure::update(Fuser& fuser, std::int64_t t_ns) 
               if (!r.refined && r.fit.spread >= MultiPoseOptions{}.min_spread_rad)
                 notes_.push_back(step_label(step) + ": imu " + fuser.config().imus[i].device_id +
                                  " mounting not refined (" + r.why_not + ")");
+              if (r.heading_outlier)
+                notes_.push_back(step_label(step) + ": imu " + fuser.config().imus[i].device_id +
+                                 " heading " +
+                                 std::to_string(std::lround(*r.heading_outlier * 180 / M_PI)) +
+                                 "° off the other IMUs' (a magnetic disturbance at a pose?), "
+                                 "their median used");
             }
           }
         }
@@ -281,6 +291,7 @@ CalibrationStatus CalibrationProcedure::update(Fuser& fuser, std::int64_t t_ns) 
         }
         if (m.mag_collecting && t_ns >= w1) finish_mag(fuser, step);
         break;
+      case CalibrationStepKind::stand_still: break;  // the filters do the work
       case CalibrationStepKind::elbow_flexion:
         if (!m.elbow) m.elbow.emplace(fuser);
         if (t_ns >= w0 && t_ns <= w1) m.elbow->sample(fuser, t_ns);
@@ -326,6 +337,14 @@ CalibrationStatus CalibrationProcedure::update(Fuser& fuser, std::int64_t t_ns) 
       }
     }
     if (step.kind == CalibrationStepKind::mag_rotation && m.mag_collecting) finish_mag(fuser, step);
+    if (step.kind == CalibrationStepKind::stand_still) {
+      for (std::size_t i = 0; i < fuser.config().imus.size(); ++i) {
+        const ImuBinding& imu = fuser.config().imus[i];
+        if (imu.track.use_device_orientation || fuser.imu_track(i).filter().at_rest()) continue;
+        notes_.push_back(step_label(step) + ": imu " + imu.device_id +
+                         " was not at rest, its gyro bias is estimated in motion only");
+      }
+    }
     if (step.kind == CalibrationStepKind::elbow_flexion) {
       if (!m.static_pose) {
         messages_.push_back("elbow flexion: no static pose calibrated before it");

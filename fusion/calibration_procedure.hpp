@@ -42,6 +42,11 @@ enum class CalibrationStepKind : std::uint8_t {
   /// the forearms and hands, turn the torso): a hard-iron sphere fit per
   /// 9D IMU over the step's window (orientation_mag_calibration.hpp).
   mag_rotation,
+  /// Stand still, arms hanging: nothing is measured from the step itself;
+  /// the orientation filters detect rest and estimate each gyro's bias
+  /// before a motion step needs it (until then a bias of ~0.5 °/s turns
+  /// the headings the motion step and the first static pose see).
+  stand_still,
 };
 
 struct CalibrationStep {
@@ -67,9 +72,10 @@ struct CalibrationPlan {
   /// which the N-pose alone leaves to the magnetometer), and the heading
   /// per IMU; the hand poses and the elbow step still follow the N-pose.
   static CalibrationPlan standard(bool functional = false, bool two_pose = false);
-  /// The most complete plan: magnetometer rotations 10 s, then
-  /// standard(functional, two_pose = true). Every 9D IMU's hard iron is
-  /// removed before the static poses measure headings.
+  /// The most complete plan: standing still 3 s (gyro biases at rest),
+  /// magnetometer rotations 10 s, then standard(functional, two_pose =
+  /// true). Every 9D IMU's hard iron is removed before the static poses
+  /// measure headings.
   static CalibrationPlan full(bool functional = false);
   /// The plan called `name` (see `name`), nullopt for another name.
   static std::optional<CalibrationPlan> named(std::string_view name);

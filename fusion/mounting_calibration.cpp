@@ -3,6 +3,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "fusion/elbow_axis_calibration.hpp"
 
@@ -57,6 +58,47 @@ std::optional<MountingFit> fit_mounting(const std::vector<DirectionPair>& pairs,
     fit.residual = std::max(fit.residual, angle_between(r * p.in_segment, p.in_sensor));
   return fit;
 }
+
+namespace {
+
+// The 9D IMUs' headings against their median; see
+// MultiPoseOptions::max_heading_deviation_rad.
+void replace_heading_outliers(const FuserConfig& config, double max_deviation, BodyCalibration& cal,
+                              std::vector<MultiPoseImuResult>& out) {
+  // Only the IMUs refined here: the others carry the single pose's shared
+  // heading, a mean that the outlier itself has pulled.
+  std::vector<std::size_t> earth;
+  for (std::size_t i = 0; i < config.imus.size() && i < cal.imus.size() && i < out.size(); ++i) {
+    const ImuBinding& b = config.imus[i];
+    if (out[i].refined && (b.track.use_magnetometer || b.track.use_device_orientation))
+      earth.push_back(i);
+  }
+  if (!(max_deviation > 0) || earth.size() < 3) return;
+  // Median of the offsets from the circular mean: angles near ±π stay whole.
+  double s = 0, c = 0;
+  for (const std::size_t i : earth) {
+    s += std::sin(cal.imus[i].heading);
+    c += std::cos(cal.imus[i].heading);
+  }
+  const double mean = std::atan2(s, c);
+  std::vector<double> offsets;
+  for (const std::size_t i : earth)
+    offsets.push_back(std::remainder(cal.imus[i].heading - mean, 2 * std::numbers::pi));
+  std::sort(offsets.begin(), offsets.end());
+  const std::size_t mid = offsets.size() / 2;
+  const double median_offset =
+      offsets.size() % 2 == 1 ? offsets[mid] : 0.5 * (offsets[mid - 1] + offsets[mid]);
+  const double median = std::remainder(mean + median_offset, 2 * std::numbers::pi);
+  for (const std::size_t i : earth) {
+    const double d = std::remainder(cal.imus[i].heading - median, 2 * std::numbers::pi);
+    if (std::abs(d) <= max_deviation) continue;
+    cal.imus[i].heading = median;
+    out[i].heading = median;
+    out[i].heading_outlier = d;
+  }
+}
+
+}  // namespace
 
 StaticPoseCapture capture_static_pose(const Fuser& fuser, const anat::PostureAngles& posture,
                                       std::int64_t t_ns) {
@@ -127,6 +169,7 @@ std::vector<MultiPoseImuResult> refine_mounting(Fuser& fuser,
     ci.heading = r.heading;
     ci.calibrated = true;
   }
+  replace_heading_outliers(fuser.config(), options.max_heading_deviation_rad, cal, out);
   fuser.set_body_calibration(cal);
   return out;
 }

@@ -78,6 +78,12 @@ struct MultiPoseOptions {
   /// rad: a fit leaving a larger residual (the trainee did not hold the
   /// postures, or the IMU moved on the strap) is rejected.
   double max_residual_rad = 0.26;
+  /// rad: IMUs with an earth-referenced heading (9D) see the one facing
+  /// direction of the trainee, up to their heading errors (a few degrees).
+  /// A refined one further than this from the median of three or more
+  /// refined ones saw a transient field at a pose, which its filter
+  /// forgets again; it is given the median (0 = never).
+  double max_heading_deviation_rad = 0.14;
 };
 
 struct MultiPoseImuResult {
@@ -85,6 +91,9 @@ struct MultiPoseImuResult {
   MountingFit fit;
   double heading = 0;   ///< rad, the IMU's new heading (BodyCalibration::Imu::heading)
   std::string why_not;  ///< when not refined
+  /// rad: how far the IMU's own heading was from the others' median when
+  /// it was replaced by the median (see max_heading_deviation_rad).
+  std::optional<double> heading_outlier;
 };
 
 /// Refines the fuser's body calibration from `poses` (two or more; the
@@ -92,7 +101,9 @@ struct MultiPoseImuResult {
 /// data in every pose and a well-spread, consistent fit: segment_to_sensor
 /// from gravity alone, heading the circular mean over the poses of the
 /// yaw taking the posture's expected segment orientation to the measured
-/// one. Other IMUs are left as they are. Returns one entry per binding.
+/// one, unless it is an outlier among the 9D IMUs' (see
+/// MultiPoseOptions::max_heading_deviation_rad). Other IMUs are left as
+/// they are. Returns one entry per binding.
 std::vector<MultiPoseImuResult> refine_mounting(Fuser& fuser,
                                                 const std::vector<StaticPoseCapture>& poses,
                                                 const MultiPoseOptions& options = {});

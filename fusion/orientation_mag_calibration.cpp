@@ -2,7 +2,11 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 
 namespace demtrack::fusion {
 namespace {
@@ -148,6 +152,117 @@ std::optional<Ellipsoid> fit_ellipsoid(const std::vector<Eigen::Vector3d>& m,
   return e;
 }
 
+constexpr const char* kNotSpanned = "the orientations do not span the sphere";
+
+// splitmix64: a fixed sequence, so a fit is the same on every run.
+class Draw {
+ public:
+  std::size_t below(std::size_t n) {
+    state_ += 0x9E3779B97F4A7C15ULL;
+    std::uint64_t z = state_;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return static_cast<std::size_t>((z ^ (z >> 31)) % n);
+  }
+
+ private:
+  std::uint64_t state_ = 0x5EED;
+};
+
+// Least median of squares: of the spheres through four readings, the one
+// whose median radial residual over (a stride of) all readings is least.
+// Returns the readings within 2.5 robust σ of it (at least min_outlier),
+// or nullopt when no trial gave a sphere.
+std::optional<std::vector<bool>> robust_inliers(const std::vector<Eigen::Vector3d>& m,
+                                                const Eigen::Vector3d& centre, std::size_t trials,
+                                                double min_outlier) {
+  const std::size_t n = m.size();
+  const std::size_t stride = std::max<std::size_t>(1, n / 400);  // bounds the scoring cost
+  std::vector<double> r;
+  r.reserve(n / stride + 1);
+  Draw draw;
+  double best = INFINITY;
+  Eigen::Vector3d best_b = Eigen::Vector3d::Zero();
+  double best_radius = 0;
+  for (std::size_t t = 0; t < trials; ++t) {
+    std::array<std::size_t, 4> idx{};
+    for (std::size_t k = 0; k < 4; ++k) {
+      const auto used = idx.begin() + static_cast<std::ptrdiff_t>(k);
+      do {
+        idx[k] = draw.below(n);
+      } while (std::find(idx.begin(), used, idx[k]) != used);
+    }
+    Eigen::Matrix4d a;
+    Eigen::Vector4d rhs;
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d p = m[idx[static_cast<std::size_t>(k)]] - centre;
+      a.row(k) << 2 * p.x(), 2 * p.y(), 2 * p.z(), 1.0;
+      rhs[k] = p.squaredNorm();
+    }
+    const Eigen::FullPivLU<Eigen::Matrix4d> lu(a);
+    if (lu.rank() < 4) continue;
+    const Eigen::Vector4d x = lu.solve(rhs);
+    const double r2 = x[3] + x.head<3>().squaredNorm();
+    if (!x.allFinite() || !(r2 > 0)) continue;
+    const Eigen::Vector3d b = x.head<3>() + centre;
+    const double radius = std::sqrt(r2);
+    r.clear();
+    for (std::size_t i = 0; i < n; i += stride) r.push_back(std::abs((m[i] - b).norm() - radius));
+    const auto mid = r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2);
+    std::nth_element(r.begin(), mid, r.end());
+    if (*mid < best) {
+      best = *mid;
+      best_b = b;
+      best_radius = radius;
+    }
+  }
+  if (!std::isfinite(best)) return std::nullopt;
+  // 1.4826 · median |residual| estimates σ for Gaussian residuals.
+  const double limit = std::max(2.5 * 1.4826 * best, min_outlier);
+  std::vector<bool> keep(n);
+  for (std::size_t i = 0; i < n; ++i)
+    keep[i] = std::abs((m[i] - best_b).norm() - best_radius) <= limit;
+  return keep;
+}
+
+// Sphere (then ellipsoid) fit starting from the readings with keep[i] set:
+// a first pass, a trim of what it does not explain, a second pass and the
+// acceptance tests. `keep` ends as the readings of the second pass.
+std::optional<MagSphere> fit_from(const std::vector<Eigen::Vector3d>& m, std::vector<bool>& keep,
+                                  const Eigen::Vector3d& centre, const MagSphereOptions& o,
+                                  const char*& why) {
+  const auto first = solve(m, keep, centre);
+  if (!first) return why = "the readings do not determine a sphere", std::nullopt;
+  const double limit = std::max(o.outlier_factor * first->rms, o.min_outlier);
+  for (std::size_t i = 0; i < m.size(); ++i)
+    keep[i] = std::abs((m[i] - first->offset).norm() - first->radius) <= limit;
+  const auto second = solve(m, keep, centre);
+  if (!second || second->used < std::max<std::size_t>(o.min_samples, 5))
+    return why = "too few readings on the sphere", std::nullopt;
+  if (!(second->sigma <= o.max_offset_sigma)) return why = kNotSpanned, std::nullopt;
+  MagSphere s;
+  s.offset = second->offset;
+  s.radius = second->radius;
+  s.rms_residual = second->rms;
+  s.offset_sigma = second->sigma;
+  s.used = second->used;
+  if (o.ellipsoid) {
+    const auto e = fit_ellipsoid(m, keep, centre);
+    if (e && e->sigma <= o.max_offset_sigma && e->axis_deviation <= o.max_axis_deviation) {
+      s.offset = e->offset;
+      s.correction = e->correction;
+      s.rms_residual = e->rms;
+      s.offset_sigma = e->sigma;
+      s.ellipsoid = true;
+    }
+  }
+  // The residual of the surface used: soft iron leaves a sphere's well
+  // above noise, a disturbance leaves the ellipsoid's there too.
+  if (!(s.rms_residual <= o.max_rms_fraction * s.radius))
+    return why = "the readings do not lie on a sphere", std::nullopt;
+  return s;
+}
+
 }  // namespace
 
 void MagSphereFit::add(const Eigen::Vector3d& m) {
@@ -173,35 +288,19 @@ std::optional<MagSphere> MagSphereFit::fit(const MagSphereOptions& o, std::strin
   for (const auto& m : samples_) centre += m;
   centre /= static_cast<double>(samples_.size());
 
+  // Least squares from all readings; when the answer is that they do not
+  // lie on one sphere, again from the robust start.
+  const char* why = nullptr;
   std::vector<bool> keep(samples_.size(), true);
-  const auto first = solve(samples_, keep, centre);
-  if (!first) return fail("the readings do not determine a sphere");
-  const double limit = std::max(o.outlier_factor * first->rms, o.min_outlier);
-  for (std::size_t i = 0; i < samples_.size(); ++i)
-    keep[i] = std::abs((samples_[i] - first->offset).norm() - first->radius) <= limit;
-  const auto second = solve(samples_, keep, centre);
-  if (!second || second->used < std::max<std::size_t>(o.min_samples, 5))
-    return fail("too few readings on the sphere");
-  if (!(second->sigma <= o.max_offset_sigma))
-    return fail("the orientations do not span the sphere");
-  if (!(second->rms <= o.max_rms_fraction * second->radius))
-    return fail("the readings do not lie on a sphere");
-  MagSphere s;
-  s.offset = second->offset;
-  s.radius = second->radius;
-  s.rms_residual = second->rms;
-  s.offset_sigma = second->sigma;
-  s.used = second->used;
-  if (o.ellipsoid) {
-    const auto e = fit_ellipsoid(samples_, keep, centre);
-    if (e && e->sigma <= o.max_offset_sigma && e->axis_deviation <= o.max_axis_deviation) {
-      s.offset = e->offset;
-      s.correction = e->correction;
-      s.rms_residual = e->rms;
-      s.offset_sigma = e->sigma;
-      s.ellipsoid = true;
+  auto s = fit_from(samples_, keep, centre, o, why);
+  if (!s && o.robust_trials > 0 && why != kNotSpanned) {
+    if (auto robust = robust_inliers(samples_, centre, o.robust_trials, o.min_outlier)) {
+      keep = std::move(*robust);
+      s = fit_from(samples_, keep, centre, o, why);
+      if (s) s->robust = true;
     }
   }
+  if (!s) return fail(why);
   return s;
 }
 

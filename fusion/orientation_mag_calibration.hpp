@@ -11,7 +11,14 @@
 // |B| about b: |m − b|² = r², linear in (b, r² − |b|²):
 //   2 mᵀ b + c = |m|²,  c = r² − |b|².
 // Solved by least squares, twice: the second pass leaves out the readings
-// the first fit does not explain (a tool brought near the sensor).
+// the first fit does not explain (a tool brought near the sensor). When
+// the result is still not one sphere — a disturbance lasting a fifth of
+// the rotations pulls a plain least-squares fit so far that the trim after
+// it keeps the wrong readings — the fit starts again from a robust one:
+// the least median of squares over spheres through four readings. Not
+// always from there: trimmed to the robust sphere's tight band, the
+// readings lose the ones soft iron moves off it, and fits that least
+// squares gets right come out worse.
 //
 // Soft iron (S ≠ I) makes the surface an ellipsoid; a second fit of the
 // general ellipsoid (centre and symmetric shape, 9 parameters) removes
@@ -42,9 +49,15 @@ struct MagSphereOptions {
   /// residuals of the first pass (and at least min_outlier) is left out.
   double outlier_factor = 3.0;
   double min_outlier = 0.5;  ///< µT
-  /// Largest accepted RMS residual of the final fit, as a fraction of the
-  /// radius (soft iron and noise stay well below; a disturbance does not).
-  double max_rms_fraction = 0.03;
+  /// Spheres through four readings tried by the robust restart (0 = no
+  /// restart). Deterministic: the readings are drawn by a fixed-seed
+  /// generator.
+  std::size_t robust_trials = 300;
+  /// Largest accepted RMS residual of the final fit (the ellipsoid when it
+  /// is used), as a fraction of the radius: noise stays well below, a
+  /// disturbance that pulled the fit does not (1.5 % of the earth field is
+  /// ~0.7 µT; good fits leave the sensor noise, ~0.25 µT).
+  double max_rms_fraction = 0.015;
   /// Also fit an ellipsoid (soft iron: the readings lie on mᵀQm-type
   /// surfaces, not spheres, and a sphere fit to part of one is pulled off
   /// centre by up to radius × distortion). Used when its offset's standard
@@ -61,6 +74,7 @@ struct MagSphere {
   /// fit when the readings determine one (see MagSphereOptions).
   Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
   bool ellipsoid = false;   ///< the correction came from an ellipsoid fit
+  bool robust = false;      ///< from the robust restart (see the file comment)
   double radius = 0;        ///< |B| as measured
   double rms_residual = 0;  ///< of |m − b| − r over the kept readings
   double offset_sigma = 0;  ///< standard error of b in its worst direction

@@ -23,6 +23,7 @@ std::string step_name(const CalibrationStep& s) {
       return "calibration_" + std::string(fusion::to_string(s.hand_pose));
     case CalibrationStepKind::elbow_flexion: return "calibration_elbow_flexion";
     case CalibrationStepKind::mag_rotation: return "calibration_mag_rotation";
+    case CalibrationStepKind::stand_still: return "calibration_stand_still";
   }
   return "calibration";
 }
@@ -88,7 +89,8 @@ BodyAngles calibration_step_pose(const CalibrationStep& step, const BodyAngles& 
       p.hands = {fusion::reference_hand(step.hand_pose), fusion::reference_hand(step.hand_pose)};
       break;
     case CalibrationStepKind::elbow_flexion: p.hands = neutral.hands; break;
-    case CalibrationStepKind::mag_rotation: p = neutral; break;
+    case CalibrationStepKind::mag_rotation:
+    case CalibrationStepKind::stand_still: p = neutral; break;
   }
   return p;
 }

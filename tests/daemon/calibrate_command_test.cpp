@@ -202,15 +202,16 @@ TEST_F(CalibrateCommand, SimulatedTraineeCalibratesToItsTrueMounting) {
   calibrate_to_true_mounting("standard", false, 12.0);
 }
 
-// The full plan (magnetometer rotations, T-pose, N-pose, hand poses,
-// elbows): the T-pose fixes each arm IMU's mounting about the vertical,
-// which the N-pose alone takes from the magnetometer heading. Seed 5
-// measured (release): 0.73° … 1.39° per IMU (standard: 0.29° … 8.30°);
-// asserted at 3°. (The left arm's hard-iron fits are not trusted here and
-// are reported as notes, not failures.)
+// The full plan (standing still, magnetometer rotations, T-pose, N-pose,
+// hand poses, elbows): the T-pose fixes each arm IMU's mounting about the
+// vertical, which the N-pose alone takes from the magnetometer heading;
+// standing still first lets the gyro biases settle before the rotations.
+// Seed 5 measured (release): 0.04° … 0.37° per IMU (before the still
+// step 0.73° … 1.39°; standard: 0.29° … 8.30°); asserted at 1°. (Hard-iron
+// fits that are not trusted are reported as notes, not failures.)
 TEST_F(CalibrateCommand, FullPlanCalibratesCloserThanTheNPoseAlone) {
   const double standard = calibrate_to_true_mounting("standard", false, 12.0);
-  const double full = calibrate_to_true_mounting("full", true, 3.0);
+  const double full = calibrate_to_true_mounting("full", true, 1.0);
   EXPECT_LT(full, standard);
 }
 

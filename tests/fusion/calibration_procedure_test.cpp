@@ -96,6 +96,7 @@ ImuSample static_imu(const std::string& id, const Eigen::Quaterniond& q, std::in
 struct Feed {
   std::vector<std::pair<std::int64_t, double>> glove_schedule;  // host ns, index_near value
   std::vector<std::string> silent;                              // glove ids that send nothing
+  Eigen::Vector3d imu_b_gyro = Eigen::Vector3d::Zero();         // rad/s added to imu-b's gyro
 };
 
 void drive(Fuser& fuser, CalibrationProcedure& proc, const Station& st, const Feed& run,
@@ -104,8 +105,11 @@ void drive(Fuser& fuser, CalibrationProcedure& proc, const Station& st, const Fe
   std::int64_t next_imu = kStart - 500'000'000;  // IMUs run before the plan starts
   for (std::int64_t t = kStart - 500'000'000; t < end; t += kTick) {
     while (next_imu <= t) {
-      for (std::size_t i = 0; i < 2; ++i)
-        fuser.push(static_imu(st.config.imus[i].device_id, st.imu_orientation[i], next_imu));
+      for (std::size_t i = 0; i < 2; ++i) {
+        ImuSample s = static_imu(st.config.imus[i].device_id, st.imu_orientation[i], next_imu);
+        if (i == 1) s.gyro = *s.gyro + run.imu_b_gyro;
+        fuser.push(s);
+      }
       next_imu += 10'000'000;
     }
     while (next_glove < run.glove_schedule.size() && run.glove_schedule[next_glove].first <= t) {
@@ -279,6 +283,39 @@ TEST(CalibrationProcedure, EmptyPlanIsDoneAtOnce) {
   EXPECT_EQ(proc.status(), CalibrationStatus::done);
   Fuser fuser(FuserConfig{});
   EXPECT_EQ(proc.update(fuser, kStart), CalibrationStatus::done);
+}
+
+TEST(CalibrationPlan, FullPlanStartsStandingStill) {
+  const CalibrationPlan p = CalibrationPlan::full();
+  ASSERT_GE(p.steps.size(), 2u);
+  EXPECT_EQ(p.steps[0].kind, CalibrationStepKind::stand_still);
+  EXPECT_EQ(p.steps[0].duration_s, 3.0);
+  EXPECT_EQ(p.steps[1].kind, CalibrationStepKind::mag_rotation);
+  EXPECT_EQ(CalibrationPlan::named("full")->steps.size(), p.steps.size());
+}
+
+TEST(CalibrationProcedure, StandStillNotesAnImuThatWasNotAtRest) {
+  CalibrationPlan plan;
+  plan.steps = {CalibrationPlan::full().steps[0]};
+  const Station st = station(false, false);
+  {
+    Fuser fuser(st.config);
+    CalibrationProcedure proc(plan, kStart);
+    drive(fuser, proc, st, {}, kStart + ns(plan.duration_s()) + kTick);
+    EXPECT_EQ(proc.status(), CalibrationStatus::done);
+    EXPECT_TRUE(proc.notes().empty()) << proc.notes()[0];
+    EXPECT_TRUE(fuser.imu_track(0).filter().at_rest());
+  }
+  // imu-b turns at 5 °/s throughout: not rest (far beyond any bias).
+  Feed turning;
+  turning.imu_b_gyro = Eigen::Vector3d(0, 0, 5 * 3.14159265358979323846 / 180);
+  Fuser fuser(st.config);
+  CalibrationProcedure proc(plan, kStart);
+  drive(fuser, proc, st, turning, kStart + ns(plan.duration_s()) + kTick);
+  EXPECT_EQ(proc.status(), CalibrationStatus::done);  // a note, not a failure
+  ASSERT_EQ(proc.notes().size(), 1u);
+  EXPECT_EQ(proc.notes()[0],
+            "stand still: imu imu-b was not at rest, its gyro bias is estimated in motion only");
 }
 
 TEST(CalibrationProcedure, ElbowStepWithoutMotionSaysSo) {

@@ -77,13 +77,14 @@ struct Station {
   double facing = 0.3;                         // rad: W → ENU is yaw(facing)
 };
 
-Station station(bool use_magnetometer) {
+Station station(bool use_magnetometer, bool five = false) {
   Station s;
-  const skel::JointIndex segments[] = {skel::joint(skel::BodyJoint::left_forearm),
-                                       skel::joint(skel::BodyJoint::right_upper_arm),
-                                       skel::joint(skel::BodyJoint::chest)};
-  const char* ids[] = {"imu-a", "imu-b", "imu-c"};
-  for (int i = 0; i < 3; ++i) {
+  const skel::JointIndex segments[] = {
+      skel::joint(skel::BodyJoint::left_forearm), skel::joint(skel::BodyJoint::right_upper_arm),
+      skel::joint(skel::BodyJoint::chest), skel::joint(skel::BodyJoint::left_upper_arm),
+      skel::joint(skel::BodyJoint::right_forearm)};
+  const char* ids[] = {"imu-a", "imu-b", "imu-c", "imu-d", "imu-e"};
+  for (int i = 0; i < (five ? 5 : 3); ++i) {
     ImuBinding b;
     b.device_id = ids[i];
     b.segment = segments[i];
@@ -94,6 +95,14 @@ Station station(bool use_magnetometer) {
                          Quaterniond(AngleAxisd(0.25, Vector3d(1, 0.5, -0.2).normalized())),
                          Quaterniond(AngleAxisd(0.15, Vector3d(-0.2, 0.4, 1).normalized()))};
   s.mag_heading_error = {6 * kDeg, -4 * kDeg, 2 * kDeg};
+  if (five) {
+    s.segment_to_sensor.push_back(
+        Quaterniond(AngleAxisd(0.18, Vector3d(0.5, 1, -0.3).normalized())));
+    s.segment_to_sensor.push_back(
+        Quaterniond(AngleAxisd(0.22, Vector3d(-1, 0.2, 0.6).normalized())));
+    s.mag_heading_error.push_back(1 * kDeg);
+    s.mag_heading_error.push_back(-2 * kDeg);
+  }
   return s;
 }
 
@@ -194,6 +203,7 @@ TwoPoseRun two_pose_run(const Station& st) {
   EXPECT_FALSE(single.calibrate(anat::n_pose(), tn));
   EXPECT_FALSE(refined.calibrate(anat::n_pose(), tn));
   r.refined = refine_mounting(refined, {cap_t, capture_static_pose(refined, anat::n_pose(), tn)});
+  for (const auto& x : r.refined) EXPECT_FALSE(x.heading_outlier) << "errors of a few degrees stay";
   for (std::size_t i = 0; i < 2; ++i) {
     r.mount_single = std::max(r.mount_single,
                               single.body_calibration().imus[i].segment_to_sensor.angularDistance(
@@ -245,6 +255,38 @@ TEST(RefineMounting, NineDimensionalHeadingErrorsGoToTheHeadingNotTheMounting) {
                                2 * 3.14159265358979323846),
                 0.0, 0.05 * kDeg)
         << i;
+}
+
+TEST(RefineMounting, AHeadingFarOffTheOthersIsReplacedByTheirMedian) {
+  // Four refined 9D arm IMUs: three within a few degrees, one 25° off (a
+  // tool near it while the poses were held).
+  Station st = station(true, true);
+  st.mag_heading_error = {25 * kDeg, -4 * kDeg, 2 * kDeg, 1 * kDeg, -2 * kDeg};
+  Fuser f(st.config);
+  std::int64_t t = 1'000'000'000;
+  const std::int64_t tt = move({&f}, st, anat::t_pose(), anat::t_pose(), 0, 4.0, &t);
+  const auto cap_t = capture_static_pose(f, anat::t_pose(), tt);
+  const std::int64_t tn = move({&f}, st, anat::t_pose(), anat::n_pose(), 1.0, 4.0, &t);
+  EXPECT_FALSE(f.calibrate(anat::n_pose(), tn));
+  const auto r = refine_mounting(f, {cap_t, capture_static_pose(f, anat::n_pose(), tn)});
+  ASSERT_EQ(r.size(), 5u);
+  const std::size_t arms[] = {0, 1, 3, 4};
+  for (const std::size_t i : arms) ASSERT_TRUE(r[i].refined) << i << ": " << r[i].why_not;
+  // The median of −4°, 1°, −2°, 25° (facing added) is −0.5°.
+  const double median = st.facing - 0.5 * kDeg;
+  ASSERT_TRUE(r[0].heading_outlier);
+  EXPECT_NEAR(*r[0].heading_outlier, 25.5 * kDeg, 0.05 * kDeg);
+  EXPECT_NEAR(f.body_calibration().imus[0].heading, median, 0.05 * kDeg);
+  for (const std::size_t i : {1u, 3u, 4u}) {
+    EXPECT_FALSE(r[i].heading_outlier) << i;
+    EXPECT_NEAR(std::remainder(r[i].heading - st.facing - st.mag_heading_error[i],
+                               2 * 3.14159265358979323846),
+                0.0, 0.05 * kDeg)
+        << i;
+  }
+  // The mounting itself is the gravity solve's, untouched.
+  EXPECT_LT(f.body_calibration().imus[0].segment_to_sensor.angularDistance(st.segment_to_sensor[0]),
+            0.05 * kDeg);
 }
 
 TEST(RefineMounting, InconsistentPosesKeepTheSinglePoseCalibration) {

@@ -69,13 +69,15 @@ TEST(MagSphereFit, SoftIronIsCorrectedBackOntoASphere) {
     worst = std::max(worst, std::abs((s->correction * (m - s->offset)).norm() - s->radius));
   }
   EXPECT_LE(worst, 0.1);
-  // Uncorrected, the same readings spread by several µT.
-  const auto sphere_only = [&] {
-    MagSphereOptions o;
-    o.ellipsoid = false;
-    return fit.fit(o, &error);
-  }();
-  ASSERT_TRUE(sphere_only);
+  // Uncorrected, the same readings spread by several µT: too much for a
+  // sphere to be trusted, unless the residual limit is raised.
+  MagSphereOptions o;
+  o.ellipsoid = false;
+  EXPECT_FALSE(fit.fit(o, &error));
+  EXPECT_EQ(error, "the readings do not lie on a sphere");
+  o.max_rms_fraction = 0.05;
+  const auto sphere_only = fit.fit(o, &error);
+  ASSERT_TRUE(sphere_only) << error;
   EXPECT_FALSE(sphere_only->ellipsoid);
   EXPECT_GT(sphere_only->rms_residual, 4 * s->rms_residual);
 }
@@ -88,6 +90,37 @@ TEST(MagSphereFit, OutliersFromADisturbanceAreLeftOut) {
   ASSERT_TRUE(s) << error;
   EXPECT_EQ(s->used, 600U);
   EXPECT_LE((s->offset - kHardIron).norm(), 0.1);
+}
+
+// A tool near the sensor for a fifth of the rotations, its field (fixed in
+// the world) added to the earth's: least squares alone is pulled off and
+// refuses the fit; the robust restart finds the sphere of the others.
+TEST(MagSphereFit, ALongDisturbanceIsOutvotedByTheRobustRestart) {
+  std::mt19937 rng(21);
+  std::normal_distribution<double> n(0.0, 0.1);
+  MagSphereFit fit;
+  const Eigen::Vector3d tool(12.0, -9.0, 6.0);  // µT, ENU
+  for (int i = 0; i < 800; ++i) {
+    const Eigen::Quaterniond q = random_orientation(rng);
+    const bool near = i >= 300 && i < 460;
+    const Eigen::Vector3d world = kEarthField + (near ? tool : Eigen::Vector3d::Zero());
+    fit.add(q.conjugate() * world + kHardIron + Eigen::Vector3d(n(rng), n(rng), n(rng)));
+  }
+  MagSphereOptions plain;
+  plain.robust_trials = 0;
+  std::string error;
+  EXPECT_FALSE(fit.fit(plain, &error));
+  EXPECT_EQ(error, "the readings do not lie on a sphere");
+  const auto s = fit.fit({}, &error);
+  ASSERT_TRUE(s) << error;
+  EXPECT_TRUE(s->robust);
+  EXPECT_LE((s->offset - kHardIron).norm(), 0.1);
+  EXPECT_NEAR(s->radius, kEarthField.norm(), 0.1);
+  EXPECT_LE(s->used, 640U);  // the disturbed readings are left out
+  // Deterministic: the same readings give the same fit.
+  const auto again = fit.fit({}, &error);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->offset, s->offset);
 }
 
 TEST(MagSphereFit, RotationAboutOneAxisDoesNotDetermineTheOffset) {

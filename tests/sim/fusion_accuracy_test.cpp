@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <vector>
 
 #include "fusion/calibration_procedure.hpp"
 #include "fusion/fuser.hpp"
@@ -172,9 +173,13 @@ double rms(const std::pair<double, int>& v) { return std::sqrt(v.first / v.secon
 
 // Runs the scenario (calibrations, then the session) through the fuser
 // and scores every tracked frame after the calibration phase.
-void run(Result* out, bool with_torso, Plan plan) {
-  Rig rig = make_rig(2024, with_torso);
-  auto motion = scenario(plan, 77, 30.0);
+constexpr std::uint64_t kRigSeed = 2024;
+constexpr std::uint64_t kMotionSeed = 77;
+
+void run(Result* out, bool with_torso, Plan plan, std::uint64_t rig_seed = kRigSeed,
+         std::uint64_t motion_seed = kMotionSeed) {
+  Rig rig = make_rig(rig_seed, with_torso);
+  auto motion = scenario(plan, motion_seed, 30.0);
   fusion::Fuser fuser(rig.config);
   fusion::CalibrationProcedure procedure(plan_of(plan), 0);
   const double end = motion->duration();
@@ -315,8 +320,8 @@ TEST(FusionAccuracy, ScenarioHasNoPoseJumps) {
   // t = 9.6 s, which tilted the filters by up to 38° for seconds. A pose jump
   // is not human motion; the sensors' true specific force must stay within a
   // consumer IMU's 16 g full scale everywhere.
-  const Rig rig = make_rig(2024, true);
-  const auto motion = scenario(Plan::full, 77, 30.0);
+  const Rig rig = make_rig(kRigSeed, true);
+  const auto motion = scenario(Plan::full, kMotionSeed, 30.0);
   const double period = 1.0 / ImuErrors{}.rate_hz;
   for (std::size_t i = 0; i < rig.imus.size(); ++i) {
     double worst = 0, worst_t = 0;
@@ -350,15 +355,17 @@ TEST(FusionAccuracy, FingerJointsWithinThreeDegrees) {
 // flexes and twists the spine by up to ~9°), the clavicle shrug no sensor
 // sees (the shoulder is scored as the shoulder complex), a magnetic
 // disturbance during the first-heading averaging, the mounting yaw a
-// single static pose cannot see (the full plan's T-pose + N-pose solve:
-// mounting errors 0.3–2.7° on the arms), and most of the hard iron (the
-// full plan's sphere/ellipsoid fit). What remains is heading, 0.5–2.9°
-// RMSE per arm IMU over the session (PerImuDiagnostics): a hard-iron fit
-// spoiled by a transient field during the rotations (left upper arm: the
-// fit is off by ~4 µT), one the fit refused (left forearm), the soft
-// iron's rotation part, which magnitudes cannot show, and transient
-// fields perpendicular to the earth field's horizontal part, which change
-// neither its norm nor its dip and pass the disturbance detector.
+// single static pose cannot see (the full plan's T-pose + N-pose solve),
+// the gyro bias the first motion step met unestimated (the full plan now
+// starts by standing still: mounting errors 0.2–0.5° on the arm IMUs), a
+// transient field at one pose (a heading far off the other IMUs' is
+// replaced by their median), and most of the hard iron (the full plan's
+// sphere/ellipsoid fit). What remains is heading during the session,
+// several degrees on some arm IMUs (PerImuDiagnostics): hard-iron fits
+// spoiled by a transient field during the rotations or refused, the soft
+// iron's rotation part, which magnitudes cannot show, and transient fields
+// that change neither the field's norm nor its dip and pass the
+// disturbance detector.
 TEST(FusionAccuracy, DISABLED_ArmJointsWithinOneDegree) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
@@ -368,18 +375,18 @@ TEST(FusionAccuracy, DISABLED_ArmJointsWithinOneDegree) {
   }
 }
 
-// The measured figures of the full plan (magnetometer rotations, T-pose,
-// N-pose; seeds 2024/77), asserted with a little room so a regression
-// shows: left upper arm 2.74°, left forearm 5.41°, left wrist 3.50°, right
-// upper arm 1.51°, right forearm 1.64°, right wrist 1.92° (N-pose alone:
-// 4.49, 6.65, 1.15, 1.45, 1.65, 6.19; PerImuDiagnostics prints all three
-// plans).
+// The measured figures of the full plan (standing still, magnetometer
+// rotations, T-pose, N-pose; seeds 2024/77), asserted with a little room
+// so a regression shows: left upper arm 0.88°, left forearm 1.38°, left
+// wrist 1.00°, right upper arm 2.99°, right forearm 2.57°, right wrist
+// 2.38° (N-pose alone: 4.49, 6.65, 1.15, 1.45, 1.65, 6.19;
+// PerImuDiagnostics prints all three plans).
 TEST(FusionAccuracy, ArmJointsWithinTheMeasuredBound) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
-  const std::map<std::string, double> bound = {{"left_upper_arm", 3.2}, {"left_forearm", 6.0},
-                                               {"left_wrist", 4.0},     {"right_upper_arm", 2.1},
-                                               {"right_forearm", 1.9},  {"right_wrist", 2.2}};
+  const std::map<std::string, double> bound = {{"left_upper_arm", 1.1}, {"left_forearm", 1.6},
+                                               {"left_wrist", 1.2},     {"right_upper_arm", 3.3},
+                                               {"right_forearm", 2.9},  {"right_wrist", 2.7}};
   ASSERT_EQ(r.arm.sum.size(), bound.size());
   for (const auto& [name, b] : bound) EXPECT_LE(r.arm.rmse_deg(name), b) << name;
 }
@@ -388,7 +395,7 @@ TEST(FusionAccuracy, ArmJointsWithinTheMeasuredBound) {
 // calibrated mounting against the true one and the filter's sensor
 // orientation against the truth over the scored session.
 TEST(FusionAccuracy, PerImuDiagnostics) {
-  const Rig rig = make_rig(2024, true);
+  const Rig rig = make_rig(kRigSeed, true);
   for (const Plan plan : {Plan::n_pose, Plan::two_pose, Plan::full}) {
     const Result& r = result(plan);
     ASSERT_FALSE(r.failed);
@@ -425,6 +432,39 @@ TEST(FusionAccuracy, PerImuDiagnostics) {
       EXPECT_TRUE(std::isfinite(r.mount_error[i]));
     }
   }
+}
+
+// One seed pair says little about a calibration whose weak spots are
+// random (where a transient field falls): the full plan over eight more
+// rigs and sessions, every arm joint's RMSE printed, their mean asserted
+// against the measured 2.79° (the same run before the plan stood still
+// first, replaced outlying headings and refit spoiled hard-iron fits:
+// 3.86°).
+TEST(FusionAccuracy, ArmJointsOverEightSeeds) {
+  std::map<std::string, std::vector<double>> per_joint;
+  for (std::uint64_t k = 1; k <= 8; ++k) {
+    Result x;
+    run(&x, true, Plan::full, 1000 + k, 50 + k);
+    ASSERT_FALSE(::testing::Test::HasFatalFailure()) << "seeds " << 1000 + k << "/" << 50 + k;
+    for (const auto& [name, v] : x.arm.sum) {
+      per_joint[name].push_back(x.arm.rmse_deg(name));
+    }
+  }
+  double sum = 0;
+  int n = 0;
+  for (const auto& [name, v] : per_joint) {
+    std::printf("  %-16s", name.c_str());
+    for (const double d : v) {
+      std::printf(" %5.2f", d);
+      sum += d;
+      ++n;
+    }
+    std::printf("\n");
+  }
+  const double mean = sum / n;
+  std::printf("  mean arm joint RMSE over 8 seeds: %.3f deg\n", mean);
+  EXPECT_EQ(n, 48);
+  EXPECT_LE(mean, 3.0);
 }
 
 TEST(FusionAccuracy, ArmJointVelocities) {
