@@ -80,13 +80,20 @@ inline double log_scale(double s2, double w, double& theta) {
   // (θ < 11.4°, most joint and per-sample rotations) the first omitted
   // term (x²⁰/21) is below 1e-21, and ten multiply-adds cost far less
   // than atan2.
+  // Evaluated by Estrin's scheme (dependency depth 5 instead of Horner's
+  // 10) with one division: this runs for every finger rate of every frame.
   if (s2 < 1e-2 * w * w) {
-    const double x2 = s2 / (w * w);
-    constexpr double c[] = {1.0,        1.0 / 3.0,  1.0 / 5.0,  1.0 / 7.0,  1.0 / 9.0,
-                            1.0 / 11.0, 1.0 / 13.0, 1.0 / 15.0, 1.0 / 17.0, 1.0 / 19.0};
-    double r = c[9];
-    for (int n = 8; n >= 0; --n) r = c[n] - x2 * r;
-    const double scale = 2.0 * r / w;
+    const double inv_w = 1.0 / w;
+    const double y = -s2 * inv_w * inv_w;  // −x²
+    const double y2 = y * y;
+    const double y4 = y2 * y2;
+    const double p0 = 1.0 + (1.0 / 3.0) * y;
+    const double p1 = 1.0 / 5.0 + (1.0 / 7.0) * y;
+    const double p2 = 1.0 / 9.0 + (1.0 / 11.0) * y;
+    const double p3 = 1.0 / 13.0 + (1.0 / 15.0) * y;
+    const double p4 = 1.0 / 17.0 + (1.0 / 19.0) * y;
+    const double r = (p0 + p1 * y2) + ((p2 + p3 * y2) + p4 * y4) * y4;
+    const double scale = 2.0 * r * inv_w;
     theta = scale * std::sqrt(s2);
     return scale;
   }

@@ -27,6 +27,7 @@ OrientationFilter::OrientationFilter(double sample_period_s, const OrientationFi
       bias_(params, ts_),
       rest_(params, ts_),
       mag_dist_(params, ts_),
+      heading_gate_(params),
       k_mag_(params.tau_mag_s > 0.0 ? 1.0 - std::exp(-ts_ / params.tau_mag_s) : 1.0) {}
 
 void OrientationFilter::update(std::int64_t t_ns, const Eigen::Vector3d& gyro,
@@ -209,6 +210,13 @@ void OrientationFilter::correct_heading(const Eigen::Vector3d& mag, double gyro_
     }
     mag_init_time_s_ += dt;
     if (mag_init_time_s_ >= params_.tau_mag_s) k_mag_init_ = 0.0;
+  }
+  // Past the first heading, in a field the detector accepts: a heading
+  // innovation that appears too fast for gyro drift is a transient field.
+  if (k_mag_init_ == 0.0 && k > 0.0 && !disturbed && params_.mag_disturbance_rejection &&
+      !heading_gate_.pass(error, dt)) {
+    k = 0.0;
+    ++counters_.mag_innovation_held;
   }
   mag_had_reference_ = mag_dist_.has_reference();
   const double step = k * error;

@@ -16,7 +16,8 @@
 //   delta   E_i -> E        heading offset about the vertical, corrected from
 //                           the magnetometer's horizontal direction with a
 //                           first-order gain, frozen while the field is
-//                           disturbed.
+//                           disturbed or the innovation jumps beyond a few
+//                           degrees (OrientationHeadingGate; not in VQF).
 //   6D orientation = q_acc * q_gyr (heading arbitrary but drift-limited only
 //   by the gyro), 9D orientation = rot_z(delta) * q_acc * q_gyr.
 // The bias is a Kalman estimate: from the resting gyro at rest, from the
@@ -43,6 +44,7 @@
 
 #include "fusion/orientation_bias_estimator.hpp"
 #include "fusion/orientation_filter_params.hpp"
+#include "fusion/orientation_heading_gate.hpp"
 #include "fusion/orientation_mag_disturbance.hpp"
 #include "fusion/orientation_rest_detector.hpp"
 
@@ -67,6 +69,10 @@ struct OrientationFilterCounters {
   /// Samples left out of the first-heading averaging: the field differed
   /// from the first one (no reference yet) or the accepted one was disturbed.
   std::uint64_t mag_init_skipped = 0;
+  /// Heading corrections held back by the innovation gate: a field the
+  /// disturbance detector accepted turned the measured heading too far too
+  /// fast (OrientationHeadingGate).
+  std::uint64_t mag_innovation_held = 0;
 };
 
 class OrientationFilter {
@@ -120,6 +126,7 @@ class OrientationFilter {
   void restart_heading_average() {
     k_mag_init_ = 1.0;
     mag_init_time_s_ = 0.0;
+    heading_gate_.reset();
   }
 
   const OrientationFilterCounters& counters() const { return counters_; }
@@ -144,6 +151,7 @@ class OrientationFilter {
   OrientationBiasEstimator bias_;
   OrientationRestDetector rest_;
   OrientationMagDisturbance mag_dist_;
+  OrientationHeadingGate heading_gate_;
   double k_mag_ = 0.0;
   double k_mag_init_ = 1.0;  // 1, 1/2, 1/3, ... for a fast first heading
   double mag_init_time_s_ = 0.0;

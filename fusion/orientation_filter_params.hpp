@@ -39,7 +39,10 @@ struct OrientationFilterParams {
   /// the published VQF, which keeps the magnetometer out of bias estimation.
   /// Off by default: on the BROAD development trials it made the undisturbed
   /// fast trial worse (orientation-dependent magnetometer errors get read as
-  /// bias), so it is offered for well-calibrated magnetometers only.
+  /// bias), so it is offered for well-calibrated magnetometers only. It
+  /// learns from the corrections the innovation gate below lets through:
+  /// a vertical bias of tenths of a degree per second makes innovations the
+  /// gate holds back for seconds, so such a bias is learnt with the gate off.
   bool mag_bias_estimation = false;
   double bias_sigma_rest_dps = 0.03;  ///< converged uncertainty from rest updates, °/s
 
@@ -73,6 +76,19 @@ struct OrientationFilterParams {
   /// After mag_max_rejection_time_s, heading is corrected this many times
   /// slower; the rejection budget refills at this rate in an undisturbed field.
   double mag_rejection_factor = 2.0;
+  /// Heading innovation gate (OrientationHeadingGate): a measured heading
+  /// more than this far from the gyro-propagated estimate, in a field the
+  /// detector above accepts, is held back as a transient field from the
+  /// side, °; 0 = no gate. Not applied during the first-heading averaging.
+  /// Not in the published VQF. On the BROAD development trials (9D mean
+  /// total RMSE 1.891° without, 1.602° with; the attached-magnet trial
+  /// worse, 1.788° to 2.497°, the two undisturbed ones better) and on the
+  /// simulated trainees' arms (eight seeds, 2.79° to 2.43°).
+  double mag_innovation_gate_deg = 3.0;
+  /// Time beyond the gate (counted leakily: time within it drains the
+  /// count) after which the innovation is the estimate's own error and
+  /// corrects the heading again, s.
+  double mag_innovation_persist_s = 3.0;
 
   // --- Accelerometer plausibility --------------------------------------------
   /// Largest specific force (m/s²) an accelerometer sample may show and still

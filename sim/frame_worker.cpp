@@ -1,5 +1,7 @@
 #include "sim/frame_worker.hpp"
 
+#include <pthread.h>
+
 #include <utility>
 
 namespace demtrack::sim {
@@ -40,6 +42,7 @@ void FrameWorker::finish() {
 }
 
 void FrameWorker::run() {
+  pthread_setname_np(pthread_self(), "dt-frames");  // for top -H, perf and gdb
   std::uint64_t head = 0;
   for (;;) {
     const std::uint64_t tail = tail_.load(std::memory_order_acquire);

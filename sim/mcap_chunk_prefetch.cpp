@@ -1,5 +1,7 @@
 #include "sim/mcap_chunk_prefetch.hpp"
 
+#include <pthread.h>
+
 #include <algorithm>
 
 #include "sim/mcap_compression.hpp"
@@ -74,6 +76,7 @@ void ChunkPrefetch::run(Job& j) const {
 }
 
 void ChunkPrefetch::help() {
+  pthread_setname_np(pthread_self(), "dt-chunks");  // for top -H, perf and gdb
   for (;;) {
     const std::size_t i = next_.fetch_add(1);
     if (i >= jobs_.size()) return;

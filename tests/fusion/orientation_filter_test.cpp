@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <vector>
 
@@ -158,6 +159,9 @@ TEST(OrientationFilter, VerticalBiasFromTheMagnetometerWhenEnabled) {
     OrientationFilterParams p;
     p.rest_bias_estimation = false;
     p.mag_bias_estimation = mag_bias;
+    // The bias learns from the heading corrections; a 0.5 °/s bias makes
+    // innovations beyond the gate that it holds back for seconds.
+    p.mag_innovation_gate_deg = 0.0;
     OrientationFilter f(kTs, p);
     SyntheticImu imu = noisy_imu(tilted(10.0, {1, 0, 0}));
     imu.gyro_bias = Eigen::Vector3d(0.0, 0.0, 0.5) * kDeg;
@@ -219,6 +223,65 @@ TEST(OrientationFilter, MagneticDisturbanceIsRejected) {
   // The disturbed field points ~50° off north: trusting it costs tens of
   // degrees, rejecting it costs only the gyro's drift.
   EXPECT_GT(without, 20.0 * kDeg);
+}
+
+// A field from the side that the norm and dip checks cannot see: after
+// 30 s of slow turning, 6 µT horizontal and across the earth field's
+// horizontal part (turning it by ~17°; norm +0.8 %, dip −1.5°) rises and
+// falls over 4 s, as a tool brought near and taken away. Returns the
+// largest heading error during it and the next 4 s.
+double heading_error_under_side_field(const OrientationFilterParams& p,
+                                      OrientationFilterCounters* counters) {
+  OrientationFilter f(kTs, p);
+  SyntheticImu imu = noisy_imu(tilted(30.0, {0, 0, 1}));
+  const Eigen::Vector3d w(0.0, 0.0, 25.0 * kDeg);
+  run(f, imu, 3000, w);
+  double worst = 0.0;
+  for (int i = 0; i < 800; ++i) {
+    const double x = std::min(i / 400.0, 1.0);
+    const double envelope = std::sin(3.14159265358979323846 * x);
+    imu.mag_disturbance_enu = Eigen::Vector3d(6.0 * envelope * envelope, 0.0, 0.0);
+    const auto s = imu.step(w);
+    f.update_dt(kTs, s.gyro, s.acc, &s.mag);
+    worst = std::max(worst, std::abs(heading_error(f.orientation(), s.truth)));
+  }
+  *counters = f.counters();
+  return worst;
+}
+
+TEST(OrientationFilter, SideFieldIsHeldBackByTheInnovationGate) {
+  OrientationFilterCounters c;
+  const double with = heading_error_under_side_field({}, &c);
+  EXPECT_LT(with, 1.0 * kDeg);
+  EXPECT_GT(c.mag_innovation_held, 100u);
+  OrientationFilterParams off;
+  off.mag_innovation_gate_deg = 0.0;
+  const double without = heading_error_under_side_field(off, &c);
+  EXPECT_EQ(c.mag_innovation_held, 0u);
+  std::printf("  worst heading error: %.2f deg with the gate, %.2f deg without\n", with / kDeg,
+              without / kDeg);
+  // The field passes the norm and dip checks: without the gate the heading
+  // follows a good part of the 17°.
+  EXPECT_GT(without, 2.0 * kDeg);
+}
+
+TEST(OrientationFilter, PersistentHeadingErrorIsCorrectedThroughTheGate) {
+  // The estimate is 20° off (as after a long disturbance): the innovation
+  // stays beyond the gate, so after the persistence time it corrects the
+  // heading as usual.
+  OrientationFilter f(kTs);
+  SyntheticImu imu = noisy_imu(tilted(30.0, {0, 0, 1}));
+  const Eigen::Vector3d w(0.0, 0.0, 25.0 * kDeg);
+  run(f, imu, 3000, w);
+  ASSERT_LT(std::abs(heading_error(f.orientation(), imu.truth())), 1.0 * kDeg);
+  // Turn the field under the filter by 20° (the sensor met a building's
+  // own field): the same field, seen turned, in which the estimate is
+  // now 20° off.
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(20.0 * kDeg, Eigen::Vector3d::UnitZ()));
+  imu.field_enu = turn * imu.field_enu;
+  run(f, imu, 6000, w);  // 60 s: the gate's 3 s, then several tau_mag
+  EXPECT_LT(std::abs(heading_error(f.orientation(), turn.conjugate() * imu.truth())), 1.0 * kDeg);
+  EXPECT_GT(f.counters().mag_innovation_held, 250u);
 }
 
 // A tool near the sensor while the first heading forms: at rest, a field

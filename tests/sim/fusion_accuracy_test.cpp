@@ -36,8 +36,11 @@ using skel::Side;
 constexpr double kBack = 0.8;          // s of neutral pose between the plan and the session
 constexpr double kSessionBlend = 0.5;  // s, cross-fade from the N-pose into the session
 constexpr double kRad = 180.0 / 3.14159265358979323846;
-constexpr double kRateBoundDegS = 100.0;     // placeholder, set from measurement
-constexpr double kWristSpeedBoundMS = 10.0;  // placeholder
+// Velocity bounds over the session (seeds 2024/77, full plan), set from
+// the measured worst joint with a little room: angular velocity RMSE
+// 8.75 °/s (right upper arm, true RMS 86 °/s), wrist linear 0.132 m/s.
+constexpr double kRateBoundDegS = 10.0;
+constexpr double kWristSpeedBoundMS = 0.15;
 
 std::int64_t ns(double t) { return static_cast<std::int64_t>(std::llround(t * 1e9)); }
 
@@ -359,13 +362,14 @@ TEST(FusionAccuracy, FingerJointsWithinThreeDegrees) {
 // the gyro bias the first motion step met unestimated (the full plan now
 // starts by standing still: mounting errors 0.2–0.5° on the arm IMUs), a
 // transient field at one pose (a heading far off the other IMUs' is
-// replaced by their median), and most of the hard iron (the full plan's
-// sphere/ellipsoid fit). What remains is heading during the session,
-// several degrees on some arm IMUs (PerImuDiagnostics): hard-iron fits
-// spoiled by a transient field during the rotations or refused, the soft
-// iron's rotation part, which magnitudes cannot show, and transient fields
-// that change neither the field's norm nor its dip and pass the
-// disturbance detector.
+// replaced by their median), most of the hard iron (the full plan's
+// sphere/ellipsoid fit), and most of the transient fields that change
+// neither the field's norm nor its dip (the heading innovation gate). What
+// remains is heading during the session, a few degrees on some arm IMUs
+// (PerImuDiagnostics): hard-iron fits spoiled by a transient field during
+// the rotations or refused, the soft iron's rotation part, which
+// magnitudes cannot show, and the part of a transient that stays within
+// the gate.
 TEST(FusionAccuracy, DISABLED_ArmJointsWithinOneDegree) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
@@ -377,16 +381,16 @@ TEST(FusionAccuracy, DISABLED_ArmJointsWithinOneDegree) {
 
 // The measured figures of the full plan (standing still, magnetometer
 // rotations, T-pose, N-pose; seeds 2024/77), asserted with a little room
-// so a regression shows: left upper arm 0.88°, left forearm 1.38°, left
-// wrist 1.00°, right upper arm 2.99°, right forearm 2.57°, right wrist
-// 2.38° (N-pose alone: 4.49, 6.65, 1.15, 1.45, 1.65, 6.19;
+// so a regression shows: left upper arm 0.67°, left forearm 1.43°, left
+// wrist 0.59°, right upper arm 2.47°, right forearm 2.19°, right wrist
+// 1.28° (N-pose alone: 4.93, 7.14, 1.12, 1.26, 1.34, 6.46;
 // PerImuDiagnostics prints all three plans).
 TEST(FusionAccuracy, ArmJointsWithinTheMeasuredBound) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
-  const std::map<std::string, double> bound = {{"left_upper_arm", 1.1}, {"left_forearm", 1.6},
-                                               {"left_wrist", 1.2},     {"right_upper_arm", 3.3},
-                                               {"right_forearm", 2.9},  {"right_wrist", 2.7}};
+  const std::map<std::string, double> bound = {{"left_upper_arm", 0.8}, {"left_forearm", 1.6},
+                                               {"left_wrist", 0.8},     {"right_upper_arm", 2.7},
+                                               {"right_forearm", 2.4},  {"right_wrist", 1.5}};
   ASSERT_EQ(r.arm.sum.size(), bound.size());
   for (const auto& [name, b] : bound) EXPECT_LE(r.arm.rmse_deg(name), b) << name;
 }
@@ -437,9 +441,9 @@ TEST(FusionAccuracy, PerImuDiagnostics) {
 // One seed pair says little about a calibration whose weak spots are
 // random (where a transient field falls): the full plan over eight more
 // rigs and sessions, every arm joint's RMSE printed, their mean asserted
-// against the measured 2.79° (the same run before the plan stood still
-// first, replaced outlying headings and refit spoiled hard-iron fits:
-// 3.86°).
+// against the measured 2.43° (without the heading innovation gate 2.79°;
+// before the plan stood still first, replaced outlying headings and refit
+// spoiled hard-iron fits: 3.86°).
 TEST(FusionAccuracy, ArmJointsOverEightSeeds) {
   std::map<std::string, std::vector<double>> per_joint;
   for (std::uint64_t k = 1; k <= 8; ++k) {
@@ -464,7 +468,7 @@ TEST(FusionAccuracy, ArmJointsOverEightSeeds) {
   const double mean = sum / n;
   std::printf("  mean arm joint RMSE over 8 seeds: %.3f deg\n", mean);
   EXPECT_EQ(n, 48);
-  EXPECT_LE(mean, 3.0);
+  EXPECT_LE(mean, 2.6);
 }
 
 TEST(FusionAccuracy, ArmJointVelocities) {
