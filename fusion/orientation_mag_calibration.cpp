@@ -248,7 +248,15 @@ std::optional<MagSphere> fit_from(const std::vector<Eigen::Vector3d>& m, std::ve
   s.used = second->used;
   if (o.ellipsoid) {
     const auto e = fit_ellipsoid(m, keep, centre);
-    if (e && e->sigma <= o.max_offset_sigma && e->axis_deviation <= o.max_axis_deviation) {
+    // The sphere's sigma counts its residual as noise. A residual well
+    // above the ellipsoid's is the soft iron, which pulls the sphere's
+    // centre off by up to radius × distortion where the orientations are
+    // thin (3.5 µT on a simulated upper-arm IMU whose sphere sigma said
+    // 0.06): then the ellipsoid is the better offset at a looser sigma.
+    const bool soft_iron_seen = e && s.rms_residual > o.soft_iron_residual_ratio * e->rms;
+    const double sigma_limit =
+        soft_iron_seen ? o.soft_iron_sigma_factor * o.max_offset_sigma : o.max_offset_sigma;
+    if (e && e->sigma <= sigma_limit && e->axis_deviation <= o.max_axis_deviation) {
       s.offset = e->offset;
       s.correction = e->correction;
       s.rms_residual = e->rms;

@@ -61,10 +61,19 @@ struct MagSphereOptions {
   /// Also fit an ellipsoid (soft iron: the readings lie on mᵀQm-type
   /// surfaces, not spheres, and a sphere fit to part of one is pulled off
   /// centre by up to radius × distortion). Used when its offset's standard
-  /// error is at most max_offset_sigma and its axes differ from their mean
-  /// by at most max_axis_deviation; otherwise the sphere stands.
+  /// error is at most max_offset_sigma (or the looser limit below) and its
+  /// axes differ from their mean by at most max_axis_deviation; otherwise
+  /// the sphere stands.
   bool ellipsoid = true;
   double max_axis_deviation = 0.1;
+  /// When the sphere's RMS residual exceeds the ellipsoid's by this
+  /// factor, the soft iron shows and the sphere's offset is biased by it
+  /// (its sigma covers noise only): the ellipsoid is then used up to
+  /// soft_iron_sigma_factor × max_offset_sigma. On the simulated trainees
+  /// (full plan, 24 rigs) the arm joints' mean RMSE went from 2.16° to
+  /// 2.00°; ratios 1.1–1.15 and factors 2–3 gave the same fits.
+  double soft_iron_residual_ratio = 1.15;
+  double soft_iron_sigma_factor = 2.0;
 };
 
 struct MagSphere {

@@ -90,7 +90,12 @@ TEST_F(RecordCommand, RecordsTheSimulatedStationAndReplaysIt) {
       << text;
   EXPECT_STREQ(unit, "s");
   EXPECT_EQ(text.back(), '\n');
-  EXPECT_NEAR(seconds, 1.5, 0.3);
+  // Wall time from the station's start: never short of the duration asked
+  // for (printed to 0.1 s); how far over it goes is the machine's load
+  // (1.8 s seen on a busy CI machine), so only a run that does not stop
+  // is caught above.
+  EXPECT_GE(seconds, 1.45);
+  EXPECT_LT(seconds, 10.0);
   EXPECT_EQ(bytes, fs::file_size(o.output));
 
   // The configured output kept being fed while recording.

@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 
@@ -163,6 +164,48 @@ TEST(MagSphereFit, ReadingsOffAnySphereAreNotTrusted) {
   std::string error;
   EXPECT_FALSE(fit.fit(o, &error));
   EXPECT_EQ(error, "the readings do not lie on a sphere");
+}
+
+// Orientations within 70° of one (a limb swung and turned, not a sensor
+// turned over in the hand) and general soft iron of 1–3 %: the sphere fit
+// leaves residuals above the noise and its centre 1.2–1.5 µT off, while
+// its sigma, which counts that residual as noise, says 0.08. The
+// ellipsoid's sigma (0.46–0.55) is above max_offset_sigma but its offset
+// is much closer: with the soft iron seen, it is used.
+TEST(MagSphereFit, SoftIronSeenInTheResidualPrefersTheEllipsoid) {
+  Eigen::Matrix3d soft;
+  soft << 1.03, 0.02, -0.015, -0.01, 0.98, 0.02, 0.025, -0.01, 1.0;
+  constexpr double kMaxAngle = 70.0 * 3.14159265358979323846 / 180.0;
+  double sum_sphere = 0, sum_fit = 0;
+  for (std::uint32_t seed = 1; seed <= 6; ++seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> noise(0.0, 0.25);
+    std::normal_distribution<double> n(0.0, 1.0);
+    std::uniform_real_distribution<double> angle(0.0, kMaxAngle);
+    MagSphereFit fit;
+    for (int i = 0; i < 900; ++i) {
+      const Eigen::Vector3d axis = Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
+      const Eigen::Quaterniond q(Eigen::AngleAxisd(angle(rng), axis));
+      fit.add(soft * (q.conjugate() * kEarthField) + kHardIron +
+              Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    }
+    std::string error;
+    MagSphereOptions sphere_only;
+    sphere_only.soft_iron_sigma_factor = 1.0;  // the ellipsoid at max_offset_sigma only
+    const auto sphere = fit.fit(sphere_only, &error);
+    ASSERT_TRUE(sphere) << error;
+    ASSERT_FALSE(sphere->ellipsoid) << seed;
+    EXPECT_GT((sphere->offset - kHardIron).norm(), 5 * sphere->offset_sigma) << seed;
+    const auto s = fit.fit({}, &error);
+    ASSERT_TRUE(s) << error;
+    EXPECT_TRUE(s->ellipsoid) << seed;
+    EXPECT_GT(s->offset_sigma, MagSphereOptions{}.max_offset_sigma) << seed;
+    sum_sphere += (sphere->offset - kHardIron).norm();
+    sum_fit += (s->offset - kHardIron).norm();
+  }
+  std::printf("  mean offset error: sphere %.2f uT, with the ellipsoid %.2f uT\n", sum_sphere / 6,
+              sum_fit / 6);
+  EXPECT_LT(sum_fit, 0.5 * sum_sphere);
 }
 
 }  // namespace
