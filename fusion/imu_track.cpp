@@ -72,11 +72,14 @@ void ImuTrack::push(const ImuSample& s) {
     }
     std::optional<Eigen::Vector3d> corrected;
     if (options_.use_magnetometer && s.mag && finite(*s.mag)) {
-      if (mag_fit_) mag_fit_->add(*s.mag);
       corrected = mag_correction_ * (*s.mag - mag_offset_);
     }
     const Eigen::Vector3d* mag = corrected ? &*corrected : nullptr;
     filter_.update(t, *s.gyro, *s.accel, mag);
+    // With the vertical the filter now sees (its inclination does not
+    // depend on the magnetometer), for the fit's gravity alignment.
+    if (mag_fit_ && corrected)
+      mag_fit_->add(*s.mag, filter_.orientation().conjugate() * Eigen::Vector3d::UnitZ());
     st.orientation = filter_.orientation();
     st.omega = *s.gyro - filter_.gyro_bias();
   }

@@ -279,10 +279,28 @@ void MagSphereFit::add(const Eigen::Vector3d& m) {
     return;
   }
   samples_.push_back(m);
+  all_up_ = false;
+  up_.clear();
+}
+
+void MagSphereFit::add(const Eigen::Vector3d& m, const Eigen::Vector3d& up) {
+  if (!m.allFinite()) {
+    ++rejected_;
+    return;
+  }
+  samples_.push_back(m);
+  if (all_up_ && up.allFinite()) {
+    up_.push_back(up);
+  } else {
+    all_up_ = false;
+    up_.clear();
+  }
 }
 
 void MagSphereFit::clear() {
   samples_.clear();
+  up_.clear();
+  all_up_ = true;
   rejected_ = 0;
 }
 
@@ -309,6 +327,17 @@ std::optional<MagSphere> MagSphereFit::fit(const MagSphereOptions& o, std::strin
     }
   }
   if (!s) return fail(why);
+  if (o.align_to_gravity) {
+    if (all_up_ && up_.size() == samples_.size()) {
+      std::vector<Eigen::Vector3d> fields(samples_.size());
+      for (std::size_t i = 0; i < samples_.size(); ++i)
+        fields[i] = s->correction * (samples_[i] - s->offset);
+      s->alignment = align_to_gravity(fields, up_, keep, o.alignment, &s->alignment_error);
+      if (s->alignment) s->correction = s->alignment->rotation * s->correction;
+    } else {
+      s->alignment_error = "no vertical with the readings";
+    }
+  }
   return s;
 }
 

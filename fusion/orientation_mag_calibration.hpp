@@ -29,6 +29,9 @@
 // residual must be small (rotating about one axis only leaves the offset
 // along that axis free).
 //
+// Given the vertical with each reading, the soft iron's rotation part
+// is removed too (orientation_mag_alignment.hpp).
+//
 // Units: whatever the readings use (µT in the fuser). Frame: the sensor's.
 #pragma once
 
@@ -37,6 +40,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "fusion/orientation_mag_alignment.hpp"
 
 namespace demtrack::fusion {
 
@@ -71,16 +76,25 @@ struct MagSphereOptions {
   /// (its sigma covers noise only): the ellipsoid is then used up to
   /// soft_iron_sigma_factor × max_offset_sigma. On the simulated trainees
   /// (full plan, 24 rigs) the arm joints' mean RMSE went from 2.16° to
-  /// 2.00°; ratios 1.1–1.15 and factors 2–3 gave the same fits.
+  /// 2.00°; ratios 1.1–1.15 and factors 2–3 gave the same fits (8 rigs).
   double soft_iron_residual_ratio = 1.15;
   double soft_iron_sigma_factor = 2.0;
+  /// With the vertical given per reading: also remove the soft iron's
+  /// rotation part, which magnitudes cannot show
+  /// (orientation_mag_alignment.hpp). On the simulated trainees (full
+  /// plan, 24 rigs) the arm joints' mean RMSE went from 2.00° to 1.92°;
+  /// on seeds 2024/77 the arm IMUs' mean heading errors from 0.4–4.9° to
+  /// 0.03–1.8°.
+  bool align_to_gravity = true;
+  MagAlignmentOptions alignment;
 };
 
 struct MagSphere {
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< hard-iron b, sensor frame
-  /// Soft-iron correction W (symmetric, volume-preserving): corrected
-  /// readings are W (m − b). Identity for a sphere fit; from the ellipsoid
-  /// fit when the readings determine one (see MagSphereOptions).
+  /// Soft-iron correction W (volume-preserving): corrected readings are
+  /// W (m − b). Identity for a sphere fit; from the ellipsoid fit when the
+  /// readings determine one (see MagSphereOptions); times the gravity
+  /// alignment's rotation when there is one (then not symmetric).
   Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
   bool ellipsoid = false;   ///< the correction came from an ellipsoid fit
   bool robust = false;      ///< from the robust restart (see the file comment)
@@ -88,12 +102,20 @@ struct MagSphere {
   double rms_residual = 0;  ///< of |m − b| − r over the kept readings
   double offset_sigma = 0;  ///< standard error of b in its worst direction
   std::size_t used = 0;     ///< readings kept in the final pass
+  /// The rotation part found from gravity (already in `correction`), or
+  /// nullopt with the reason in alignment_error.
+  std::optional<MagAlignment> alignment;
+  std::string alignment_error;
 };
 
 class MagSphereFit {
  public:
-  /// Non-finite readings are counted and ignored.
+  /// Non-finite readings are counted and ignored. `up`: the ENU vertical
+  /// in the sensor frame at this reading (unit, from the orientation
+  /// filter's inclination), for the gravity alignment; readings given
+  /// without one leave the fit without it.
   void add(const Eigen::Vector3d& m);
+  void add(const Eigen::Vector3d& m, const Eigen::Vector3d& up);
   std::size_t samples() const { return samples_.size(); }
   std::size_t rejected() const { return rejected_; }
   void clear();
@@ -104,6 +126,8 @@ class MagSphereFit {
 
  private:
   std::vector<Eigen::Vector3d> samples_;
+  std::vector<Eigen::Vector3d> up_;  // parallel to samples_ while every reading had one
+  bool all_up_ = true;
   std::size_t rejected_ = 0;
 };
 

@@ -38,7 +38,7 @@ constexpr double kSessionBlend = 0.5;  // s, cross-fade from the N-pose into the
 constexpr double kRad = 180.0 / 3.14159265358979323846;
 // Velocity bounds over the session (seeds 2024/77, full plan), set from
 // the measured worst joint with a little room: angular velocity RMSE
-// 7.81 °/s (right upper arm, true RMS 86 °/s), wrist linear 0.131 m/s.
+// 7.90 °/s (right upper arm, true RMS 86 °/s), wrist linear 0.131 m/s.
 constexpr double kRateBoundDegS = 10.0;
 constexpr double kWristSpeedBoundMS = 0.15;
 
@@ -364,13 +364,15 @@ TEST(FusionAccuracy, FingerJointsWithinThreeDegrees) {
 // transient field at one pose (a heading far off the other IMUs' is
 // replaced by their median), most of the hard iron (the full plan's
 // sphere/ellipsoid fit, the ellipsoid preferred where the sphere's residual
-// shows soft iron), and most of the transient fields that change
+// shows soft iron), the soft iron's rotation part (aligned to gravity),
+// and most of the transient fields that change
 // neither the field's norm nor its dip (the heading innovation gate). What
-// remains is heading during the session, a few degrees on some arm IMUs
+// remains is heading during the session, a degree or two on some arm IMUs
 // (PerImuDiagnostics): hard-iron fits spoiled by a transient field during
-// the rotations or refused, the soft iron's rotation part, which
-// magnitudes cannot show, and the part of a transient that stays within
-// the gate.
+// the rotations or refused, a chest IMU whose thin band of orientations
+// lets the soft iron pull its fit, and the part of a transient that stays
+// within the gate. Without the simulated soft iron the arm joints were
+// within 1° on seeds 2024/77 (0.62–0.98°, before the gravity alignment).
 TEST(FusionAccuracy, DISABLED_ArmJointsWithinOneDegree) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
@@ -382,17 +384,19 @@ TEST(FusionAccuracy, DISABLED_ArmJointsWithinOneDegree) {
 
 // The measured figures of the full plan (standing still, magnetometer
 // rotations, T-pose, N-pose; seeds 2024/77), asserted with a little room
-// so a regression shows: left upper arm 0.68°, left forearm 1.43°, left
-// wrist 0.59°, right upper arm 0.82°, right forearm 1.12°, right wrist
-// 1.28° (before the ellipsoid was preferred where the soft iron shows:
-// right upper arm 2.47°, right forearm 2.19°; N-pose alone: 4.93, 7.14, 1.12, 1.26, 1.34, 6.46;
+// so a regression shows: left upper arm 0.57°, left forearm 1.48°, left
+// wrist 0.61°, right upper arm 0.88°, right forearm 1.04°, right wrist
+// 0.67° (before the soft iron's rotation was aligned to gravity: 0.68,
+// 1.43, 0.59, 0.82, 1.12, 1.28; before the ellipsoid was preferred where
+// the soft iron shows: right upper arm 2.47°, right forearm 2.19°; N-pose
+// alone: 4.93, 7.14, 1.12, 1.26, 1.34, 6.46;
 // PerImuDiagnostics prints all three plans).
 TEST(FusionAccuracy, ArmJointsWithinTheMeasuredBound) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
-  const std::map<std::string, double> bound = {{"left_upper_arm", 0.8}, {"left_forearm", 1.6},
+  const std::map<std::string, double> bound = {{"left_upper_arm", 0.7}, {"left_forearm", 1.6},
                                                {"left_wrist", 0.8},     {"right_upper_arm", 1.0},
-                                               {"right_forearm", 1.3},  {"right_wrist", 1.5}};
+                                               {"right_forearm", 1.2},  {"right_wrist", 0.8}};
   ASSERT_EQ(r.arm.sum.size(), bound.size());
   for (const auto& [name, b] : bound) EXPECT_LE(r.arm.rmse_deg(name), b) << name;
 }
@@ -443,8 +447,9 @@ TEST(FusionAccuracy, PerImuDiagnostics) {
 // One seed pair says little about a calibration whose weak spots are
 // random (where a transient field falls): the full plan over eight more
 // rigs and sessions, every arm joint's RMSE printed, their mean asserted
-// against the measured 2.05° (2.43° before the ellipsoid was preferred
-// where the soft iron shows; without the heading innovation gate 2.79°;
+// against the measured 1.91° (2.05° before the soft iron's rotation was
+// aligned to gravity, 2.43° before the ellipsoid was preferred where the
+// soft iron shows; without the heading innovation gate 2.79°;
 // before the plan stood still first, replaced outlying headings and refit
 // spoiled hard-iron fits: 3.86°).
 TEST(FusionAccuracy, ArmJointsOverEightSeeds) {
@@ -471,7 +476,7 @@ TEST(FusionAccuracy, ArmJointsOverEightSeeds) {
   const double mean = sum / n;
   std::printf("  mean arm joint RMSE over 8 seeds: %.3f deg\n", mean);
   EXPECT_EQ(n, 48);
-  EXPECT_LE(mean, 2.2);
+  EXPECT_LE(mean, 2.05);
 }
 
 TEST(FusionAccuracy, ArmJointVelocities) {
