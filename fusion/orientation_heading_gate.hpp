@@ -22,7 +22,6 @@ namespace demtrack::fusion {
 
 class OrientationHeadingGate {
  public:
-  OrientationHeadingGate() = default;
   /// Uses mag_innovation_gate_deg and mag_innovation_persist_s.
   explicit OrientationHeadingGate(const OrientationFilterParams& p);
 

@@ -48,11 +48,12 @@ std::optional<MagAlignment> align_to_gravity(const std::vector<Eigen::Vector3d>&
   }
   if (w.size() < std::max<std::size_t>(o.min_samples, 5)) return fail("too few readings");
 
-  Eigen::Matrix3d a = Eigen::Matrix3d::Identity();
-  Eigen::Matrix4d n = Eigen::Matrix4d::Zero();
-  for (int it = 0; it < kIterations; ++it) {
+  // Normal equations of the linearised problem at the current A.
+  Eigen::Matrix4d n;
+  Eigen::Vector4d rhs;
+  const auto normal_equations = [&](const Eigen::Matrix3d& a) {
     n.setZero();
-    Eigen::Vector4d rhs = Eigen::Vector4d::Zero();
+    rhs.setZero();
     for (std::size_t i = 0; i < w.size(); ++i) {
       const Eigen::Vector3d wr = a * w[i];
       Eigen::Vector4d j;
@@ -60,6 +61,10 @@ std::optional<MagAlignment> align_to_gravity(const std::vector<Eigen::Vector3d>&
       n += j * j.transpose();
       rhs += j * -u[i].dot(wr);
     }
+  };
+  Eigen::Matrix3d a = Eigen::Matrix3d::Identity();
+  for (int it = 0; it < kIterations; ++it) {
+    normal_equations(a);
     const Eigen::LDLT<Eigen::Matrix4d> ldlt(n);
     if (ldlt.info() != Eigen::Success) return fail("the orientations do not determine it");
     const Eigen::Vector4d x = ldlt.solve(rhs);
@@ -69,11 +74,10 @@ std::optional<MagAlignment> align_to_gravity(const std::vector<Eigen::Vector3d>&
     if (angle > 0) a = Eigen::AngleAxisd(angle, theta / angle).toRotationMatrix() * a;
   }
 
-  // Standard error from the last normal equations and the residual about
-  // the mean dip.
-  double mean = 0;
-  for (std::size_t i = 0; i < w.size(); ++i) mean += u[i].dot(a * w[i]);
-  mean /= static_cast<double>(w.size());
+  // Standard error at the final A: the normal equations there and the
+  // residual about the mean dip (rhs's last entry sums uᵢ·(A wᵢ)).
+  normal_equations(a);
+  const double mean = rhs[3] / static_cast<double>(w.size());
   double var = 0;
   for (std::size_t i = 0; i < w.size(); ++i) {
     const double e = u[i].dot(a * w[i]) - mean;

@@ -278,29 +278,17 @@ void MagSphereFit::add(const Eigen::Vector3d& m) {
     ++rejected_;
     return;
   }
-  samples_.push_back(m);
-  all_up_ = false;
-  up_.clear();
+  samples_.push_back(m);  // without a vertical, up_ stays shorter: no alignment
 }
 
 void MagSphereFit::add(const Eigen::Vector3d& m, const Eigen::Vector3d& up) {
-  if (!m.allFinite()) {
-    ++rejected_;
-    return;
-  }
-  samples_.push_back(m);
-  if (all_up_ && up.allFinite()) {
-    up_.push_back(up);
-  } else {
-    all_up_ = false;
-    up_.clear();
-  }
+  if (up.allFinite() && up_.size() == samples_.size() && m.allFinite()) up_.push_back(up);
+  add(m);
 }
 
 void MagSphereFit::clear() {
   samples_.clear();
   up_.clear();
-  all_up_ = true;
   rejected_ = 0;
 }
 
@@ -328,7 +316,7 @@ std::optional<MagSphere> MagSphereFit::fit(const MagSphereOptions& o, std::strin
   }
   if (!s) return fail(why);
   if (o.align_to_gravity) {
-    if (all_up_ && up_.size() == samples_.size()) {
+    if (up_.size() == samples_.size()) {
       std::vector<Eigen::Vector3d> fields(samples_.size());
       for (std::size_t i = 0; i < samples_.size(); ++i)
         fields[i] = s->correction * (samples_[i] - s->offset);

@@ -127,7 +127,6 @@ class MagSphereFit {
  private:
   std::vector<Eigen::Vector3d> samples_;
   std::vector<Eigen::Vector3d> up_;  // parallel to samples_ while every reading had one
-  bool all_up_ = true;
   std::size_t rejected_ = 0;
 };
 
