@@ -63,7 +63,8 @@ void parse_user(Context& c, const toml::table& t, DaemonConfig& out) {
 }
 
 void parse_fusion(Context& c, const toml::table& t, DaemonConfig& out) {
-  c.check.allow_keys(t, "fusion", {"output_rate_hz", "hold_ms", "decay_ms", "joint_limits"});
+  c.check.allow_keys(t, "fusion",
+                     {"output_rate_hz", "hold_ms", "decay_ms", "joint_limits", "joint_heading"});
   auto& f = out.fusion;
   if (const auto r = c.check.number(t, "fusion", "output_rate_hz", false, 1, 1000))
     f.output_rate_hz = *r;
@@ -72,6 +73,7 @@ void parse_fusion(Context& c, const toml::table& t, DaemonConfig& out) {
   if (const auto d = c.check.number(t, "fusion", "decay_ms", false, 0, 60000))
     f.degrade.decay_ns = static_cast<std::int64_t>(*d * 1e6);
   if (const auto j = c.check.boolean(t, "fusion", "joint_limits", false)) f.joint_limits = *j;
+  if (const auto j = c.check.boolean(t, "fusion", "joint_heading", false)) f.joint_heading = *j;
 }
 
 void parse_recording(Context& c, const toml::table& t, DaemonConfig& out) {

@@ -17,6 +17,7 @@ std::optional<PipelineConfig> live_pipeline(const DaemonConfig& config, std::str
   pc.body = config.user.body;
   pc.degrade = config.fusion.degrade;
   pc.joint_limits = config.fusion.joint_limits;
+  pc.joint_heading = config.fusion.joint_heading;
   pc.output_period_ns = output_period_ns(config.fusion.output_rate_hz);
   for (const auto& dev : config.devices) {
     const DeviceProfile* profile = catalog.find(dev.profile);

@@ -49,6 +49,7 @@ struct FusionConfig {
   double output_rate_hz = 100;  ///< frames per second, 1 … 1000
   fusion::DegradePolicy degrade;
   bool joint_limits = true;
+  bool joint_heading = true;  ///< elbows and wrists correct their IMUs' relative heading
 };
 
 struct RecordingConfig {

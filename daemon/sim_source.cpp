@@ -33,6 +33,7 @@ std::optional<PipelineConfig> pipeline_config_for(const sim::SimulatedTrainee& t
   pc.body = config.user.body;
   pc.degrade = config.fusion.degrade;
   pc.joint_limits = config.fusion.joint_limits;
+  pc.joint_heading = config.fusion.joint_heading;
   if (!(config.fusion.output_rate_hz > 0) || !std::isfinite(config.fusion.output_rate_hz)) {
     error = "fusion.output_rate_hz must be a positive number";
     return std::nullopt;

@@ -54,6 +54,7 @@ struct PipelineConfig {
   std::vector<PipelineDevice> devices;
   fusion::DegradePolicy degrade;
   bool joint_limits = true;
+  bool joint_heading = true;                  ///< fusion::FuserConfig::joint_heading_constraints
   std::int64_t output_period_ns = 1'000'000;  ///< 1 kHz; 1 ms … 1 s
   /// Calibration in force at start (e.g. loaded from the user's file);
   /// its imus must match the IMU bindings derived from `devices`.

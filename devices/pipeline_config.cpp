@@ -94,6 +94,7 @@ std::optional<fusion::FuserConfig> build_fuser_config(const PipelineConfig& conf
   fc.body = config.body;
   fc.degrade = config.degrade;
   fc.joint_limits = config.joint_limits;
+  fc.joint_heading_constraints = config.joint_heading;
 
   std::set<std::string> slots;
   // Who drives each joint / glove side already, for the error message.

@@ -1,6 +1,8 @@
 #include "fusion/frame_assembler.hpp"
 
+#include <cmath>
 #include <cstring>
+#include <optional>
 #include <utility>
 
 #include "fusion/dem.hpp"
@@ -23,6 +25,28 @@ bool is_finger(JointIndex j) {
 skel::Side side_of(JointIndex j) {
   return (j - skel::kBodyJointCount) < skel::kHandJointCount ? skel::Side::left : skel::Side::right;
 }
+
+// The two axes of an elbow or a wrist as anat::set_arm turns them: the
+// first fixed in the parent segment, the second in the segment itself.
+std::optional<std::pair<Vector3d, Vector3d>> two_axes(const skel::Skeleton& s, JointIndex j) {
+  using skel::BodyJoint;
+  const Vector3d forward = Vector3d::UnitY();
+  const Vector3d palmward = -Vector3d::UnitZ();
+  const Vector3d& bone = s.info(j).bone_axis;
+  for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
+    const bool left = side == skel::Side::left;
+    if (j == skel::joint(left ? BodyJoint::left_forearm : BodyJoint::right_forearm)) {
+      return std::pair{bone.cross(forward).normalized(), bone};  // flexion, pronation
+    }
+    if (j == skel::joint(side, skel::HandJoint::wrist)) {
+      return std::pair{bone.cross(palmward).normalized(),
+                       bone.cross(forward).normalized()};  // flexion, deviation
+    }
+  }
+  return std::nullopt;
+}
+
+Quaterniond about_up(double rad) { return {std::cos(rad / 2), 0, 0, std::sin(rad / 2)}; }
 
 bool worse(PoseSource a, PoseSource b) { return static_cast<int>(a) > static_cast<int>(b); }
 
@@ -60,6 +84,14 @@ FrameAssembler::FrameAssembler(const FuserConfig& config, const skel::Skeleton& 
   for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
     anat::set_arm(skeleton_, side, n.arms[static_cast<std::size_t>(side)], neutral_);
     anat::set_hand(skeleton_, side, reference_hand(HandCalibrationPose::open), neutral_);
+  }
+  for (std::size_t j = 0; j < skel::kJointCount; ++j) {
+    const auto axes = two_axes(skeleton_, static_cast<JointIndex>(j));
+    const JointIndex parent = skeleton_.info(static_cast<JointIndex>(j)).parent;
+    if (config.joint_heading_constraints && axes && imu_of_segment_[j] >= 0 &&
+        parent != skel::kNoParent && imu_of_segment_[parent] >= 0) {
+      two_axis_[j].emplace(axes->first, axes->second, config.joint_heading);
+    }
   }
   for (std::size_t j = 0; j < skel::kJointCount; ++j) {
     held_[j].local = neutral_[j];
@@ -126,8 +158,24 @@ const Frame& FrameAssembler::assemble(const FrameInputs& in) {
     if (imu_of_segment_[j] >= 0) {
       tracked_by_design = true;
       if (seg[j]) {
-        local = (parent_q.conjugate() * seg[j]->q).normalized();
-        omega_rel = parent_q.conjugate() * (seg[j]->omega - parent_omega);
+        Quaterniond q = seg[j]->q;
+        Vector3d omega = seg[j]->omega;
+        if (two_axis_[j]) {
+          // The parent's correction first, then this joint's own.
+          const double base = heading_applied_[info.parent];
+          const Quaterniond child = about_up(base) * q;
+          const double own =
+              seg[info.parent]
+                  ? two_axis_[j]->update(
+                        t_ns, about_up(heading_applied_[info.parent]) * seg[info.parent]->q, child)
+                  : two_axis_[j]->correction();
+          heading_applied_[j] = base + own;
+          const Quaterniond turn = about_up(heading_applied_[j]);
+          q = turn * q;
+          omega = turn * omega;
+        }
+        local = (parent_q.conjugate() * q).normalized();
+        omega_rel = parent_q.conjugate() * (omega - parent_omega);
         source = seg[j]->source;
       }
     } else if (is_finger(j) && glove_bound_[static_cast<std::size_t>(side_of(j))]) {

@@ -5,7 +5,8 @@
 // one after the other (Fuser::frame_at) or in two threads (replay as fast
 // as possible), with the same bits either way: assembly is a function of
 // the inputs and of its own state from earlier frames (held values,
-// finger rotations, per-joint memo), taken in frame order.
+// finger rotations, per-joint memo, the two-axis joints' heading filters),
+// taken in frame order.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -18,6 +19,7 @@
 #include "fusion/frame.hpp"
 #include "fusion/joint_limits.hpp"
 #include "fusion/skeleton.hpp"
+#include "fusion/two_axis_heading.hpp"
 
 namespace demtrack::fusion {
 
@@ -50,7 +52,8 @@ class FrameAssembler {
   FrameAssembler(const FuserConfig& config, const skel::Skeleton& skeleton);
 
   /// The frame for `in`. Inputs must come in increasing time (the
-  /// degradation policy and the finger rates use earlier frames).
+  /// degradation policy, the finger rates and the two-axis heading filters
+  /// use earlier frames).
   const Frame& assemble(const FrameInputs& in);
   /// The last frame assembled.
   const Frame& frame() const { return frame_; }
@@ -89,6 +92,11 @@ class FrameAssembler {
   std::array<Eigen::Quaterniond, skel::kJointCount> neutral_{};
   std::array<Held, skel::kJointCount> held_{};
   std::array<LocalMemo, skel::kJointCount> memo_{};
+  /// Per two-axis joint (elbow, wrist) whose segment and parent both have
+  /// an IMU: its heading filter; and per segment the heading correction
+  /// last applied to its IMU (rad about W's up; the parent's included).
+  std::array<std::optional<TwoAxisHeading>, skel::kJointCount> two_axis_{};
+  std::array<double, skel::kJointCount> heading_applied_{};
   /// Per side, the finger rotations at the frame time and one rate step
   /// earlier (only that side's joints are meaningful), and the angles the
   /// former came from.

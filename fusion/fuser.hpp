@@ -40,6 +40,7 @@
 #include "fusion/joint_limits.hpp"
 #include "fusion/samples.hpp"
 #include "fusion/skeleton.hpp"
+#include "fusion/two_axis_heading.hpp"
 
 namespace demtrack::fusion {
 
@@ -71,6 +72,11 @@ struct FuserConfig {
   std::vector<GloveBinding> gloves;
   DegradePolicy degrade;
   bool joint_limits = true;
+  /// The elbows' and wrists' two axes correct the forearm's and the hand's
+  /// heading relative to their parent segment (TwoAxisHeading), where both
+  /// segments have an IMU.
+  bool joint_heading_constraints = true;
+  TwoAxisHeadingParams joint_heading;
   std::int64_t glove_max_prediction_ns = 50'000'000;
 };
 

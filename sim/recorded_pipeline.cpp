@@ -127,6 +127,7 @@ bool record_pipeline(mcap::Recorder& recorder, const PipelineConfig& config,
   m["version"] = "1";
   m["output_period_ns"] = std::to_string(config.output_period_ns);
   m["joint_limits"] = config.joint_limits ? "true" : "false";
+  m["joint_heading"] = config.joint_heading ? "true" : "false";
   m["degrade.hold_ns"] = std::to_string(config.degrade.hold_ns);
   m["degrade.decay_ns"] = std::to_string(config.degrade.decay_ns);
   const auto& b = config.body;
@@ -238,6 +239,14 @@ std::optional<RecordedPipeline> read_pipeline(const mcap::Reader& reader, std::s
       c.joint_limits = *v == "true";
     } else {
       f.fail("key 'joint_limits': expected true or false, got '" + *v + "'");
+    }
+  }
+  c.joint_heading = false;
+  if (const std::string* v = f.get("joint_heading", false)) {
+    if (*v == "true" || *v == "false") {
+      c.joint_heading = *v == "true";
+    } else {
+      f.fail("key 'joint_heading': expected true or false, got '" + *v + "'");
     }
   }
   if (auto v = f.integer<std::int64_t>("degrade.hold_ns")) c.degrade.hold_ns = *v;

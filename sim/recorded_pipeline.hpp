@@ -9,6 +9,9 @@
 //     version                      "1"
 //     output_period_ns             integer ns
 //     joint_limits                 "true" / "false"
+//     joint_heading                "true" / "false"; absent in recordings
+//                                  made before it existed, which replay
+//                                  as made: "false"
 //     degrade.hold_ns, degrade.decay_ns
 //     body.height, body.shoulder_width, body.upper_arm, body.forearm,
 //     body.hand_length, body.hand_breadth      m (optional ones only when set)

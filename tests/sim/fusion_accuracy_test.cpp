@@ -180,8 +180,9 @@ constexpr std::uint64_t kRigSeed = 2024;
 constexpr std::uint64_t kMotionSeed = 77;
 
 void run(Result* out, bool with_torso, Plan plan, std::uint64_t rig_seed = kRigSeed,
-         std::uint64_t motion_seed = kMotionSeed) {
+         std::uint64_t motion_seed = kMotionSeed, bool joint_heading = true) {
   Rig rig = make_rig(rig_seed, with_torso);
+  rig.config.joint_heading_constraints = joint_heading;
   auto motion = scenario(plan, motion_seed, 30.0);
   fusion::Fuser fuser(rig.config);
   fusion::CalibrationProcedure procedure(plan_of(plan), 0);
@@ -353,52 +354,64 @@ TEST(FusionAccuracy, FingerJointsWithinThreeDegrees) {
   std::printf("  worst finger joint RMSE %.3f deg\n", worst);
 }
 
-// Not met yet (figures with --gtest_also_run_disabled_tests). Removed
-// causes: the untracked torso (the rig has a chest IMU now; the session
-// flexes and twists the spine by up to ~9°), the clavicle shrug no sensor
-// sees (the shoulder is scored as the shoulder complex), a magnetic
-// disturbance during the first-heading averaging, the mounting yaw a
-// single static pose cannot see (the full plan's T-pose + N-pose solve),
-// the gyro bias the first motion step met unestimated (the full plan now
-// starts by standing still: mounting errors 0.2–0.5° on the arm IMUs), a
-// transient field at one pose (a heading far off the other IMUs' is
-// replaced by their median), most of the hard iron (the full plan's
-// sphere/ellipsoid fit, the ellipsoid preferred where the sphere's residual
-// shows soft iron), the soft iron's rotation part (aligned to gravity),
-// and most of the transient fields that change
-// neither the field's norm nor its dip (the heading innovation gate). What
-// remains is heading during the session, a degree or two on some arm IMUs
-// (PerImuDiagnostics): hard-iron fits spoiled by a transient field during
-// the rotations or refused, a chest IMU whose thin band of orientations
-// lets the soft iron pull its fit, and the part of a transient that stays
-// within the gate. Without the simulated soft iron the arm joints were
-// within 1° on seeds 2024/77 (0.62–0.98°, before the gravity alignment).
-TEST(FusionAccuracy, DISABLED_ArmJointsWithinOneDegree) {
+// The target. Causes removed on the way: the untracked torso (the rig has
+// a chest IMU; the session flexes and twists the spine by up to ~9°), the
+// clavicle shrug no sensor sees (the shoulder is scored as the shoulder
+// complex), a magnetic disturbance during the first-heading averaging, the
+// mounting yaw a single static pose cannot see (the full plan's T-pose +
+// N-pose solve), the gyro bias the first motion step met unestimated (the
+// full plan starts by standing still), a transient field at one pose (a
+// heading far off the other IMUs' is replaced by their median), most of
+// the hard iron (the full plan's sphere/ellipsoid fit), the soft iron's
+// rotation part (aligned to gravity), most transient fields that change
+// neither the field's norm nor its dip (the heading innovation gate), and
+// the forearm's and the hand's heading relative to the segment above (the
+// elbows' and wrists' two axes, TwoAxisHeading). Measured, seeds 2024/77:
+// left upper arm 0.57°, left forearm 0.88°, left wrist 0.63°, right upper
+// arm 0.88°, right forearm 0.92°, right wrist 0.68° (without the two-axis
+// correction 0.57, 1.48, 0.61, 0.88, 1.04, 0.67). What remains is mostly
+// heading: the upper arm's against the chest's, which a ball joint does
+// not constrain (PerImuDiagnostics).
+TEST(FusionAccuracy, ArmJointsWithinOneDegree) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
+  ASSERT_EQ(r.arm.sum.size(), 6u);
   for (const auto& [name, v] : r.arm.sum) {
     std::printf("  %-24s RMSE %.3f deg\n", name.c_str(), r.arm.rmse_deg(name));
     EXPECT_LE(r.arm.rmse_deg(name), 1.0) << name;
   }
 }
 
-// The measured figures of the full plan (standing still, magnetometer
-// rotations, T-pose, N-pose; seeds 2024/77), asserted with a little room
-// so a regression shows: left upper arm 0.57°, left forearm 1.48°, left
-// wrist 0.61°, right upper arm 0.88°, right forearm 1.04°, right wrist
-// 0.67° (before the soft iron's rotation was aligned to gravity: 0.68,
-// 1.43, 0.59, 0.82, 1.12, 1.28; before the ellipsoid was preferred where
-// the soft iron shows: right upper arm 2.47°, right forearm 2.19°; N-pose
-// alone: 4.93, 7.14, 1.12, 1.26, 1.34, 6.46;
-// PerImuDiagnostics prints all three plans).
+// The measured figures (above) with a little room, so a regression within
+// the 1° shows.
 TEST(FusionAccuracy, ArmJointsWithinTheMeasuredBound) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
-  const std::map<std::string, double> bound = {{"left_upper_arm", 0.7}, {"left_forearm", 1.6},
-                                               {"left_wrist", 0.8},     {"right_upper_arm", 1.0},
-                                               {"right_forearm", 1.2},  {"right_wrist", 0.8}};
+  const std::map<std::string, double> bound = {{"left_upper_arm", 0.65}, {"left_forearm", 0.95},
+                                               {"left_wrist", 0.7},      {"right_upper_arm", 0.95},
+                                               {"right_forearm", 0.97},  {"right_wrist", 0.75}};
   ASSERT_EQ(r.arm.sum.size(), bound.size());
   for (const auto& [name, b] : bound) EXPECT_LE(r.arm.rmse_deg(name), b) << name;
+}
+
+// The elbows' and wrists' two axes hold the forearm's and the hand's
+// heading to the segment above: without them, on the same seeds, the
+// forearms are 1.48° and 1.04°.
+TEST(FusionAccuracy, TwoAxisJointsCorrectTheForearmsHeading) {
+  Result off;
+  run(&off, true, Plan::full, kRigSeed, kMotionSeed, false);
+  ASSERT_FALSE(::testing::Test::HasFatalFailure());
+  const Result& on = result();
+  ASSERT_FALSE(on.failed);
+  for (const char* name : {"left_forearm", "right_forearm"}) {
+    std::printf("  %-16s RMSE %.3f deg, without the two-axis correction %.3f deg\n", name,
+                on.arm.rmse_deg(name), off.arm.rmse_deg(name));
+    EXPECT_LT(on.arm.rmse_deg(name), off.arm.rmse_deg(name) - 0.1) << name;
+  }
+  // The upper arms have no two-axis joint above them: untouched.
+  for (const char* name : {"left_upper_arm", "right_upper_arm"}) {
+    EXPECT_EQ(on.arm.rmse_deg(name), off.arm.rmse_deg(name)) << name;
+  }
 }
 
 // Where the arm errors come from (printed, for the report): per IMU the
@@ -447,11 +460,13 @@ TEST(FusionAccuracy, PerImuDiagnostics) {
 // One seed pair says little about a calibration whose weak spots are
 // random (where a transient field falls): the full plan over eight more
 // rigs and sessions, every arm joint's RMSE printed, their mean asserted
-// against the measured 1.91° (2.05° before the soft iron's rotation was
-// aligned to gravity, 2.43° before the ellipsoid was preferred where the
-// soft iron shows; without the heading innovation gate 2.79°;
-// before the plan stood still first, replaced outlying headings and refit
-// spoiled hard-iron fits: 3.86°).
+// against the measured 1.20° (1.91° before the elbows' and wrists' two axes
+// corrected the heading, 2.05° before the soft iron's rotation was aligned
+// to gravity, 2.43° before the ellipsoid was preferred where the soft iron
+// shows; without the heading innovation gate 2.79°; before the plan stood
+// still first, replaced outlying headings and refit spoiled hard-iron
+// fits: 3.86°). The largest that remain are upper arms (up to 5.4°), whose
+// heading against the chest's no joint constrains.
 TEST(FusionAccuracy, ArmJointsOverEightSeeds) {
   std::map<std::string, std::vector<double>> per_joint;
   for (std::uint64_t k = 1; k <= 8; ++k) {
@@ -476,7 +491,7 @@ TEST(FusionAccuracy, ArmJointsOverEightSeeds) {
   const double mean = sum / n;
   std::printf("  mean arm joint RMSE over 8 seeds: %.3f deg\n", mean);
   EXPECT_EQ(n, 48);
-  EXPECT_LE(mean, 2.05);
+  EXPECT_LE(mean, 1.3);
 }
 
 TEST(FusionAccuracy, ArmJointVelocities) {

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <functional>
 
 #include "sim/frame_worker.hpp"
 #include "sim/recorded_pipeline.hpp"
@@ -159,6 +160,41 @@ TEST(RecordedPipeline, ConfigurationReadsBack) {
       EXPECT_EQ(a.profile.imus[k].axes.sign, b.profile.imus[k].axes.sign);
     }
   }
+}
+
+// The two-axis heading correction is recorded as configured; a recording
+// made before the setting existed replays as it was made, without it; a
+// value other than true/false is named.
+TEST(RecordedPipeline, JointHeadingReadsBackAndIsOffInOlderRecordings) {
+  const auto reread = [](const std::function<void(mcap::StringMap&)>& edit,
+                         std::string& error) -> std::optional<RecordedPipeline> {
+    const mcap::Reader r = mcap::Reader::open(session().bytes);
+    mcap::StringMap meta;
+    for (const auto& m : r.metadata()) {
+      if (m.metadata.name == kPipelineMetadata) meta = m.metadata.metadata;
+    }
+    edit(meta);
+    // The profiles as recorded, then the edited metadata (the newest wins).
+    auto mem = std::make_unique<mcap::MemoryOutput>();
+    mcap::MemoryOutput* raw = mem.get();
+    mcap::Recorder rec(std::move(mem), {});
+    if (!record_pipeline(rec, session().config, session().attached, {}, 0, error)) return {};
+    rec.add_metadata(kPipelineMetadata, meta);
+    rec.close();
+    return read_pipeline(mcap::Reader::open(raw->bytes()), error);
+  };
+  std::string error;
+  ASSERT_TRUE(session().config.joint_heading);
+  for (const char* v : {"true", "false"}) {
+    const auto rp = reread([&](mcap::StringMap& m) { m["joint_heading"] = v; }, error);
+    ASSERT_TRUE(rp) << error;
+    EXPECT_EQ(rp->config.joint_heading, std::string(v) == "true");
+  }
+  const auto older = reread([](mcap::StringMap& m) { m.erase("joint_heading"); }, error);
+  ASSERT_TRUE(older) << error;
+  EXPECT_FALSE(older->config.joint_heading);
+  EXPECT_FALSE(reread([](mcap::StringMap& m) { m["joint_heading"] = "1"; }, error));
+  EXPECT_EQ(error, "demtrack.pipeline: key 'joint_heading': expected true or false, got '1'");
 }
 
 TEST(RecordedPipeline, MissingPieceIsNamed) {

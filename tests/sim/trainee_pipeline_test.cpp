@@ -181,15 +181,17 @@ TEST(TraineePipeline, DISABLED_FingerJointsWithinThreeDegrees) {
   for (const auto& [name, v] : r.finger.sum) EXPECT_LE(r.finger.deg(name), 3.0) << name;
 }
 
-// Not the ≤ 1° target (see tests/sim/fusion_accuracy_test.cpp's disabled
-// arm test for what remains: uncalibrated magnetometers). Measured with
-// seed 21, shoulder scored as the shoulder complex (upper arm relative to
-// the chest): default station left 2.25° / 6.73° / 5.72° (upper arm /
-// forearm / wrist), right 0.88° / 1.48° / 2.58°; with the chest IMU left
-// 2.41° / 6.66° / 5.72°, right 1.06° / 1.64° / 2.58° (its own heading
-// error enters the shoulder complex). Before the first
-// heading kept to the first field, a disturbance during the N-pose put the
-// left upper arm and forearm 19° and 22° off. Asserted against the
+// Not the ≤ 1° target: this station runs the standard plan, which leaves
+// the magnetometers uncalibrated (tests/sim/fusion_accuracy_test.cpp runs
+// the full plan and asserts 1°). Measured with seed 21, shoulder scored as
+// the shoulder complex (upper arm relative to the chest): default station
+// left 2.19° / 6.44° / 4.81° (upper arm / forearm / wrist), right 0.88° /
+// 1.54° / 1.72°; with the chest IMU left 2.31° / 6.40° / 4.81°, right
+// 1.05° / 1.72° / 1.72° (its own heading error enters the shoulder
+// complex). Before the elbows' and wrists' two axes corrected the heading:
+// left 2.25° / 6.73° / 5.72°, right 0.88° / 1.48° / 2.58°. Before the
+// first heading kept to the first field, a disturbance during the N-pose
+// put the left upper arm and forearm 19° and 22° off. Asserted against the
 // measured figures so a regression shows.
 TEST(TraineePipeline, ArmJointsWithinTheMeasuredBound) {
   const Result& r = station();

@@ -1,0 +1,89 @@
+// Relative heading from a two-axis joint. The elbow (flexion, then
+// pronation about the forearm) and the wrist (flexion, then deviation)
+// turn about one axis fixed in the parent segment and one fixed in the
+// child (anat::set_arm): whatever the joint does, the angle between the
+// first axis and the second, both seen in the world, stays the same. Two
+// IMUs whose heading references disagree by δ (hard-iron residue, a field
+// that differs between the upper arm and the forearm, gyro drift in 6D)
+// break that; the child's axis turned back by δ about the vertical
+// restores it. So the joint measures the child's heading relative to its
+// parent — what a joint angle depends on — and no magnetic field disturbs
+// that measurement.
+//
+// How well depends on the pose: with the child's axis vertical (a forearm
+// hanging straight down) a turn about the vertical changes nothing and the
+// pose says nothing. A Kalman filter weighs each frame by that
+// sensitivity. Its state:
+//  - δ, the correction (rad about W's up, applied to the child),
+//    mean-reverting to 0 over `revert_s` with stationary spread
+//    `spread_deg`: each IMU's own heading reference is right on average,
+//    so a correction is trusted while the joint keeps confirming it. In 6D
+//    the frames confirm a drift far faster than it reverts, so δ follows.
+//  - the axes' offset from perpendicular (cos of their angle), a constant
+//    of the body: the skeleton's axes are perpendicular, a real elbow's are
+//    not quite (its carrying angle). Estimated, not assumed, because an
+//    offset taken for δ would turn the forearm by a pose-dependent angle;
+//    the two separate because δ's effect changes sign with the pose and
+//    the offset's does not.
+// The violation a frame shows is not white noise — mounting and
+// inclination errors change with the pose over a second or so — so each
+// frame's variance is noise² × correlation / dt, which also makes the
+// filter independent of the frame rate.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+
+namespace demtrack::fusion {
+
+struct TwoAxisHeadingParams {
+  double spread_deg = 3.0;   ///< stationary 1σ of the relative heading error, deg
+  double revert_s = 30.0;    ///< time the correction takes to revert to 0 unconfirmed, s
+  double noise_deg = 1.0;    ///< 1σ of the constraint's violation from other errors, deg
+  double correlation_s = 1;  ///< that violation's correlation time, s
+  /// 1σ of the axes' offset from perpendicular, deg (a real elbow's
+  /// carrying angle: estimated, as a constant, alongside δ).
+  double axis_offset_deg = 5.0;
+  /// Below this sensitivity (|∂ violation / ∂δ|, 0–1) a frame is not used.
+  double min_sensitivity = 0.2;
+  /// A violation beyond this (deg) is not the heading (a fast motion's
+  /// interpolation, a joint outside the model): the frame is not used.
+  double max_violation_deg = 15.0;
+};
+
+class TwoAxisHeading {
+ public:
+  /// parent_axis: the first axis in the parent segment's frame; child_axis:
+  /// the second in the child segment's frame (nominally perpendicular).
+  TwoAxisHeading(const Eigen::Vector3d& parent_axis, const Eigen::Vector3d& child_axis,
+                 const TwoAxisHeadingParams& p = {});
+
+  /// One frame at t_ns (CLOCK_MONOTONIC ns, increasing): parent and child
+  /// segment → W. `child` already carries the parent's own correction, not
+  /// this one. Returns the correction to apply to the child (rad about W's
+  /// +z): child_corrected = Rz(correction) · child.
+  double update(std::int64_t t_ns, const Eigen::Quaterniond& parent,
+                const Eigen::Quaterniond& child);
+  /// The correction without a new frame (a segment not tracked now).
+  double correction() const { return x_(0); }
+  /// The axes' estimated offset from perpendicular: cos of their angle.
+  double axis_offset() const { return x_(1); }
+  /// The correction's 1σ, rad.
+  double sigma() const;
+
+ private:
+  void predict(std::int64_t t_ns);
+
+  Eigen::Vector3d parent_axis_, child_axis_;
+  TwoAxisHeadingParams params_;
+  double spread2_ = 0;  // rad²
+  double noise2_ = 0;   // rad²
+  double max_violation_ = 0;
+  Eigen::Vector2d x_ = Eigen::Vector2d::Zero();  // δ (rad), axes' offset cos (−)
+  Eigen::Matrix2d p_ = Eigen::Matrix2d::Zero();  // their covariance
+  std::int64_t t_ns_ = 0;
+  bool started_ = false;
+};
+
+}  // namespace demtrack::fusion
