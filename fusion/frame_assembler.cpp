@@ -105,6 +105,13 @@ const Frame& FrameAssembler::assemble(const FrameInputs& in) {
   f.t_ns = t_ns;
   ++f.seq;
 
+  if (in.calibration != two_axis_calibration_) {
+    two_axis_calibration_ = in.calibration;
+    for (auto& filter : two_axis_) {
+      if (filter) filter->forget();
+    }
+  }
+
   // Segments driven by an IMU (the last valid binding of a segment wins).
   std::array<const FrameInputs::Segment*, skel::kJointCount> seg{};
   for (std::size_t i = 0; i < in.imus.size() && i < imu_segment_.size(); ++i) {

@@ -36,6 +36,11 @@ struct FrameInputs {
   };
   /// One per FuserConfig::imus binding, in binding order.
   std::vector<Segment> imus;
+  /// Counts the body calibrations the segments were taken in: a change
+  /// means their headings were reset, and the two-axis joints' heading
+  /// corrections, learnt in the old ones, are held less certain
+  /// (TwoAxisHeading::forget).
+  std::uint64_t calibration = 0;
   struct Hand {
     std::optional<anat::HandAngles> now;      ///< glove angles at t_ns
     std::optional<anat::HandAngles> before;   ///< at t_ns − FrameAssembler::kFingerRateStep
@@ -97,6 +102,7 @@ class FrameAssembler {
   /// last applied to its IMU (rad about W's up; the parent's included).
   std::array<std::optional<TwoAxisHeading>, skel::kJointCount> two_axis_{};
   std::array<double, skel::kJointCount> heading_applied_{};
+  std::uint64_t two_axis_calibration_ = 0;  ///< the calibration they learnt in
   /// Per side, the finger rotations at the frame time and one rate step
   /// earlier (only that side's joints are meaningful), and the angles the
   /// former came from.

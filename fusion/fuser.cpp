@@ -167,17 +167,22 @@ std::optional<std::string> Fuser::calibrate(const anat::PostureAngles& posture, 
         (seen[i]->q_ws.conjugate() * yaw(c.heading) * expected[b.segment].real).normalized();
     c.calibrated = true;
   }
+  ++calibration_count_;
   if (!missing.empty()) return "calibration: no data from " + missing;
   return std::nullopt;
 }
 
 void Fuser::set_body_calibration(const BodyCalibration& c) {
-  if (c.imus.size() == calibration_.imus.size()) calibration_ = c;
+  if (c.imus.size() == calibration_.imus.size()) {
+    calibration_ = c;
+    ++calibration_count_;
+  }
 }
 
 void Fuser::sample(std::int64_t t_ns, FrameInputs& out) {
   ++counters_.frames;
   out.t_ns = t_ns;
+  out.calibration = calibration_count_;
   // Calibrated segment orientations and world rates from the IMUs.
   out.imus.resize(imus_.size());
   for (std::size_t i = 0; i < imus_.size(); ++i) {

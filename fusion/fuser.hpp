@@ -157,6 +157,7 @@ class Fuser {
   std::vector<std::unique_ptr<ImuTrack>> imus_;
   std::array<GloveTrack, 2> gloves_;
   BodyCalibration calibration_;
+  std::uint64_t calibration_count_ = 0;  ///< calibrate() and set_body_calibration() calls
   FrameAssembler assembler_;
   FrameInputs inputs_;  ///< frame_at's scratch
   FuserCounters counters_;

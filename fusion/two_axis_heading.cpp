@@ -18,6 +18,11 @@ TwoAxisHeading::TwoAxisHeading(const Eigen::Vector3d& parent_axis,
   p_ << spread2_, 0, 0, std::pow(std::sin(p.axis_offset_deg * kDegToRad), 2);
 }
 
+void TwoAxisHeading::forget() {
+  p_(0, 0) = spread2_;
+  p_(0, 1) = p_(1, 0) = 0.0;
+}
+
 double TwoAxisHeading::sigma() const { return std::sqrt(p_(0, 0)); }
 
 void TwoAxisHeading::predict(std::int64_t t_ns) {

@@ -65,6 +65,10 @@ class TwoAxisHeading {
   /// +z): child_corrected = Rz(correction) · child.
   double update(std::int64_t t_ns, const Eigen::Quaterniond& parent,
                 const Eigen::Quaterniond& child);
+  /// The segments' headings were reset (a new body calibration): the
+  /// correction keeps its value but its uncertainty returns to the
+  /// stationary spread, so the next frames decide it afresh.
+  void forget();
   /// The correction without a new frame (a segment not tracked now).
   double correction() const { return x_(0); }
   /// The axes' estimated offset from perpendicular: cos of their angle.

@@ -142,6 +142,21 @@ TEST(TwoAxisHeading, RevertsWhenThePosesStopConfirmingIt) {
   EXPECT_NEAR(f.correction(), learnt * std::exp(-30.0 / 30.0), 0.02 * kDeg);
 }
 
+// After a heading reset the correction is kept but its uncertainty is the
+// prior's again: it keeps its value and follows new evidence faster.
+TEST(TwoAxisHeading, ForgetKeepsTheValueAndWidensItsUncertainty) {
+  const Joint j;
+  TwoAxisHeading kept(j.parent_axis, j.child_axis), forgot(j.parent_axis, j.child_axis);
+  run(kept, j, 60, 100, [](double) { return 4 * kDeg; });
+  run(forgot, j, 60, 100, [](double) { return 4 * kDeg; });
+  const double before = forgot.correction();
+  forgot.forget();
+  EXPECT_EQ(forgot.correction(), before);
+  EXPECT_NEAR(forgot.sigma(), 3 * kDeg, 1e-12);
+  const auto none = [](double) { return 0.0; };
+  EXPECT_LT(std::abs(run(forgot, j, 1, 100, none, 60)), std::abs(run(kept, j, 1, 100, none, 60)));
+}
+
 TEST(TwoAxisHeading, NonFiniteInputLeavesTheStateAlone) {
   const Joint j;
   TwoAxisHeading f(j.parent_axis, j.child_axis);

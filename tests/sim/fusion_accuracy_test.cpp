@@ -367,8 +367,8 @@ TEST(FusionAccuracy, FingerJointsWithinThreeDegrees) {
 // neither the field's norm nor its dip (the heading innovation gate), and
 // the forearm's and the hand's heading relative to the segment above (the
 // elbows' and wrists' two axes, TwoAxisHeading). Measured, seeds 2024/77:
-// left upper arm 0.57°, left forearm 0.88°, left wrist 0.63°, right upper
-// arm 0.88°, right forearm 0.92°, right wrist 0.68° (without the two-axis
+// left upper arm 0.57°, left forearm 0.88°, left wrist 0.60°, right upper
+// arm 0.88°, right forearm 0.87°, right wrist 0.67° (without the two-axis
 // correction 0.57, 1.48, 0.61, 0.88, 1.04, 0.67). What remains is mostly
 // heading: the upper arm's against the chest's, which a ball joint does
 // not constrain (PerImuDiagnostics).
@@ -389,7 +389,7 @@ TEST(FusionAccuracy, ArmJointsWithinTheMeasuredBound) {
   ASSERT_FALSE(r.failed);
   const std::map<std::string, double> bound = {{"left_upper_arm", 0.65}, {"left_forearm", 0.95},
                                                {"left_wrist", 0.7},      {"right_upper_arm", 0.95},
-                                               {"right_forearm", 0.97},  {"right_wrist", 0.75}};
+                                               {"right_forearm", 0.95},  {"right_wrist", 0.75}};
   ASSERT_EQ(r.arm.sum.size(), bound.size());
   for (const auto& [name, b] : bound) EXPECT_LE(r.arm.rmse_deg(name), b) << name;
 }
@@ -460,7 +460,7 @@ TEST(FusionAccuracy, PerImuDiagnostics) {
 // One seed pair says little about a calibration whose weak spots are
 // random (where a transient field falls): the full plan over eight more
 // rigs and sessions, every arm joint's RMSE printed, their mean asserted
-// against the measured 1.20° (1.91° before the elbows' and wrists' two axes
+// against the measured 1.200° (1.909° before the elbows' and wrists' two axes
 // corrected the heading, 2.05° before the soft iron's rotation was aligned
 // to gravity, 2.43° before the ellipsoid was preferred where the soft iron
 // shows; without the heading innovation gate 2.79°; before the plan stood
