@@ -5,14 +5,14 @@
 #include <cstdio>
 #include <string>
 
+#include "fusion/yaw.hpp"
+
 namespace demtrack::fusion {
 namespace {
 
 using Eigen::AngleAxisd;
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
-
-Quaterniond yaw(double psi) { return Quaterniond(AngleAxisd(psi, Vector3d::UnitZ())); }
 
 double angle_between(const Vector3d& a, const Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b));

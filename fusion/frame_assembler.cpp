@@ -1,6 +1,5 @@
 #include "fusion/frame_assembler.hpp"
 
-#include <cmath>
 #include <cstring>
 #include <optional>
 #include <utility>
@@ -8,6 +7,7 @@
 #include "fusion/dem.hpp"
 #include "fusion/fuser.hpp"
 #include "fusion/glove_calibration.hpp"
+#include "fusion/yaw.hpp"
 
 namespace demtrack::fusion {
 namespace {
@@ -45,8 +45,6 @@ std::optional<std::pair<Vector3d, Vector3d>> two_axes(const skel::Skeleton& s, J
   }
   return std::nullopt;
 }
-
-Quaterniond about_up(double rad) { return {std::cos(rad / 2), 0, 0, std::sin(rad / 2)}; }
 
 bool worse(PoseSource a, PoseSource b) { return static_cast<int>(a) > static_cast<int>(b); }
 
@@ -168,16 +166,15 @@ const Frame& FrameAssembler::assemble(const FrameInputs& in) {
         Quaterniond q = seg[j]->q;
         Vector3d omega = seg[j]->omega;
         if (two_axis_[j]) {
-          // The parent's correction first, then this joint's own.
+          // The parent's correction first (on both), then this joint's own.
           const double base = heading_applied_[info.parent];
-          const Quaterniond child = about_up(base) * q;
+          const Quaterniond base_turn = yaw(base);
           const double own =
               seg[info.parent]
-                  ? two_axis_[j]->update(
-                        t_ns, about_up(heading_applied_[info.parent]) * seg[info.parent]->q, child)
+                  ? two_axis_[j]->update(t_ns, base_turn * seg[info.parent]->q, base_turn * q)
                   : two_axis_[j]->correction();
           heading_applied_[j] = base + own;
-          const Quaterniond turn = about_up(heading_applied_[j]);
+          const Quaterniond turn = yaw(heading_applied_[j]);
           q = turn * q;
           omega = turn * omega;
         }

@@ -4,13 +4,13 @@
 #include <utility>
 
 #include "fusion/dem.hpp"
+#include "fusion/yaw.hpp"
 
 namespace demtrack::fusion {
 namespace {
 
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
-Quaterniond yaw(double psi) { return Quaterniond(Eigen::AngleAxisd(psi, Vector3d::UnitZ())); }
 
 // The twist angle about +z of a rotation (its heading).
 double heading_of(const Quaterniond& q) { return 2.0 * std::atan2(q.z(), q.w()); }

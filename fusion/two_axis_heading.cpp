@@ -25,18 +25,10 @@ void TwoAxisHeading::forget() {
 
 double TwoAxisHeading::sigma() const { return std::sqrt(p_(0, 0)); }
 
-void TwoAxisHeading::predict(std::int64_t t_ns) {
-  if (!started_) {
-    started_ = true;
-    t_ns_ = t_ns;
-    return;
-  }
-  const double dt = static_cast<double>(t_ns - t_ns_) * 1e-9;
-  if (dt <= 0) return;
-  t_ns_ = t_ns;
+void TwoAxisHeading::predict(double dt_s) {
   // Ornstein–Uhlenbeck for δ: the mean decays by a, the variance relaxes
   // to the stationary spread. The axes' offset is a constant of the body.
-  const double a = params_.revert_s > 0 ? std::exp(-dt / params_.revert_s) : 0.0;
+  const double a = params_.revert_s > 0 ? std::exp(-dt_s / params_.revert_s) : 0.0;
   x_(0) *= a;
   p_.row(0) *= a;
   p_.col(0) *= a;
@@ -45,11 +37,15 @@ void TwoAxisHeading::predict(std::int64_t t_ns) {
 
 double TwoAxisHeading::update(std::int64_t t_ns, const Eigen::Quaterniond& parent,
                               const Eigen::Quaterniond& child) {
-  const std::int64_t before = t_ns_;
-  const bool first = !started_;
-  predict(t_ns);
-  if (first || t_ns <= before) return x_(0);
-  const double dt = static_cast<double>(t_ns - before) * 1e-9;
+  if (!started_) {  // the first frame only starts the clock
+    started_ = true;
+    t_ns_ = t_ns;
+    return x_(0);
+  }
+  if (t_ns <= t_ns_) return x_(0);
+  const double dt = static_cast<double>(t_ns - t_ns_) * 1e-9;
+  t_ns_ = t_ns;
+  predict(dt);
 
   const Eigen::Vector3d w1 = parent * parent_axis_;
   const Eigen::Vector3d c = child * child_axis_;

@@ -22,9 +22,10 @@
 //  - the axes' offset from perpendicular (cos of their angle), a constant
 //    of the body: the skeleton's axes are perpendicular, a real elbow's are
 //    not quite (its carrying angle). Estimated, not assumed, because an
-//    offset taken for δ would turn the forearm by a pose-dependent angle;
-//    the two separate because δ's effect changes sign with the pose and
-//    the offset's does not.
+//    offset taken for δ would turn the forearm by a pose-dependent angle.
+//    The two separate because δ's effect scales with the sensitivity,
+//    which the pose changes, and the offset's does not; arm poses seldom
+//    turn the sensitivity's sign, so this takes more frames than δ alone.
 // The violation a frame shows is not white noise — mounting and
 // inclination errors change with the pose over a second or so — so each
 // frame's variance is noise² × correlation / dt, which also makes the
@@ -77,7 +78,7 @@ class TwoAxisHeading {
   double sigma() const;
 
  private:
-  void predict(std::int64_t t_ns);
+  void predict(double dt_s);
 
   Eigen::Vector3d parent_axis_, child_axis_;
   TwoAxisHeadingParams params_;
