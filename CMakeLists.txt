@@ -14,6 +14,7 @@ option(DEMTRACK_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(DEMTRACK_BUILD_BENCH "Build the Google Benchmark suites" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
+include(DemtrackCcache)
 include(DemtrackDefaults)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -33,12 +33,13 @@ function(demtrack_defaults target)
   target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
 endfunction()
 
-# demtrack_library(<name> <folder>): a static library of every .cpp
-# directly in <folder> except program entry points (*_main.cpp), with our
-# defaults. Header-only (INTERFACE) until the folder has sources. Globbing
-# lets each folder grow without edits to a shared list.
+# demtrack_library(<name> <folder>): a static library of every .cpp in
+# <folder> and its rooms (subfolders) except program entry points
+# (*_main.cpp), with our defaults. Header-only (INTERFACE) until the folder
+# has sources. Globbing lets each room grow without edits to a shared list;
+# the rooms' boundaries are kept by tests/layering/check-layering.
 function(demtrack_library name folder)
-  file(GLOB sources CONFIGURE_DEPENDS "${folder}/*.cpp")
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS "${folder}/*.cpp")
   list(FILTER sources EXCLUDE REGEX "_main\\.cpp$")
   if(sources)
     add_library(${name} STATIC ${sources})

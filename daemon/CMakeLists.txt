@@ -7,7 +7,7 @@ demtrack_library(demtrack_daemon ${CMAKE_CURRENT_SOURCE_DIR})
 demtrack_link(demtrack_daemon demtrack_sim demtrack_devices demtrack_drivers
               demtrack_fusion demtrack_client CLI11::CLI11 spdlog::spdlog PkgConfig::TOMLPP)
 
-# Cyclone DDS output (daemon/dds_sink.cpp): only when the package is found;
+# Cyclone DDS output (daemon/outputs/dds/dds_sink.cpp): only when the package is found;
 # without it the daemon builds and make_dds_sink() says so. The IDL's
 # generated C is a library of its own, built without our warning flags.
 option(DEMTRACK_WITH_DDS "Build the Cyclone DDS output when CycloneDDS is found" ON)
@@ -15,7 +15,7 @@ if(DEMTRACK_WITH_DDS)
   find_package(CycloneDDS CONFIG QUIET)
 endif()
 if(DEMTRACK_WITH_DDS AND CycloneDDS_FOUND)
-  idlc_generate(TARGET demtrack_dds_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/dds_joints.idl
+  idlc_generate(TARGET demtrack_dds_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/outputs/dds/dds_joints.idl
                 DEFAULT_EXTENSIBILITY final)
   add_library(demtrack_dds_types STATIC)
   set_target_properties(demtrack_dds_types PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -29,8 +29,8 @@ else()
   message(STATUS "demtrack: Cyclone DDS output disabled (CycloneDDS not found or DEMTRACK_WITH_DDS=OFF)")
 endif()
 
-# Every daemon/<name>_main.cpp is a program called <name>.
-file(GLOB mains CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_main.cpp")
+# Every daemon/cli/<name>_main.cpp is a program called <name>.
+file(GLOB mains CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*_main.cpp")
 foreach(main ${mains})
   get_filename_component(stem ${main} NAME_WE)
   string(REGEX REPLACE "_main$" "" program ${stem})
@@ -38,6 +38,6 @@ foreach(main ${mains})
   demtrack_defaults(${program})
   target_link_libraries(${program} PRIVATE demtrack_daemon)
 endforeach()
-# demtrackd's default configuration (daemon/run_command.hpp; $DEMTRACK_CONFIG overrides).
+# demtrackd's default configuration (daemon/cli/run_command.hpp; $DEMTRACK_CONFIG overrides).
 target_compile_definitions(demtrack_daemon PRIVATE
   DEMTRACK_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/daemon/config/demtrackd.toml")

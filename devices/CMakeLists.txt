@@ -3,7 +3,7 @@ demtrack_library(demtrack_devices ${CMAKE_CURRENT_SOURCE_DIR})
 demtrack_link(demtrack_devices demtrack_fusion)
 
 # Device profiles and calibration files are TOML, read through
-# devices/toml_checker.hpp, which the daemon's configuration reader and
+# devices/toml/toml_checker.hpp, which the daemon's configuration reader and
 # the checker's tests include too: PUBLIC, so each of them compiles
 # toml++ with the package's TOML_HEADER_ONLY=0 / TOML_SHARED_LIB=1. The
 # data headers (device_profile.hpp, calibration_file.hpp, toml_error.hpp)
@@ -12,5 +12,5 @@ pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 target_link_libraries(demtrack_devices PUBLIC PkgConfig::TOMLPLUSPLUS)
 
 # The profiles that ship with demtrack (builtin_profiles.hpp).
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/builtin_profiles.cpp PROPERTIES
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/profiles/builtin_profiles.cpp PROPERTIES
   COMPILE_DEFINITIONS "DEMTRACK_BUILTIN_PROFILE_DIR=\"${PROJECT_SOURCE_DIR}/devices/profiles\"")

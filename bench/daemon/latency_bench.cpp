@@ -32,14 +32,14 @@
 #include <string>
 #include <vector>
 
-#include "daemon/daemon_config.hpp"
-#include "daemon/dem_stream_sink.hpp"
-#include "daemon/frame_sink.hpp"
-#include "daemon/sim_source.hpp"
-#include "daemon/sink_runner.hpp"
-#include "daemon/thread_priority.hpp"
-#include "devices/pipeline.hpp"
-#include "sim/simulated_trainee.hpp"
+#include "daemon/config/daemon_config.hpp"
+#include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
+#include "daemon/outputs/frame_sink.hpp"
+#include "daemon/process/thread_priority.hpp"
+#include "daemon/station/sim_source.hpp"
+#include "daemon/station/sink_runner.hpp"
+#include "devices/pipeline/pipeline.hpp"
+#include "sim/trainee/simulated_trainee.hpp"
 
 namespace {
 

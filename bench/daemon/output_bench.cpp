@@ -5,8 +5,8 @@
 #include <random>
 
 #include "client/demtrack_client.hpp"
-#include "daemon/dem_stream_sink.hpp"
-#include "daemon/vmc_encoder.hpp"
+#include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
+#include "daemon/outputs/vmc/vmc_encoder.hpp"
 #include "fusion/dem.hpp"
 
 namespace {

@@ -6,10 +6,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "devices/glove_5dt.hpp"
-#include "devices/hid_descriptor.hpp"
-#include "devices/hid_sensor.hpp"
-#include "devices/hid_sensor_hub.hpp"
+#include "devices/glove_5dt/glove_5dt.hpp"
+#include "devices/hid/hid_descriptor.hpp"
+#include "devices/hid/hid_sensor.hpp"
+#include "devices/hid/hid_sensor_hub.hpp"
 
 namespace {
 

@@ -9,7 +9,7 @@
 // Each iteration runs a fresh, calibrated pipeline over 10 simulated s.
 #include <benchmark/benchmark.h>
 
-#include "devices/pipeline.hpp"
+#include "devices/pipeline/pipeline.hpp"
 #include "tests/devices/pipeline_station.hpp"
 
 namespace {

@@ -1,8 +1,8 @@
 // Xbus decode/encode cost per message (target ≤ 1 µs per packet).
 #include <benchmark/benchmark.h>
 
-#include "devices/xbus_config.hpp"
-#include "devices/xbus_decoder.hpp"
+#include "devices/xbus/xbus_config.hpp"
+#include "devices/xbus/xbus_decoder.hpp"
 
 namespace {
 

@@ -20,10 +20,10 @@
 
 #include "fusion/calibration_procedure.hpp"
 #include "fusion/fuser.hpp"
-#include "sim/calibration_motion.hpp"
-#include "sim/glove_model.hpp"
-#include "sim/imu_model.hpp"
-#include "sim/motion_library.hpp"
+#include "sim/devices/glove_model.hpp"
+#include "sim/devices/imu_model.hpp"
+#include "sim/motion/calibration_motion.hpp"
+#include "sim/motion/motion_library.hpp"
 
 namespace {
 

@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "sim/mcap_writer.hpp"
-#include "sim/recording.hpp"
+#include "sim/mcap/mcap_writer.hpp"
+#include "sim/recording/recording.hpp"
 
 namespace {
 

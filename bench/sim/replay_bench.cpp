@@ -22,12 +22,12 @@
 #include <map>
 #include <stdexcept>
 
-#include "devices/device_profile.hpp"
-#include "sim/recorded_pipeline.hpp"
-#include "sim/recording.hpp"
-#include "sim/replay_source.hpp"
-#include "sim/simulated_trainee.hpp"
-#include "sim/trainee_pipeline_config.hpp"
+#include "devices/profiles/device_profile.hpp"
+#include "sim/recording/recorded_pipeline.hpp"
+#include "sim/recording/recording.hpp"
+#include "sim/recording/replay_source.hpp"
+#include "sim/trainee/simulated_trainee.hpp"
+#include "sim/trainee/trainee_pipeline_config.hpp"
 
 namespace {
 

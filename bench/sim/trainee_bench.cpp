@@ -4,7 +4,7 @@
 // 10 ms steps as a daemon's loop would.
 #include <benchmark/benchmark.h>
 
-#include "sim/simulated_trainee.hpp"
+#include "sim/trainee/simulated_trainee.hpp"
 
 namespace demtrack::sim {
 namespace {

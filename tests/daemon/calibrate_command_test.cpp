@@ -16,14 +16,14 @@
 #include <sstream>
 #include <string>
 
-#include "daemon/calibrate_command.hpp"
-#include "daemon/calibration_prompt.hpp"
-#include "daemon/config_loader.hpp"
-#include "daemon/run_command.hpp"
-#include "daemon/sim_source.hpp"
-#include "daemon/station.hpp"
-#include "devices/calibration_file.hpp"
-#include "sim/simulated_trainee.hpp"
+#include "daemon/cli/calibrate_command.hpp"
+#include "daemon/cli/calibration_prompt.hpp"
+#include "daemon/cli/run_command.hpp"
+#include "daemon/config/config_loader.hpp"
+#include "daemon/station/sim_source.hpp"
+#include "daemon/station/station.hpp"
+#include "devices/pipeline/calibration_file.hpp"
+#include "sim/trainee/simulated_trainee.hpp"
 #include "station_test_support.hpp"
 
 namespace demtrack::daemon {

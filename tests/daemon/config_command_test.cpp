@@ -6,9 +6,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "daemon/config_command.hpp"
-#include "daemon/config_loader.hpp"
-#include "daemon/config_pipeline.hpp"
+#include "daemon/cli/config_command.hpp"
+#include "daemon/config/config_loader.hpp"
+#include "daemon/station/config_pipeline.hpp"
 
 namespace demtrack::daemon {
 namespace {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "daemon/config_loader.hpp"
+#include "daemon/config/config_loader.hpp"
 
 namespace demtrack::daemon {
 namespace {

@@ -1,7 +1,7 @@
 // DatagramSocket::send_batch: a frame's parts leave in order in one call,
 // whole; a receiver that is not there yet makes every part a counted
 // failure with the reason, and is picked up once it binds.
-#include "daemon/datagram_socket.hpp"
+#include "daemon/outputs/datagram_socket.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/socket.h>

@@ -1,13 +1,13 @@
 // The Cyclone DDS output over loopback: a reader in the test receives
 // what the sink wrote (station, sequence, time, every joint bit-exact).
-#include "daemon/dds_sink.hpp"
+#include "daemon/outputs/dds/dds_sink.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <cstring>
 
-#include "daemon/dem_stream_sink.hpp"
+#include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
 #include "tests/daemon/output_test_support.hpp"
 
 #ifdef DEMTRACK_HAVE_CYCLONEDDS

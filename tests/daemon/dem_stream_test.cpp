@@ -8,7 +8,7 @@
 #include <random>
 
 #include "client/demtrack_client.hpp"
-#include "daemon/dem_stream_sink.hpp"
+#include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
 #include "tests/daemon/output_test_support.hpp"
 
 namespace demtrack::daemon {

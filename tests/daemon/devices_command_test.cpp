@@ -1,15 +1,15 @@
 // `demtrack devices` on synthetic enumerations: the profile matching the
-// runtime uses (daemon/profile_match.hpp), stable ids, the node probe and
+// runtime uses (daemon/station/profile_match.hpp), stable ids, the node probe and
 // the permission hint.
 #include <gtest/gtest.h>
 
 #include <cerrno>
 #include <sstream>
 
-#include "daemon/config_profiles.hpp"
-#include "daemon/devices_command.hpp"
-#include "daemon/permission_hint.hpp"
-#include "daemon/profile_match.hpp"
+#include "daemon/cli/devices_command.hpp"
+#include "daemon/config/config_profiles.hpp"
+#include "daemon/station/permission_hint.hpp"
+#include "daemon/station/profile_match.hpp"
 
 namespace demtrack::daemon {
 namespace {

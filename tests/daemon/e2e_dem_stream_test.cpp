@@ -21,9 +21,9 @@
 #include <vector>
 
 #include "client/demtrack_client.hpp"
-#include "daemon/dem_stream_sink.hpp"
-#include "daemon/sim_source.hpp"
-#include "daemon/station.hpp"
+#include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
+#include "daemon/station/sim_source.hpp"
+#include "daemon/station/station.hpp"
 #include "fusion/dem.hpp"
 #include "station_test_support.hpp"
 

@@ -12,11 +12,11 @@
 #include <string>
 #include <vector>
 
-#include "daemon/osc_decoder.hpp"
-#include "daemon/sim_source.hpp"
-#include "daemon/station.hpp"
-#include "daemon/vmc_bones.hpp"
-#include "daemon/vmc_coordinates.hpp"
+#include "daemon/outputs/vmc/osc_decoder.hpp"
+#include "daemon/outputs/vmc/vmc_bones.hpp"
+#include "daemon/outputs/vmc/vmc_coordinates.hpp"
+#include "daemon/station/sim_source.hpp"
+#include "daemon/station/station.hpp"
 #include "station_test_support.hpp"
 
 namespace demtrack::daemon {

@@ -1,13 +1,13 @@
 // `demtrack export-bvh` on a recording's /frames: the BVH it writes reads
 // back with the recorded joint angles, at the requested rate; a cut file
 // exports what it holds with exit code 2; no frames is exit code 1.
-#include "daemon/export_bvh_command.hpp"
+#include "daemon/cli/export_bvh_command.hpp"
 
 #include <gtest/gtest.h>
 
 #include <sstream>
 
-#include "sim/bvh_import.hpp"
+#include "sim/bvh/bvh_import.hpp"
 #include "tests/daemon/replay_commands_fixture.hpp"
 
 namespace demtrack::daemon {

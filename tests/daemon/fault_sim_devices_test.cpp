@@ -8,8 +8,8 @@
 #include <cmath>
 #include <string>
 
-#include "daemon/sim_source.hpp"
-#include "daemon/station.hpp"
+#include "daemon/station/sim_source.hpp"
+#include "daemon/station/station.hpp"
 #include "station_test_support.hpp"
 
 namespace demtrack::daemon {

@@ -1,6 +1,6 @@
 // `demtrack imu-filter` on small generated CSVs: output shape and accuracy,
 // and exact errors for malformed input.
-#include "daemon/imu_filter_command.hpp"
+#include "daemon/cli/imu_filter_command.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "daemon/csv_reader.hpp"
+#include "daemon/cli/csv_reader.hpp"
 
 namespace demtrack::daemon {
 namespace {

@@ -1,6 +1,6 @@
 // `demtrack info` on generated recordings: what it lists for an intact
 // file, and the offsets and exit code for a truncated or foreign one.
-#include "daemon/info_command.hpp"
+#include "daemon/cli/info_command.hpp"
 
 #include <gtest/gtest.h>
 

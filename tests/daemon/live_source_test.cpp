@@ -2,14 +2,14 @@
 // replug, packets with their content, matching narrowed by serial and
 // port, the permission hint logged once, a transport without a backend,
 // HID report descriptors handed to attach.
-#include "daemon/live_source.hpp"
+#include "daemon/station/live_source.hpp"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <map>
 
-#include "daemon/config_pipeline.hpp"
+#include "daemon/station/config_pipeline.hpp"
 #include "live_test_support.hpp"
 
 namespace demtrack::daemon {

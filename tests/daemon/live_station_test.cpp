@@ -9,7 +9,7 @@
 #include <atomic>
 #include <cmath>
 
-#include "daemon/station.hpp"
+#include "daemon/station/station.hpp"
 #include "live_test_support.hpp"
 
 namespace demtrack::daemon {

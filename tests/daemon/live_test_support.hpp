@@ -22,14 +22,14 @@
 #include <thread>
 #include <vector>
 
-#include "daemon/config_loader.hpp"
-#include "daemon/config_profiles.hpp"
-#include "daemon/device_backends.hpp"
-#include "daemon/station_source.hpp"
-#include "devices/glove_5dt.hpp"
-#include "devices/xbus_config.hpp"
-#include "devices/xbus_frame.hpp"
-#include "devices/xbus_mtdata2.hpp"
+#include "daemon/config/config_loader.hpp"
+#include "daemon/config/config_profiles.hpp"
+#include "daemon/station/device_backends.hpp"
+#include "daemon/station/station_source.hpp"
+#include "devices/glove_5dt/glove_5dt.hpp"
+#include "devices/xbus/xbus_config.hpp"
+#include "devices/xbus/xbus_frame.hpp"
+#include "devices/xbus/xbus_mtdata2.hpp"
 #include "drivers/fake_transport.hpp"
 
 namespace demtrack::daemon::test {

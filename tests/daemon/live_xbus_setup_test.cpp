@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <memory>
 
-#include "daemon/config_pipeline.hpp"
-#include "daemon/live_source.hpp"
+#include "daemon/station/config_pipeline.hpp"
+#include "daemon/station/live_source.hpp"
 #include "live_test_support.hpp"
 
 namespace demtrack::daemon {

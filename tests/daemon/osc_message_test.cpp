@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "daemon/osc_decoder.hpp"
-#include "daemon/osc_message.hpp"
+#include "daemon/outputs/vmc/osc_decoder.hpp"
+#include "daemon/outputs/vmc/osc_message.hpp"
 
 namespace demtrack::daemon::osc {
 namespace {

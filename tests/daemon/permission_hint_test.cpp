@@ -1,7 +1,7 @@
 // The permission hint: names the node, the group the shipped udev rules
 // grant and the fix; the vendors it calls covered are those in
 // packaging/udev/70-demtrack.rules.
-#include "daemon/permission_hint.hpp"
+#include "daemon/station/permission_hint.hpp"
 
 #include <gtest/gtest.h>
 

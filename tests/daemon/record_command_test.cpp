@@ -17,13 +17,13 @@
 #include <string>
 
 #include "client/demtrack_client.hpp"
-#include "daemon/config_loader.hpp"
-#include "daemon/record_command.hpp"
-#include "daemon/run_command.hpp"
-#include "daemon/sim_source.hpp"
-#include "sim/mcap_reader.hpp"
-#include "sim/replay_source.hpp"
-#include "sim/simulated_trainee.hpp"
+#include "daemon/cli/record_command.hpp"
+#include "daemon/cli/run_command.hpp"
+#include "daemon/config/config_loader.hpp"
+#include "daemon/station/sim_source.hpp"
+#include "sim/mcap/mcap_reader.hpp"
+#include "sim/recording/replay_source.hpp"
+#include "sim/trainee/simulated_trainee.hpp"
 
 namespace demtrack::daemon {
 namespace {

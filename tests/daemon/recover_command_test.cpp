@@ -1,12 +1,12 @@
 // `demtrack recover` on a recording cut mid-chunk: what it saves, what it
 // says, and that the result is an intact file with the same messages.
-#include "daemon/recover_command.hpp"
+#include "daemon/cli/recover_command.hpp"
 
 #include <gtest/gtest.h>
 
 #include <sstream>
 
-#include "sim/mcap_reader.hpp"
+#include "sim/mcap/mcap_reader.hpp"
 #include "tests/daemon/replay_commands_fixture.hpp"
 
 namespace demtrack::daemon {

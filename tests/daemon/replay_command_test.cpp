@@ -1,6 +1,6 @@
 // `demtrack replay`: a recording made by `demtrack sim` played as fast as
 // possible into a VMC receiver in the test; arguments and damage reported.
-#include "daemon/replay_command.hpp"
+#include "daemon/cli/replay_command.hpp"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "daemon/sim_command.hpp"
+#include "daemon/cli/sim_command.hpp"
 #include "tests/daemon/output_test_support.hpp"
 #include "tests/daemon/replay_commands_fixture.hpp"
 

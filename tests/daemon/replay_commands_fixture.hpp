@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "fusion/dem.hpp"
-#include "sim/recording.hpp"
+#include "sim/recording/recording.hpp"
 
 namespace demtrack::daemon::test {
 

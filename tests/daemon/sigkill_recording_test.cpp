@@ -1,6 +1,6 @@
 // A recording survives kill -9: the real `demtrack record` records the
 // simulated station in real time, is killed with SIGKILL after ~1.5 s, and
-// the file is rebuilt with sim/mcap_recover.hpp (what `demtrack recover`
+// the file is rebuilt with sim/mcap/mcap_recover.hpp (what `demtrack recover`
 // runs). The recovered file must be valid (no CRC or other errors), keep
 // the data up to shortly before the kill, and hold at least every message
 // the child reported as recorded a little earlier.
@@ -15,8 +15,8 @@
 #include <string>
 #include <thread>
 
-#include "sim/mcap_reader.hpp"
-#include "sim/mcap_recover.hpp"
+#include "sim/mcap/mcap_reader.hpp"
+#include "sim/mcap/mcap_recover.hpp"
 #include "subprocess_test_support.hpp"
 
 #ifndef DEMTRACK_CLI_PATH
@@ -28,7 +28,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// What a SIGKILL may lose, by design (daemon/recording_sink.hpp): the open
+// What a SIGKILL may lose, by design (daemon/station/recording_sink.hpp): the open
 // chunk, closed at the latest 50 ms after its first message, plus up to
 // one 50 ms poll of the writer thread: 100 ms.
 constexpr std::int64_t kDesignLossNs = 100'000'000;

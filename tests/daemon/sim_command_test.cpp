@@ -1,16 +1,16 @@
 // `demtrack sim`: a simulated station recorded with ground truth, whose
 // /frames are exactly what replaying its packets through the pipeline gives.
-#include "daemon/sim_command.hpp"
+#include "daemon/cli/sim_command.hpp"
 
 #include <gtest/gtest.h>
 
 #include <map>
 #include <sstream>
 
-#include "daemon/recording_sink.hpp"
-#include "sim/mcap_reader.hpp"
-#include "sim/recording.hpp"
-#include "sim/replay_source.hpp"
+#include "daemon/station/recording_sink.hpp"
+#include "sim/mcap/mcap_reader.hpp"
+#include "sim/recording/recording.hpp"
+#include "sim/recording/replay_source.hpp"
 #include "tests/daemon/replay_commands_fixture.hpp"
 
 namespace demtrack::daemon {

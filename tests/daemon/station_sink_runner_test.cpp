@@ -2,7 +2,7 @@
 // sink loses its oldest frames (counted) without ever blocking offer(),
 // flush() and stop() write everything queued first; a sink that never
 // waits is written on the offering thread.
-#include "daemon/sink_runner.hpp"
+#include "daemon/station/sink_runner.hpp"
 
 #include <gtest/gtest.h>
 

@@ -17,9 +17,9 @@
 #include <thread>
 #include <vector>
 
-#include "daemon/daemon_config.hpp"
-#include "daemon/frame_sink.hpp"
-#include "daemon/station.hpp"
+#include "daemon/config/daemon_config.hpp"
+#include "daemon/outputs/frame_sink.hpp"
+#include "daemon/station/station.hpp"
 
 namespace demtrack::daemon::test {
 

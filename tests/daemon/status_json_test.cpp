@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "daemon/status_json.hpp"
+#include "daemon/status/status_json.hpp"
 #include "status_test_support.hpp"
 
 namespace demtrack::daemon {

@@ -11,9 +11,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "daemon/status_command.hpp"
-#include "daemon/status_json.hpp"
-#include "daemon/status_server.hpp"
+#include "daemon/cli/status_command.hpp"
+#include "daemon/status/status_json.hpp"
+#include "daemon/status/status_server.hpp"
 #include "status_test_support.hpp"
 
 namespace demtrack::daemon {

@@ -1,7 +1,7 @@
 // A filled-in StationStatus for the status suites.
 #pragma once
 
-#include "daemon/station_status.hpp"
+#include "daemon/status/station_status.hpp"
 
 namespace demtrack::daemon::test {
 

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "daemon/status_view.hpp"
+#include "daemon/status/status_view.hpp"
 #include "status_test_support.hpp"
 
 namespace demtrack::daemon {

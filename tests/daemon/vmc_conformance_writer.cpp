@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "daemon/osc_decoder.hpp"
-#include "daemon/osc_message.hpp"
-#include "daemon/vmc_encoder.hpp"
+#include "daemon/outputs/vmc/osc_decoder.hpp"
+#include "daemon/outputs/vmc/osc_message.hpp"
+#include "daemon/outputs/vmc/vmc_encoder.hpp"
 #include "tests/daemon/output_test_support.hpp"
 
 namespace {

@@ -1,7 +1,7 @@
 // The VMC output end to end: a receiver on loopback decodes what the sink
 // sent with our OSC decoder and checks bone names, counts, datagram sizes,
 // and that the rotations, converted back to our frame, are the frame's.
-#include "daemon/vmc_sink.hpp"
+#include "daemon/outputs/vmc/vmc_sink.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,9 +9,9 @@
 #include <set>
 #include <string>
 
-#include "daemon/osc_decoder.hpp"
-#include "daemon/vmc_bones.hpp"
-#include "daemon/vmc_coordinates.hpp"
+#include "daemon/outputs/vmc/osc_decoder.hpp"
+#include "daemon/outputs/vmc/vmc_bones.hpp"
+#include "daemon/outputs/vmc/vmc_coordinates.hpp"
 #include "tests/daemon/output_test_support.hpp"
 
 namespace demtrack::daemon {

@@ -4,7 +4,7 @@
 // with explicit clock values (no sleeping, no threads). Also: which
 // profiles need the start sequence, and the profile keys xbus.setup and
 // xbus.out_endpoint.
-#include "daemon/xbus_device_setup.hpp"
+#include "daemon/station/xbus_device_setup.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "devices/xbus_config.hpp"
-#include "devices/xbus_frame.hpp"
-#include "devices/xbus_mtdata2.hpp"
+#include "devices/xbus/xbus_config.hpp"
+#include "devices/xbus/xbus_frame.hpp"
+#include "devices/xbus/xbus_mtdata2.hpp"
 #include "live_test_support.hpp"
 
 namespace demtrack::daemon {

@@ -1,7 +1,7 @@
 // The user's calibration file: bit-exact round trips through text and
 // disk, strict validation with the exact messages (file, line, column,
 // key), and atomic saving.
-#include "devices/calibration_file.hpp"
+#include "devices/pipeline/calibration_file.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

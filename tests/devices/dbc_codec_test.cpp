@@ -6,8 +6,8 @@
 #include <bit>
 #include <random>
 
-#include "devices/dbc_codec.hpp"
-#include "devices/dbc_parser.hpp"
+#include "devices/dbc/dbc_codec.hpp"
+#include "devices/dbc/dbc_parser.hpp"
 
 namespace demtrack::dbc {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <filesystem>
 
-#include "devices/dbc_parser.hpp"
+#include "devices/dbc/dbc_parser.hpp"
 
 namespace demtrack::dbc {
 namespace {

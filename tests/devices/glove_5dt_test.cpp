@@ -1,4 +1,4 @@
-#include "devices/glove_5dt.hpp"
+#include "devices/glove_5dt/glove_5dt.hpp"
 
 #include <gtest/gtest.h>
 

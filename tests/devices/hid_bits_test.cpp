@@ -1,4 +1,4 @@
-#include "devices/hid_bits.hpp"
+#include "devices/hid/hid_bits.hpp"
 
 #include <gtest/gtest.h>
 

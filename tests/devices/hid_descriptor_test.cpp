@@ -1,13 +1,13 @@
-#include "devices/hid_descriptor.hpp"
+#include "devices/hid/hid_descriptor.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cstdint>
 #include <vector>
 
-#include "devices/hid_descriptor_builder.hpp"
-#include "devices/hid_sensor_hub.hpp"
-#include "devices/hid_sensor_usages.hpp"
+#include "devices/hid/hid_descriptor_builder.hpp"
+#include "devices/hid/hid_sensor_hub.hpp"
+#include "devices/hid/hid_sensor_usages.hpp"
 
 namespace demtrack::hid {
 namespace {

@@ -1,4 +1,4 @@
-#include "devices/hid_sensor.hpp"
+#include "devices/hid/hid_sensor.hpp"
 
 #include <gtest/gtest.h>
 
@@ -6,9 +6,9 @@
 #include <numbers>
 #include <vector>
 
-#include "devices/hid_descriptor_builder.hpp"
-#include "devices/hid_sensor_hub.hpp"
-#include "devices/hid_sensor_usages.hpp"
+#include "devices/hid/hid_descriptor_builder.hpp"
+#include "devices/hid/hid_sensor_hub.hpp"
+#include "devices/hid/hid_sensor_usages.hpp"
 #include "hid_test_support.hpp"
 
 namespace demtrack::hid {

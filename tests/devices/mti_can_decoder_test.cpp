@@ -4,8 +4,8 @@
 
 #include <filesystem>
 
-#include "devices/dbc_parser.hpp"
-#include "devices/mti_can_decoder.hpp"
+#include "devices/dbc/dbc_parser.hpp"
+#include "devices/dbc/mti_can_decoder.hpp"
 
 namespace demtrack {
 namespace {

@@ -1,10 +1,10 @@
-// OutputClock: the tick rule of devices/pipeline.hpp as arithmetic.
+// OutputClock: the tick rule of devices/pipeline/pipeline.hpp as arithmetic.
 #include <gtest/gtest.h>
 
 #include <limits>
 #include <vector>
 
-#include "devices/pipeline_clock.hpp"
+#include "devices/pipeline/pipeline_clock.hpp"
 
 namespace demtrack {
 namespace {

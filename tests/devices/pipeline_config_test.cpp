@@ -2,7 +2,7 @@
 // bindings derived from the profiles.
 #include <gtest/gtest.h>
 
-#include "devices/pipeline.hpp"
+#include "devices/pipeline/pipeline.hpp"
 #include "tests/devices/pipeline_test_support.hpp"
 
 namespace demtrack {

@@ -3,7 +3,7 @@
 // give one line naming the slot.
 #include <gtest/gtest.h>
 
-#include "devices/pipeline.hpp"
+#include "devices/pipeline/pipeline.hpp"
 #include "tests/devices/pipeline_test_support.hpp"
 
 namespace demtrack {

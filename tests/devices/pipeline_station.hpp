@@ -15,11 +15,11 @@
 #include <string>
 #include <vector>
 
-#include "devices/device_profile.hpp"
-#include "devices/glove_5dt.hpp"
-#include "devices/pipeline.hpp"
-#include "devices/xbus_frame.hpp"
-#include "devices/xbus_mtdata2.hpp"
+#include "devices/glove_5dt/glove_5dt.hpp"
+#include "devices/pipeline/pipeline.hpp"
+#include "devices/profiles/device_profile.hpp"
+#include "devices/xbus/xbus_frame.hpp"
+#include "devices/xbus/xbus_mtdata2.hpp"
 
 namespace demtrack::pipeline_test {
 

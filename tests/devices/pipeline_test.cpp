@@ -1,14 +1,14 @@
 // Pipeline: the output tick rule, determinism however packets are fed,
 // slot renaming, attach/detach/re-attach, unknown devices, garbage and
 // late packets, and a calibration plan stepping on the ticks.
-#include "devices/pipeline.hpp"
+#include "devices/pipeline/pipeline.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <random>
 
-#include "devices/pipeline_clock.hpp"
+#include "devices/pipeline/pipeline_clock.hpp"
 #include "tests/devices/pipeline_test_support.hpp"
 
 namespace demtrack {

@@ -11,15 +11,15 @@
 #include <string>
 #include <vector>
 
-#include "devices/dbc_parser.hpp"
-#include "devices/device_profile.hpp"
-#include "devices/glove_5dt.hpp"
-#include "devices/hid_sensor.hpp"
-#include "devices/hid_sensor_hub.hpp"
-#include "devices/mti_can_decoder.hpp"
-#include "devices/pipeline.hpp"
-#include "devices/xbus_frame.hpp"
-#include "devices/xbus_mtdata2.hpp"
+#include "devices/dbc/dbc_parser.hpp"
+#include "devices/dbc/mti_can_decoder.hpp"
+#include "devices/glove_5dt/glove_5dt.hpp"
+#include "devices/hid/hid_sensor.hpp"
+#include "devices/hid/hid_sensor_hub.hpp"
+#include "devices/pipeline/pipeline.hpp"
+#include "devices/profiles/device_profile.hpp"
+#include "devices/xbus/xbus_frame.hpp"
+#include "devices/xbus/xbus_mtdata2.hpp"
 #include "tests/devices/pipeline_station.hpp"
 
 namespace demtrack::pipeline_test {

@@ -4,8 +4,8 @@
 
 #include <filesystem>
 
-#include "devices/dbc_parser.hpp"
-#include "devices/device_profile.hpp"
+#include "devices/dbc/dbc_parser.hpp"
+#include "devices/profiles/device_profile.hpp"
 
 namespace demtrack {
 namespace {

@@ -2,7 +2,7 @@
 // key, and says what is expected.
 #include <gtest/gtest.h>
 
-#include "devices/device_profile.hpp"
+#include "devices/profiles/device_profile.hpp"
 
 namespace demtrack {
 namespace {

@@ -1,7 +1,7 @@
 // The strict TOML reader shared by device profiles, calibration files and
 // demtrackd's configuration: each getter's value, and the exact message
 // and position of each problem it reports.
-#include "devices/toml_checker.hpp"
+#include "devices/toml/toml_checker.hpp"
 
 #include <gtest/gtest.h>
 

@@ -2,7 +2,7 @@
 // happy path, device errors, timeouts with retries, stray traffic.
 #include <gtest/gtest.h>
 
-#include "devices/xbus_config.hpp"
+#include "devices/xbus/xbus_config.hpp"
 
 namespace demtrack::xbus {
 namespace {

@@ -2,8 +2,8 @@
 // reassembler, with device errors and host traffic in the stream.
 #include <gtest/gtest.h>
 
-#include "devices/xbus_config.hpp"
-#include "devices/xbus_decoder.hpp"
+#include "devices/xbus/xbus_config.hpp"
+#include "devices/xbus/xbus_decoder.hpp"
 
 namespace demtrack {
 namespace {

@@ -5,7 +5,7 @@
 
 #include <numeric>
 
-#include "devices/xbus_frame.hpp"
+#include "devices/xbus/xbus_frame.hpp"
 
 namespace demtrack::xbus {
 namespace {

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <limits>
 
-#include "devices/xbus_frame.hpp"
-#include "devices/xbus_mtdata2.hpp"
+#include "devices/xbus/xbus_frame.hpp"
+#include "devices/xbus/xbus_mtdata2.hpp"
 
 namespace demtrack::xbus {
 namespace {

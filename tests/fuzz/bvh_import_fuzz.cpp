@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "sim/bvh_import.hpp"
+#include "sim/bvh/bvh_import.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace demtrack;

@@ -7,8 +7,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "devices/dbc_parser.hpp"
-#include "devices/mti_can_decoder.hpp"
+#include "devices/dbc/dbc_parser.hpp"
+#include "devices/dbc/mti_can_decoder.hpp"
 
 namespace {
 

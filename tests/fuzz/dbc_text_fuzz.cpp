@@ -3,8 +3,8 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "devices/dbc_codec.hpp"
-#include "devices/dbc_parser.hpp"
+#include "devices/dbc/dbc_codec.hpp"
+#include "devices/dbc/dbc_parser.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <vector>
 
-#include "devices/glove_5dt.hpp"
+#include "devices/glove_5dt/glove_5dt.hpp"
 
 namespace {
 

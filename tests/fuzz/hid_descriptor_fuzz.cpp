@@ -9,9 +9,9 @@
 #include <span>
 #include <vector>
 
-#include "devices/hid_bits.hpp"
-#include "devices/hid_descriptor.hpp"
-#include "devices/hid_sensor.hpp"
+#include "devices/hid/hid_bits.hpp"
+#include "devices/hid/hid_descriptor.hpp"
+#include "devices/hid/hid_sensor.hpp"
 
 namespace {
 void check(bool ok) {

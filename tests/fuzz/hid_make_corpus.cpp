@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
-#include "devices/glove_5dt.hpp"
-#include "devices/hid_descriptor_builder.hpp"
-#include "devices/hid_sensor.hpp"
-#include "devices/hid_sensor_hub.hpp"
+#include "devices/glove_5dt/glove_5dt.hpp"
+#include "devices/hid/hid_descriptor_builder.hpp"
+#include "devices/hid/hid_sensor.hpp"
+#include "devices/hid/hid_sensor_hub.hpp"
 
 namespace {
 

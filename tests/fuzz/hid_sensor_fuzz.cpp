@@ -11,8 +11,8 @@
 #include <span>
 #include <vector>
 
-#include "devices/hid_sensor.hpp"
-#include "devices/hid_sensor_hub.hpp"
+#include "devices/hid/hid_sensor.hpp"
+#include "devices/hid/hid_sensor_hub.hpp"
 
 namespace {
 

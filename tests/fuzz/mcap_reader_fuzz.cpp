@@ -6,9 +6,9 @@
 #include <cstdint>
 #include <span>
 
-#include "sim/mcap_reader.hpp"
-#include "sim/mcap_recover.hpp"
-#include "sim/recording.hpp"
+#include "sim/mcap/mcap_reader.hpp"
+#include "sim/mcap/mcap_recover.hpp"
+#include "sim/recording/recording.hpp"
 
 namespace {
 

@@ -3,7 +3,7 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "devices/device_profile.hpp"
+#include "devices/profiles/device_profile.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "devices/xbus_config.hpp"
-#include "devices/xbus_decoder.hpp"
+#include "devices/xbus/xbus_config.hpp"
+#include "devices/xbus/xbus_decoder.hpp"
 
 namespace {
 

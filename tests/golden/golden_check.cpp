@@ -1,5 +1,5 @@
 // golden_check FILE.mcap EXPECTED: replays the recording through the
-// pipeline (sim/replay_source.hpp, as fast as possible) and compares the
+// pipeline (sim/recording/replay_source.hpp, as fast as possible) and compares the
 // summary (golden_summary.hpp) with EXPECTED. Exit 0 when equal; 1 with
 // the first differing line when the output changed (the actual summary is
 // written to ACTUAL, the third argument, when given); 2 when the files
@@ -9,7 +9,7 @@
 #include <sstream>
 #include <string>
 
-#include "sim/replay_source.hpp"
+#include "sim/recording/replay_source.hpp"
 #include "tests/golden/golden_summary.hpp"
 
 int main(int argc, char** argv) {

@@ -1,8 +1,8 @@
 // golden_generate DIR: writes the golden recordings and their expected
 // replay summaries into DIR (tests/golden/regenerate runs it on
 // tests/golden/data). Each recording is a simulated standard station
-// (sim/simulated_trainee.hpp, a fixed seed) with its pipeline
-// configuration (sim/recorded_pipeline.hpp) and raw packets; the expected
+// (sim/trainee/simulated_trainee.hpp, a fixed seed) with its pipeline
+// configuration (sim/recording/recorded_pipeline.hpp) and raw packets; the expected
 // summary is what replaying it through the pipeline gives.
 #include <filesystem>
 #include <fstream>
@@ -10,11 +10,11 @@
 #include <iostream>
 #include <string>
 
-#include "sim/recorded_pipeline.hpp"
-#include "sim/recording.hpp"
-#include "sim/replay_source.hpp"
-#include "sim/simulated_trainee.hpp"
-#include "sim/trainee_pipeline_config.hpp"
+#include "sim/recording/recorded_pipeline.hpp"
+#include "sim/recording/recording.hpp"
+#include "sim/recording/replay_source.hpp"
+#include "sim/trainee/simulated_trainee.hpp"
+#include "sim/trainee/trainee_pipeline_config.hpp"
 #include "tests/golden/golden_summary.hpp"
 
 namespace {

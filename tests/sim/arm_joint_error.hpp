@@ -12,7 +12,7 @@
 
 #include "fusion/frame.hpp"
 #include "fusion/skeleton.hpp"
-#include "sim/ground_truth.hpp"
+#include "sim/motion/ground_truth.hpp"
 
 namespace demtrack::sim::test {
 

@@ -1,6 +1,6 @@
 // BVH parsing and joint maps: well-formed files of other tools' shapes
 // map onto the skeleton; malformed ones fail with the line at fault.
-#include "sim/bvh_import.hpp"
+#include "sim/bvh/bvh_import.hpp"
 
 #include <gtest/gtest.h>
 

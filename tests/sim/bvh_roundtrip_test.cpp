@@ -7,10 +7,10 @@
 #include <random>
 #include <sstream>
 
-#include "sim/bvh_export.hpp"
-#include "sim/bvh_import.hpp"
-#include "sim/bvh_skeleton.hpp"
-#include "sim/motion_library.hpp"
+#include "sim/bvh/bvh_export.hpp"
+#include "sim/bvh/bvh_import.hpp"
+#include "sim/bvh/bvh_skeleton.hpp"
+#include "sim/motion/motion_library.hpp"
 
 namespace demtrack::sim {
 namespace {

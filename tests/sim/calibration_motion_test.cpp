@@ -4,7 +4,7 @@
 // forearm, in 6D mode (no magnetometer), is calibrated wrongly by the
 // N-pose alone; the elbow flexion step recovers the flexion axis and the
 // forearm's tracking error drops.
-#include "sim/calibration_motion.hpp"
+#include "sim/motion/calibration_motion.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,7 +14,7 @@
 #include "fusion/calibration_procedure.hpp"
 #include "fusion/elbow_axis_calibration.hpp"
 #include "fusion/fuser.hpp"
-#include "sim/imu_model.hpp"
+#include "sim/devices/imu_model.hpp"
 
 namespace demtrack::sim {
 namespace {

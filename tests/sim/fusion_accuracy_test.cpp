@@ -17,11 +17,11 @@
 #include "fusion/calibration_procedure.hpp"
 #include "fusion/fuser.hpp"
 #include "fusion/mounting_calibration.hpp"
-#include "sim/calibration_motion.hpp"
-#include "sim/glove_model.hpp"
-#include "sim/ground_truth.hpp"
-#include "sim/imu_model.hpp"
-#include "sim/motion_library.hpp"
+#include "sim/devices/glove_model.hpp"
+#include "sim/devices/imu_model.hpp"
+#include "sim/motion/calibration_motion.hpp"
+#include "sim/motion/ground_truth.hpp"
+#include "sim/motion/motion_library.hpp"
 #include "tests/sim/arm_joint_error.hpp"
 
 namespace demtrack::sim {

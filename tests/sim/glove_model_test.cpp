@@ -1,4 +1,4 @@
-#include "sim/glove_model.hpp"
+#include "sim/devices/glove_model.hpp"
 
 #include <gtest/gtest.h>
 

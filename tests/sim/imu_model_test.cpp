@@ -1,10 +1,10 @@
-#include "sim/imu_model.hpp"
+#include "sim/devices/imu_model.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "sim/motion_library.hpp"
+#include "sim/motion/motion_library.hpp"
 
 namespace demtrack::sim {
 namespace {

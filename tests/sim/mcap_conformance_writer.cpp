@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
-#include "sim/mcap_reader.hpp"
-#include "sim/mcap_recover.hpp"
-#include "sim/mcap_writer.hpp"
-#include "sim/recording.hpp"
+#include "sim/mcap/mcap_reader.hpp"
+#include "sim/mcap/mcap_recover.hpp"
+#include "sim/mcap/mcap_writer.hpp"
+#include "sim/recording/recording.hpp"
 
 namespace {
 

@@ -5,8 +5,8 @@
 
 #include <cstring>
 
-#include "sim/mcap_reader.hpp"
-#include "sim/mcap_records.hpp"
+#include "sim/mcap/mcap_reader.hpp"
+#include "sim/mcap/mcap_records.hpp"
 #include "tests/sim/mcap_test_util.hpp"
 
 namespace demtrack::mcap {

@@ -1,5 +1,5 @@
 // The reader's chunk decompression on helper threads
-// (ReaderOptions::threads, sim/mcap_chunk_prefetch.hpp) must not change
+// (ReaderOptions::threads, sim/mcap/mcap_chunk_prefetch.hpp) must not change
 // anything it reports: the same errors (kind, offset, message), chunks,
 // statistics and messages as the scan alone, for intact and for damaged
 // files, and whether or not the chunks fit the retention budget.
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/mcap_reader.hpp"
+#include "sim/mcap/mcap_reader.hpp"
 #include "tests/sim/mcap_test_util.hpp"
 
 namespace demtrack::mcap {

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <limits>
 
-#include "sim/mcap_reader.hpp"
-#include "sim/recording.hpp"
+#include "sim/mcap/mcap_reader.hpp"
+#include "sim/recording/recording.hpp"
 
 namespace demtrack::mcap {
 namespace {

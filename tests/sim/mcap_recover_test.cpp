@@ -4,8 +4,8 @@
 
 #include <fstream>
 
-#include "sim/mcap_reader.hpp"
-#include "sim/mcap_recover.hpp"
+#include "sim/mcap/mcap_reader.hpp"
+#include "sim/mcap/mcap_recover.hpp"
 #include "tests/sim/mcap_test_util.hpp"
 
 namespace demtrack::mcap {

@@ -5,7 +5,7 @@
 #include <memory>
 #include <vector>
 
-#include "sim/mcap_writer.hpp"
+#include "sim/mcap/mcap_writer.hpp"
 
 namespace demtrack::mcap::testing {
 

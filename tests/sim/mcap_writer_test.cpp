@@ -4,8 +4,8 @@
 
 #include <cerrno>
 
-#include "sim/mcap_reader.hpp"
-#include "sim/mcap_writer.hpp"
+#include "sim/mcap/mcap_reader.hpp"
+#include "sim/mcap/mcap_writer.hpp"
 #include "tests/sim/mcap_test_util.hpp"
 
 namespace demtrack::mcap {

@@ -1,12 +1,12 @@
-#include "sim/motion.hpp"
+#include "sim/motion/motion.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <set>
 
-#include "sim/ground_truth.hpp"
-#include "sim/motion_library.hpp"
+#include "sim/motion/ground_truth.hpp"
+#include "sim/motion/motion_library.hpp"
 
 namespace demtrack::sim {
 namespace {

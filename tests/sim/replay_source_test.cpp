@@ -1,16 +1,16 @@
 // Replay of a recorded session through the pipeline: the recorded
 // configuration reads back, replay equals feeding the pipeline directly,
 // and seek / step / speed / loop / pause / damaged files behave exactly.
-#include "sim/replay_source.hpp"
+#include "sim/recording/replay_source.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <functional>
 
-#include "sim/frame_worker.hpp"
-#include "sim/recorded_pipeline.hpp"
-#include "sim/recording.hpp"
+#include "sim/recording/frame_worker.hpp"
+#include "sim/recording/recorded_pipeline.hpp"
+#include "sim/recording/recording.hpp"
 #include "tests/devices/pipeline_station.hpp"
 
 namespace demtrack::sim {

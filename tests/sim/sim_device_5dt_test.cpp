@@ -4,9 +4,9 @@
 
 #include <cmath>
 
-#include "devices/glove_5dt.hpp"
-#include "sim/motion_library.hpp"
-#include "sim/sim_device_5dt.hpp"
+#include "devices/glove_5dt/glove_5dt.hpp"
+#include "sim/devices/sim_device_5dt.hpp"
+#include "sim/motion/motion_library.hpp"
 
 namespace demtrack::sim {
 namespace {

@@ -3,8 +3,8 @@
 // the sample sent, within the descriptor's resolutions.
 #include <gtest/gtest.h>
 
-#include "sim/sim_device_hid_sensor.hpp"
-#include "sim/sim_device_imu.hpp"
+#include "sim/devices/sim_device_hid_sensor.hpp"
+#include "sim/devices/sim_device_imu.hpp"
 
 namespace demtrack::sim {
 namespace {

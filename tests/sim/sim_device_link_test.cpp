@@ -4,7 +4,7 @@
 
 #include <array>
 
-#include "sim/sim_device_link.hpp"
+#include "sim/devices/sim_device_link.hpp"
 
 namespace demtrack::sim {
 namespace {

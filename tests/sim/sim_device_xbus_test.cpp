@@ -5,10 +5,10 @@
 
 #include <filesystem>
 
-#include "devices/device_profile.hpp"
-#include "devices/xbus_decoder.hpp"
-#include "sim/sim_device_imu.hpp"
-#include "sim/sim_device_xbus.hpp"
+#include "devices/profiles/device_profile.hpp"
+#include "devices/xbus/xbus_decoder.hpp"
+#include "sim/devices/sim_device_imu.hpp"
+#include "sim/devices/sim_device_xbus.hpp"
 
 namespace demtrack::sim {
 namespace {

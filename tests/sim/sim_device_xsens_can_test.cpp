@@ -6,10 +6,10 @@
 #include <cmath>
 #include <filesystem>
 
-#include "devices/dbc_parser.hpp"
-#include "devices/device_profile.hpp"
-#include "sim/sim_device_imu.hpp"
-#include "sim/sim_device_xsens_can.hpp"
+#include "devices/dbc/dbc_parser.hpp"
+#include "devices/profiles/device_profile.hpp"
+#include "sim/devices/sim_device_imu.hpp"
+#include "sim/devices/sim_device_xsens_can.hpp"
 
 namespace demtrack::sim {
 namespace {

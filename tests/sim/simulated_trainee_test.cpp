@@ -8,10 +8,10 @@
 #include <map>
 #include <memory>
 
-#include "devices/device_profile.hpp"
-#include "devices/glove_5dt.hpp"
-#include "devices/xbus_decoder.hpp"
-#include "sim/simulated_trainee.hpp"
+#include "devices/glove_5dt/glove_5dt.hpp"
+#include "devices/profiles/device_profile.hpp"
+#include "devices/xbus/xbus_decoder.hpp"
+#include "sim/trainee/simulated_trainee.hpp"
 
 namespace demtrack::sim {
 namespace {

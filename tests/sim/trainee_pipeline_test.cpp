@@ -10,9 +10,9 @@
 #include <filesystem>
 #include <map>
 
-#include "devices/device_profile.hpp"
-#include "devices/pipeline.hpp"
-#include "sim/simulated_trainee.hpp"
+#include "devices/pipeline/pipeline.hpp"
+#include "devices/profiles/device_profile.hpp"
+#include "sim/trainee/simulated_trainee.hpp"
 #include "tests/sim/arm_joint_error.hpp"
 
 namespace demtrack::sim {

@@ -1,0 +1,34 @@
+// `demtrack`: the command-line tool. Each subcommand lives in its own
+// daemon/<name>_command.{hpp,cpp} and registers itself here.
+#include <CLI/CLI.hpp>
+
+#include "daemon/cli/calibrate_command.hpp"
+#include "daemon/cli/config_command.hpp"
+#include "daemon/cli/devices_command.hpp"
+#include "daemon/cli/export_bvh_command.hpp"
+#include "daemon/cli/imu_filter_command.hpp"
+#include "daemon/cli/info_command.hpp"
+#include "daemon/cli/record_command.hpp"
+#include "daemon/cli/recover_command.hpp"
+#include "daemon/cli/replay_command.hpp"
+#include "daemon/cli/sim_command.hpp"
+#include "daemon/cli/status_command.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"demtrack: hand and arm tracking tools"};
+  app.require_subcommand(1);
+  int exit_code = 0;
+  demtrack::daemon::add_imu_filter_command(app, exit_code);
+  demtrack::daemon::add_info_command(app, exit_code);
+  demtrack::daemon::add_recover_command(app, exit_code);
+  demtrack::daemon::add_export_bvh_command(app, exit_code);
+  demtrack::daemon::add_check_config_command(app, exit_code);
+  demtrack::daemon::add_status_command(app, exit_code);
+  demtrack::daemon::add_devices_command(app, exit_code);
+  demtrack::daemon::add_sim_command(app, exit_code);
+  demtrack::daemon::add_replay_command(app, exit_code);
+  demtrack::daemon::add_record_command(app, exit_code);
+  demtrack::daemon::add_calibrate_command(app, exit_code);
+  CLI11_PARSE(app, argc, argv);
+  return exit_code;
+}

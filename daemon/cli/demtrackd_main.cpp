@@ -1,0 +1,31 @@
+// demtrackd: the tracking daemon.
+//   demtrackd [-c FILE] [--log-level L] [--no-status-view] [--duration S]
+//             [--realtime-priority N]
+// Exit codes: 0 clean shutdown, 1 configuration error, 2 runtime error
+// (daemon/cli/run_command.hpp).
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "daemon/cli/run_command.hpp"
+#include "daemon/process/thread_priority.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"demtrackd: hand and arm tracking daemon"};
+  demtrack::daemon::RunOptions o;
+  app.add_option("-c,--config", o.config_file,
+                 "configuration file (default: $DEMTRACK_CONFIG or daemon/config/demtrackd.toml)");
+  app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error, critical, off");
+  app.add_flag("!--no-status-view", o.status_view, "no live status view on the terminal");
+  app.add_option("--duration", o.duration_s, "stop after S seconds (0: run until SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--realtime-priority", o.realtime_priority,
+                 "SCHED_FIFO priority (1-40) of the pipeline and output threads; 0: normal")
+      ->check(CLI::Range(0, demtrack::daemon::kMaxRealtimePriority));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : demtrack::daemon::kExitConfigError;
+  }
+  return demtrack::daemon::run_daemon(o, std::cerr);
+}

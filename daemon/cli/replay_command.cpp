@@ -1,0 +1,121 @@
+#include "daemon/cli/replay_command.hpp"
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <vector>
+
+#include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
+#include "daemon/outputs/vmc/vmc_sink.hpp"
+#include "daemon/station/sink_runner.hpp"
+#include "sim/recording/replay_source.hpp"
+
+namespace demtrack::daemon {
+
+int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::ostream& err) {
+  if (!(o.speed >= 0) || !std::isfinite(o.speed)) {
+    err << "demtrack replay: --speed must be ≥ 0 (0 = as fast as possible)\n";
+    return 1;
+  }
+  if (!(o.seek_s >= 0) || !std::isfinite(o.seek_s)) {
+    err << "demtrack replay: --seek must be ≥ 0 s\n";
+    return 1;
+  }
+  sim::ReplayOptions ro;
+  ro.speed = o.speed;
+  ro.loop = o.loop;
+  std::string error;
+  auto src = sim::ReplaySource::open_file(o.file, ro, error);
+  if (!src) {
+    err << "demtrack replay: " << error << '\n';
+    return 1;
+  }
+  const skel::Skeleton& skeleton = src->pipeline().fuser().skeleton();
+  std::vector<std::unique_ptr<SinkRunner>> runners;
+  if (o.vmc) {
+    VmcOptions v;
+    v.address = o.vmc_address;
+    v.port = o.vmc_port;
+    auto sink = make_vmc_sink(v, skeleton, error);
+    if (!sink) {
+      err << "demtrack replay: VMC output: " << error << '\n';
+      return 1;
+    }
+    runners.push_back(std::make_unique<SinkRunner>(std::move(sink)));
+  }
+  if (o.dem_port != 0) {
+    DemStreamOptions d;
+    d.port = o.dem_port;
+    auto sink = make_dem_stream_sink(d, skeleton, error);
+    if (!sink) {
+      err << "demtrack replay: DEM stream output: " << error << '\n';
+      return 1;
+    }
+    runners.push_back(std::make_unique<SinkRunner>(std::move(sink)));
+  }
+  const std::int64_t seek_ns = static_cast<std::int64_t>(std::llround(o.seek_s * 1e9));
+  if (seek_ns > 0) src->seek(src->start_ns() + seek_ns);
+
+  const double span_s = static_cast<double>(src->end_ns() - src->start_ns()) * 1e-9;
+  auto last_print = std::chrono::steady_clock::now();
+  std::uint64_t frames = 0;
+  const auto on_frame = [&](const fusion::Frame& f) {
+    auto shared = std::make_shared<const fusion::Frame>(f);
+    for (auto& r : runners) r->offer(shared);
+    ++frames;
+    if (!o.progress) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_print < std::chrono::milliseconds(250)) return;
+    last_print = now;
+    const double at = static_cast<double>(f.t_ns - src->start_ns()) * 1e-9;
+    const double frac = span_s > 0 ? std::clamp(at / span_s, 0.0, 1.0) : 1.0;
+    const int filled = static_cast<int>(frac * 30);
+    err << "\r[" << std::string(static_cast<std::size_t>(filled), '#')
+        << std::string(static_cast<std::size_t>(30 - filled), '.') << "] " << static_cast<int>(at)
+        << " / " << static_cast<int>(span_s) << " s, " << frames << " frames" << std::flush;
+  };
+  src->run(on_frame);
+  for (auto& r : runners) r->stop();
+  if (o.progress) err << '\n';
+  out << "demtrack replay: " << o.file << ": " << src->packets() << " packets, " << frames
+      << " frames";
+  for (const auto& r : runners) {
+    const SinkStats s = r->sink().stats();
+    out << "; " << r->sink().name() << ": " << s.messages << " messages";
+    if (s.errors > 0) out << ", " << s.errors << " send errors";
+  }
+  out << '\n';
+  if (src->reader_error_count() > 0) {
+    err << "demtrack replay: " << o.file << ": damaged (" << src->reader_error_count()
+        << " errors), played up to the damage\n";
+    return 2;
+  }
+  return 0;
+}
+
+void add_replay_command(CLI::App& app, int& exit_code) {
+  auto opts = std::make_shared<ReplayCommandOptions>();
+  CLI::App* cmd =
+      app.add_subcommand("replay", "Play a recording through the pipeline into the outputs");
+  cmd->add_option("file", opts->file, "the .mcap recording")->required();
+  cmd->add_option("--speed", opts->speed, "× real time; 0 = as fast as possible");
+  cmd->add_option("--seek", opts->seek_s, "start this many seconds into the recording");
+  cmd->add_flag("--loop", opts->loop, "start again at the end");
+  cmd->add_option("--vmc-address", opts->vmc_address, "VMC receiver address");
+  cmd->add_option("--vmc-port", opts->vmc_port, "VMC receiver port");
+  cmd->add_flag("!--no-vmc", opts->vmc, "no VMC output");
+  cmd->add_option("--dem-port", opts->dem_port, "also send the native DEM stream to this UDP port");
+  cmd->footer(
+      "Exit codes: 0 played to the end; 1 bad arguments, unreadable recording or output; "
+      "2 played, but the recording was damaged.");
+  cmd->callback([opts, &exit_code] {
+    opts->progress = ::isatty(STDERR_FILENO) != 0;
+    exit_code = run_replay_command(*opts, std::cout, std::cerr);
+  });
+}
+
+}  // namespace demtrack::daemon

@@ -1,0 +1,115 @@
+#include "daemon/cli/run_command.hpp"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <iostream>
+
+#include "daemon/config/config_loader.hpp"
+#include "daemon/process/logging.hpp"
+#include "daemon/process/signals.hpp"
+#include "daemon/station/station.hpp"
+#include "daemon/status/status_json.hpp"
+#include "daemon/status/status_server.hpp"
+#include "daemon/status/status_view.hpp"
+#include "drivers/transport.hpp"
+
+namespace demtrack::daemon {
+
+std::string default_config_path() {
+  if (const char* env = std::getenv("DEMTRACK_CONFIG"); env != nullptr && *env != '\0') return env;
+  return DEMTRACK_DEFAULT_CONFIG;
+}
+
+int run_daemon(const RunOptions& options, std::ostream& err) {
+  if (auto why = setup_logging(options.log_level)) {
+    err << "demtrackd: " << *why << "\n";
+    return kExitConfigError;
+  }
+  // Before any thread exists, so every thread inherits the blocked mask.
+  SignalWatcher signals;
+  if (!signals.ok()) {
+    err << "demtrackd: cannot set up signal handling\n";
+    return kExitRuntimeError;
+  }
+  const std::string path =
+      options.config_file.empty() ? default_config_path() : options.config_file;
+  ConfigLoadResult loaded = load_config(path);
+  if (!loaded.config) {
+    for (const auto& e : loaded.errors) err << e.to_string() << "\n";
+    err << "demtrackd: " << loaded.errors.size() << " error(s) in " << path << "\n";
+    return kExitConfigError;
+  }
+  DaemonConfig config = std::move(*loaded.config);
+  config.file = path;
+
+  std::string error;
+  StationOptions station_options;
+  station_options.realtime_priority = options.realtime_priority;
+  auto station = Station::create(config, station_options, error);
+  if (!station) {
+    err << "demtrackd: " << path << ": " << error << "\n";
+    return kExitConfigError;
+  }
+  if (!station->start(error)) {
+    err << "demtrackd: " << error << "\n";
+    return kExitRuntimeError;
+  }
+  spdlog::info("demtrackd running: {} source, config {}", to_string(config.source), path);
+
+  const std::string socket_path =
+      config.status.socket_path.empty() ? default_status_socket_path() : config.status.socket_path;
+  auto server = StatusServer::start(socket_path, error);
+  if (!server) {
+    spdlog::warn("status socket {}: {} (status not served)", socket_path, error);
+  } else {
+    spdlog::info("status at {}", socket_path);
+  }
+  const bool view = options.status_view && config.status.terminal && isatty(STDOUT_FILENO) == 1;
+  const auto view_period = std::chrono::milliseconds(
+      config.status.terminal_rate_hz > 0 ? static_cast<int>(1000.0 / config.status.terminal_rate_hz)
+                                         : 250);
+  std::size_t drawn = 0;
+  const std::int64_t deadline =
+      options.duration_s > 0
+          ? drivers::monotonic_ns() + static_cast<std::int64_t>(options.duration_s * 1e9)
+          : 0;
+  int code = kExitOk;
+  for (;;) {
+    const SignalRequest req = signals.wait(view_period);
+    if (req == SignalRequest::stop) {
+      spdlog::info("signal {}: stopping", signals.last_signal());
+      break;
+    }
+    if (req == SignalRequest::reload) {
+      spdlog::info("SIGHUP: reloading {}", path);
+      ConfigLoadResult again = load_config(path);
+      if (!again.config) {
+        for (const auto& e : again.errors) spdlog::error("reload: {}", e.to_string());
+        spdlog::error("reload: keeping the running configuration");
+      } else {
+        again.config->file = path;
+        if (!station->reload(*again.config, error)) spdlog::error("reload: {}", error);
+      }
+    }
+    const StationStatus status = station->status();
+    if (server) server->publish(to_json(status));
+    if (view) {
+      const auto lines = render_status(status);
+      std::cout << redraw_sequence(drawn);
+      for (const auto& l : lines) std::cout << l << "\n";
+      std::cout.flush();
+      drawn = lines.size();
+    }
+    if (deadline != 0 && drivers::monotonic_ns() >= deadline) break;
+  }
+  station->stop();
+  if (server) server->stop();
+  const StationStatus final_status = station->status();
+  spdlog::info("demtrackd stopped: {} frames", final_status.frames);
+  return code;
+}
+
+}  // namespace demtrack::daemon

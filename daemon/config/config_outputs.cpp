@@ -1,0 +1,136 @@
+// [[output.vmc]], [[output.dem_stream]], [[output.dds]].
+#include <arpa/inet.h>
+
+#include <map>
+#include <set>
+#include <tuple>
+
+#include "daemon/config/config_loader.hpp"
+#include "daemon/config/config_sections.hpp"
+
+namespace demtrack::daemon {
+
+bool is_valid_address(std::string_view address) {
+  if (address == "localhost") return true;
+  const std::string s(address);
+  unsigned char buf[sizeof(struct in6_addr)];
+  return inet_pton(AF_INET, s.c_str(), buf) == 1 || inet_pton(AF_INET6, s.c_str(), buf) == 1;
+}
+
+namespace config_detail {
+
+namespace {
+
+// UDP destinations already taken, to report two outputs on one address:port.
+using Endpoints = std::map<std::pair<std::string, std::uint16_t>, std::string>;
+
+std::optional<std::string> address(Context& c, const toml::table& t, const std::string& path) {
+  const auto a = c.check.string(t, path, "address", false);
+  if (a && !is_valid_address(*a)) {
+    c.check.error(t.get("address")->source(), path + ".address",
+                  "'" + *a + "' is not an IPv4 or IPv6 address (or \"localhost\")");
+    return std::nullopt;
+  }
+  return a;
+}
+
+void claim(Context& c, Endpoints& taken, const toml::table& t, const std::string& path,
+           const std::string& addr, std::uint16_t port) {
+  // "localhost" and 127.0.0.1 are the same destination for the receiver.
+  const std::string key_addr = addr == "localhost" ? "127.0.0.1" : addr;
+  const auto [it, fresh] = taken.emplace(std::make_pair(key_addr, port), path);
+  if (!fresh) {
+    c.check.error(ConfigChecker::where(t, "port"), path + ".port",
+                  addr + ":" + std::to_string(port) + " is already used by " + it->second);
+  }
+}
+
+}  // namespace
+
+void parse_outputs(Context& c, const toml::table& t, DaemonConfig& out) {
+  c.check.allow_keys(t, "output", {"vmc", "dem_stream", "dds"});
+  Endpoints taken;
+  const auto vmcs = c.check.tables(t, "output", "vmc");
+  for (std::size_t i = 0; i < vmcs.size(); ++i) {
+    if (vmcs[i] == nullptr) continue;
+    const toml::table& v = *vmcs[i];
+    const std::string path = ConfigChecker::indexed("output.vmc", i);
+    c.check.allow_keys(v, path, {"mode", "address", "port", "rate_hz"});
+    VmcOptions o;
+    if (const auto m = c.check.choice(v, path, "mode", false, {"performer", "assistant"})) {
+      o.mode = *m == "assistant" ? VmcOptions::Mode::assistant : VmcOptions::Mode::performer;
+    }
+    // The VMC conventions: a Performer listens on 39539, an Assistant on 39540.
+    o.port = o.mode == VmcOptions::Mode::assistant ? 39540 : 39539;
+    if (const auto a = address(c, v, path)) o.address = *a;
+    if (const auto p = c.check.integer(v, path, "port", false, 1, 65535))
+      o.port = static_cast<std::uint16_t>(*p);
+    if (const auto r = c.check.number(v, path, "rate_hz", false, 1, 1000)) o.rate_hz = *r;
+    claim(c, taken, v, path, o.address, o.port);
+    out.vmc.push_back(o);
+  }
+  const auto streams = c.check.tables(t, "output", "dem_stream");
+  std::set<std::string> unix_paths;
+  for (std::size_t i = 0; i < streams.size(); ++i) {
+    if (streams[i] == nullptr) continue;
+    const toml::table& v = *streams[i];
+    const std::string path = ConfigChecker::indexed("output.dem_stream", i);
+    c.check.allow_keys(v, path, {"address", "port", "unix_path", "rate_hz"});
+    DemStreamOptions o;
+    if (const auto a = address(c, v, path)) o.address = *a;
+    if (const auto p = c.check.integer(v, path, "port", false, 1, 65535))
+      o.port = static_cast<std::uint16_t>(*p);
+    if (const auto u = c.check.non_empty_string(v, path, "unix_path", false, "a socket path")) {
+      o.unix_path = c.resolve(*u);
+      for (const auto* k : {"address", "port"}) {
+        if (v.get(k) != nullptr) {
+          c.check.error(v.get(k)->source(), path + "." + k,
+                        "not valid together with unix_path (the stream goes to one of them)");
+        }
+      }
+      if (!unix_paths.insert(o.unix_path).second) {
+        c.check.error(v.get("unix_path")->source(), path + ".unix_path",
+                      "'" + o.unix_path + "' is already used by another dem_stream");
+      }
+    }
+    if (const auto r = c.check.number(v, path, "rate_hz", false, 0, 1000)) o.rate_hz = *r;
+    if (o.unix_path.empty()) claim(c, taken, v, path, o.address, o.port);
+    out.dem_streams.push_back(o);
+  }
+  const auto dds = c.check.tables(t, "output", "dds");
+  std::map<std::pair<std::string, std::uint32_t>, std::string> topics;
+  for (std::size_t i = 0; i < dds.size(); ++i) {
+    if (dds[i] == nullptr) continue;
+    const toml::table& v = *dds[i];
+    const std::string path = ConfigChecker::indexed("output.dds", i);
+    c.check.allow_keys(v, path, {"station", "domain", "rate_hz"});
+    DdsOptions o;
+    if (const auto s = c.check.string(v, path, "station", false)) {
+      // The station becomes part of a DDS topic name.
+      const bool ok = !s->empty() && s->find_first_not_of(
+                                         "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijkl"
+                                         "mnopqrstuvwxyz0123456789_-") == std::string::npos;
+      if (ok) {
+        o.station = *s;
+      } else {
+        c.check.error(
+            v.get("station")->source(), path + ".station",
+            "'" + *s + "' is not a valid station name; expected letters, digits, '_' and '-'");
+      }
+    }
+    // DDSI-RTPS maps domain ids 0..232 onto UDP ports.
+    if (const auto d = c.check.integer(v, path, "domain", false, 0, 232))
+      o.domain = static_cast<std::uint32_t>(*d);
+    if (const auto r = c.check.number(v, path, "rate_hz", false, 1, 1000)) o.rate_hz = *r;
+    const auto [it, fresh] = topics.emplace(std::make_pair(o.station, o.domain), path);
+    if (!fresh) {
+      c.check.error(ConfigChecker::where(v, "station"), path + ".station",
+                    "station '" + o.station + "' in domain " + std::to_string(o.domain) +
+                        " is already published by " + it->second);
+    }
+    out.dds.push_back(o);
+  }
+}
+
+}  // namespace config_detail
+}  // namespace demtrack::daemon

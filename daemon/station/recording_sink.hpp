@@ -1,0 +1,127 @@
+// The session recording: raw packets per device (with the device's
+// channel metadata), decoded samples, frames (/frames), joint frames
+// (/tf, foxglove.FrameTransforms), ground truth, events (/events) and the
+// configuration, profiles and calibration as attachments — the layout of
+// sim/recording/recording.hpp, with the pipeline configuration of
+// sim/recording/recorded_pipeline.hpp so `demtrack replay` needs nothing else.
+//
+// Threading: every call below is non-blocking and may come from the
+// pipeline thread; records go through a bounded drop-oldest queue to the
+// recording's own thread, which writes them and polls the Recorder at
+// least every 50 ms (chunks close on time even when nothing arrives, so a
+// crash loses at most about 100 ms). A write error (a full disk) stops
+// the recording only; status() says why.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <variant>
+#include <vector>
+
+#include "daemon/status/station_status.hpp"
+#include "devices/decoder.hpp"
+#include "devices/pipeline/pipeline.hpp"
+#include "drivers/bounded_queue.hpp"
+#include "fusion/frame.hpp"
+#include "sim/recording/recording.hpp"
+
+namespace demtrack::daemon {
+
+struct RecordingOptions {
+  std::string path;                  ///< the .mcap file to write
+  std::string compression = "zstd";  ///< "none", "zstd", "lz4"
+  bool record_samples = true;
+  bool record_frames = true;
+  bool record_tf = true;
+  /// /tf at most this often (Foxglove needs no more); 0 = every frame.
+  double tf_rate_hz = 30;
+  std::size_t queue_capacity = 65536;
+  /// Chunks close after this age (ns), bounding what a crash can lose.
+  std::int64_t max_chunk_age_ns = 50'000'000;
+};
+
+/// The frame as recorded (sim/recording/recording.hpp's frame.v1): joint names from
+/// the skeleton, flags packed as bits (0 orientation_valid,
+/// 1 orientation_tracked, 2 angular_velocity_valid, 3 linear_velocity_valid,
+/// 4 limit_active, 8..15 PoseSource).
+mcap::FrameRecord to_frame_record(const fusion::Frame& frame, const skel::Skeleton& skeleton);
+std::uint32_t pack_flags(const fusion::JointFlags& flags);
+
+/// Every joint's local pose (child in parent frame) as /tf transforms,
+/// frame ids = joint names, the hips under "world".
+std::vector<mcap::Transform> frame_transforms(const fusion::Frame& frame,
+                                              const skel::Skeleton& skeleton);
+
+class RecordingSink : public SampleSink {
+ public:
+  /// Opens the file. nullptr with `error` when it cannot be created.
+  static std::unique_ptr<RecordingSink> open(const RecordingOptions& options,
+                                             const skel::Skeleton& skeleton, std::string& error);
+  ~RecordingSink() override;  ///< close()
+  RecordingSink(const RecordingSink&) = delete;
+  RecordingSink& operator=(const RecordingSink&) = delete;
+
+  /// Before the first packet (caller's thread): the pipeline configuration
+  /// (metadata + profile/descriptor attachments), the slot → device id
+  /// map, and files to attach: "config/<name>" → text, etc.
+  bool write_header(const PipelineConfig& config,
+                    const std::map<std::string, std::string>& attached,
+                    const std::map<std::string, std::string>& config_files,
+                    const std::map<std::string, std::string>& calibration_files, std::int64_t t_ns,
+                    std::string& error);
+
+  void packet(const Packet& p);
+  void on_imu(const ImuSample& s) override;
+  void on_glove(const GloveSample& s) override;
+  void frame(std::shared_ptr<const fusion::Frame> f);
+  void ground_truth(mcap::FrameRecord truth);
+  void event(std::int64_t t_ns, mcap::EventKind kind, std::string source, std::string message);
+
+  /// Writes what is queued, finishes the file (summary, footer). Idempotent.
+  void close();
+  RecordingStatus status() const;
+  const std::string& path() const { return options_.path; }
+  /// Records queued and not yet written (an offline producer such as
+  /// `demtrack sim` waits on this instead of letting the queue drop).
+  std::size_t backlog() const { return queue_.size(); }
+  std::size_t capacity() const { return queue_.capacity(); }
+
+ private:
+  struct EventItem {
+    std::int64_t t_ns;
+    mcap::EventKind kind;
+    std::string source;
+    std::string message;
+  };
+  struct TruthItem {
+    mcap::FrameRecord record;
+  };
+  using Item = std::variant<Packet, ImuSample, GloveSample, std::shared_ptr<const fusion::Frame>,
+                            TruthItem, EventItem>;
+
+  RecordingSink(const RecordingOptions& options, const skel::Skeleton& skeleton,
+                std::unique_ptr<mcap::Recorder> recorder);
+  void run();
+  void write(Item& item, std::int64_t now_ns);
+  void push(Item item);
+
+  RecordingOptions options_;
+  skel::Skeleton skeleton_;
+  std::unique_ptr<mcap::Recorder> recorder_;  // touched by the thread only once started
+  drivers::BoundedQueue<Item> queue_;
+  std::atomic<bool> stopping_{false};
+  std::atomic<bool> closed_{false};
+  std::int64_t last_tf_ns_ = -1;
+  std::int64_t tf_period_ns_ = 0;
+  mutable std::mutex status_mutex_;
+  RecordingStatus status_;
+  std::thread thread_;
+};
+
+}  // namespace demtrack::daemon

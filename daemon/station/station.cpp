@@ -1,0 +1,578 @@
+#include "daemon/station/station.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <sstream>
+#include <utility>
+
+#include "daemon/config/config_loader.hpp"
+#include "daemon/outputs/vmc/vmc_sink.hpp"
+#include "daemon/process/thread_priority.hpp"
+#include "daemon/station/config_pipeline.hpp"
+#include "daemon/station/live_source.hpp"
+#include "daemon/station/sim_source.hpp"
+#include "devices/pipeline/calibration_file.hpp"
+#include "devices/pipeline/pipeline_config.hpp"
+#include "drivers/transport.hpp"
+#include "sim/recording/recorded_pipeline.hpp"
+#if __has_include("daemon/outputs/dem_stream/dem_stream_sink.hpp")
+#include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
+#define DEMTRACK_HAVE_DEM_STREAM_SINK 1
+#endif
+#if __has_include("daemon/outputs/dds/dds_sink.hpp")
+#include "daemon/outputs/dds/dds_sink.hpp"
+#define DEMTRACK_HAVE_DDS_SINK 1
+#endif
+
+namespace demtrack::daemon {
+
+namespace {
+constexpr std::int64_t kSecondNs = 1'000'000'000;
+constexpr std::int64_t kSnapshotPeriodNs = 100'000'000;  // status refresh
+constexpr auto kPopWait = std::chrono::milliseconds(1);  // pipeline thread idle step
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string base_name(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+}  // namespace
+
+// The MPSC queue between sources and the pipeline thread, plus the event
+// list (events are rare and must never be dropped).
+class Station::Inbox final : public SourceOutput {
+ public:
+  explicit Inbox(std::size_t capacity) : packets(capacity) {}
+  void packet(Packet&& p) override { packets.push(std::move(p)); }
+  void event(SourceEvent&& e) override {
+    std::lock_guard lock(mutex);
+    events.push_back(std::move(e));
+    has_events.store(true, std::memory_order_release);
+  }
+  std::vector<SourceEvent> take_events() {
+    std::lock_guard lock(mutex);
+    has_events.store(false, std::memory_order_relaxed);
+    return std::exchange(events, {});
+  }
+  drivers::BoundedQueue<Packet> packets;
+  std::mutex mutex;
+  std::vector<SourceEvent> events;
+  std::atomic<bool> has_events{false};
+};
+
+Station::Station(const DaemonConfig& config, StationOptions options)
+    : config_(config),
+      options_(std::move(options)),
+      skeleton_(skel::Skeleton::from_measurements(config.user.body)),
+      inbox_(std::make_unique<Inbox>(options_.packet_queue_capacity)) {}
+
+Station::~Station() { stop(); }
+
+std::unique_ptr<Station> Station::create(const DaemonConfig& config, StationOptions options,
+                                         std::string& error) {
+  if (auto why = skel::validate(config.user.body)) {
+    error = "user.body: " + *why;
+    return nullptr;
+  }
+  std::unique_ptr<Station> s(new Station(config, options));
+  s->start_ns_ = options.virtual_clock ? options.start_ns : drivers::monotonic_ns();
+  s->virtual_now_.store(s->start_ns_);
+  switch (config.source) {
+    case SourceKind::simulated: {
+      std::unique_ptr<sim::SimulatedTrainee> trainee;
+      try {
+        trainee = std::make_unique<sim::SimulatedTrainee>(resolve_trainee(config, s->start_ns_));
+      } catch (const std::exception& e) {
+        error = std::string("simulation: ") + e.what();
+        return nullptr;
+      }
+      auto pc = pipeline_config_for(*trainee, config, error);
+      if (!pc) return nullptr;
+      s->pipeline_config_ = std::move(*pc);
+      auto src = std::make_unique<SimSource>(std::move(trainee), options.sim_step_ns);
+      s->sim_ = src.get();
+      s->source_ = std::move(src);
+      break;
+    }
+    case SourceKind::live: {
+      auto pc = to_pipeline_config(config, error);
+      if (!pc) return nullptr;
+      s->pipeline_config_ = std::move(*pc);
+      LiveSourceOptions lo;
+      lo.backend_factory = options.backend_factory;
+      auto src = LiveSource::create(config.devices, s->pipeline_config_, std::move(lo), error);
+      if (!src) return nullptr;
+      s->source_ = std::move(src);
+      break;
+    }
+    case SourceKind::replay:
+      error = "source = \"replay\": use `demtrack replay FILE`";
+      return nullptr;
+  }
+  s->load_calibration_file(config);
+  s->pipeline_ = Pipeline::create(s->pipeline_config_, error);
+  if (!s->pipeline_) return nullptr;
+  for (const auto& d : s->pipeline_config_.devices) s->slots_[d.slot].state = "searching";
+  return s;
+}
+
+void Station::load_calibration_file(const DaemonConfig& config) {
+  if (!config.user.calibration_file) return;
+  std::string error;
+  auto fuser_config = build_fuser_config(pipeline_config_, error);
+  if (!fuser_config) return;  // Pipeline::create reports it
+  const auto loaded = load_calibration(*config.user.calibration_file, &fuser_config->imus);
+  if (!loaded.calibration) {
+    spdlog::warn("calibration file {}: {}", *config.user.calibration_file,
+                 loaded.errors.empty() ? std::string("unreadable") : loaded.errors[0].to_string());
+    return;
+  }
+  auto body = body_calibration_for(*loaded.calibration, fuser_config->imus, &error);
+  if (!body) {
+    spdlog::warn("calibration file {}: {}", *config.user.calibration_file, error);
+    return;
+  }
+  pipeline_config_.body_calibration = *body;
+  spdlog::info("calibration loaded from {}", *config.user.calibration_file);
+}
+
+void Station::add_sink(std::unique_ptr<FrameSink> sink) {
+  if (sink) extra_sinks_.push_back(std::move(sink));
+}
+
+void Station::set_recording(std::unique_ptr<RecordingSink> recording) {
+  recording_ = std::move(recording);
+}
+
+void Station::set_frame_observer(std::function<void(const fusion::Frame&)> observer) {
+  frame_observer_ = std::move(observer);
+}
+
+bool Station::build_outputs(const DaemonConfig& config,
+                            std::vector<std::unique_ptr<SinkRunner>>& out, std::string& error) {
+  std::vector<std::unique_ptr<FrameSink>> sinks;
+  for (const auto& o : config.vmc) {
+    auto s = make_vmc_sink(o, skeleton_, error);
+    if (!s) {
+      error = "output.vmc " + o.address + ":" + std::to_string(o.port) + ": " + error;
+      return false;
+    }
+    sinks.push_back(std::move(s));
+  }
+#ifdef DEMTRACK_HAVE_DEM_STREAM_SINK
+  for (const auto& o : config.dem_streams) {
+    auto s = make_dem_stream_sink(o, skeleton_, error);
+    if (!s) {
+      error = "output.dem_stream: " + error;
+      return false;
+    }
+    sinks.push_back(std::move(s));
+  }
+#else
+  if (!config.dem_streams.empty()) spdlog::warn("output.dem_stream: not available in this build");
+#endif
+#ifdef DEMTRACK_HAVE_DDS_SINK
+  for (const auto& o : config.dds) {
+    auto s = make_dds_sink(o, skeleton_, error);
+    if (!s) {
+      error = "output.dds " + o.station + ": " + error;
+      return false;
+    }
+    sinks.push_back(std::move(s));
+  }
+#else
+  if (!config.dds.empty()) spdlog::warn("output.dds: not available in this build");
+#endif
+  for (auto& s : sinks) {
+    spdlog::info("output {}", s->name());
+    out.push_back(std::make_unique<SinkRunner>(std::move(s), options_.sink_queue_capacity,
+                                               options_.realtime_priority));
+  }
+  return true;
+}
+
+bool Station::start(std::string& error) {
+  if (started_) return true;
+  std::vector<std::unique_ptr<SinkRunner>> runners;
+  if (options_.config_outputs && !build_outputs(config_, runners, error)) return false;
+  for (auto& s : extra_sinks_) {
+    runners.push_back(std::make_unique<SinkRunner>(std::move(s), options_.sink_queue_capacity,
+                                                   options_.realtime_priority));
+  }
+  extra_sinks_.clear();
+
+  if (!recording_ && options_.config_recording && config_.recording.enabled) {
+    RecordingOptions ro;
+    ro.path = config_.recording.path;
+    ro.compression = config_.recording.compression;
+    ro.record_samples = config_.recording.record_samples;
+    ro.record_frames = config_.recording.record_frames;
+    recording_ = RecordingSink::open(ro, skeleton_, error);
+    if (!recording_) {
+      error = "recording: " + error;
+      return false;
+    }
+  }
+
+  std::map<std::string, std::string> attached;
+  for (const auto& [slot, id] : source_->initial_attachments()) {
+    if (auto why = pipeline_->attach(slot, id)) {
+      error = "slot '" + slot + "': " + *why;
+      return false;
+    }
+    attached[slot] = id;
+    SlotState& st = slots_[slot];
+    st.state = std::string(source_->kind());
+    st.reason = "attached " + id;
+    spdlog::info("{} [{}] {} ({})", slot, id, st.state, "attached at start");
+  }
+
+  if (recording_) {
+    std::map<std::string, std::string> configs, calibrations;
+    if (!config_.file.empty()) configs[base_name(config_.file)] = read_text(config_.file);
+    if (config_.user.calibration_file) {
+      calibrations[base_name(*config_.user.calibration_file)] =
+          read_text(*config_.user.calibration_file);
+    }
+    if (!recording_->write_header(pipeline_config_, attached, configs, calibrations, start_ns_,
+                                  error)) {
+      error = "recording: " + error;
+      return false;
+    }
+    pipeline_->set_sample_observer(recording_.get());
+    spdlog::info("recording to {}", recording_->path());
+  }
+
+  {
+    std::lock_guard lock(sinks_mutex_);
+    runners_ = std::move(runners);
+  }
+
+  if (config_.source == SourceKind::simulated && config_.simulation.auto_calibrate) {
+    // The trainee performs the plan from its start; the pipeline runs it
+    // in the same clock (fusion/calibration_procedure.hpp).
+    // The plan the trainee performs (daemon/station/sim_source.cpp sets it).
+    const fusion::CalibrationPlan plan =
+        config_.simulation.trainee.calibration.value_or(fusion::CalibrationPlan::standard());
+    pipeline_->start_calibration(plan, start_ns_);
+    record_calibration_start(start_ns_, plan);
+    spdlog::info("calibration started ({} plan, {:.1f} s)", plan.name, plan.duration_s());
+  }
+
+  started_ = true;
+  running_.store(true);
+  refresh_snapshot(start_ns_, true);
+  if (!options_.virtual_clock) {
+    source_->start(*inbox_, start_ns_);
+    thread_ = std::thread([this] { pipeline_thread(); });
+  }
+  return true;
+}
+
+void Station::stop() {
+  if (!started_ || stop_requested_) return;
+  stop_requested_ = true;
+  // The source first, while the pipeline thread still runs: what it
+  // reports while stopping (devices "stopped") reaches the log, the status
+  // and the recording.
+  source_->stop();
+  stopping_.store(true);
+  if (thread_.joinable()) thread_.join();  // drains the inbox before it exits
+  if (options_.virtual_clock) {
+    drain_events();
+    while (auto p = inbox_->packets.try_pop()) process(*p);
+  }
+  {
+    std::lock_guard lock(sinks_mutex_);
+    for (auto& r : runners_) r->stop();
+  }
+  if (recording_) {
+    recording_->event(now_ns(), mcap::EventKind::state, "daemon", "stopped");
+    recording_->close();
+  }
+  running_.store(false);
+  refresh_snapshot(now_ns(), true);
+  spdlog::info("station stopped after {} frames", pipeline_->counters().frames);
+}
+
+std::int64_t Station::now_ns() const {
+  return options_.virtual_clock ? virtual_now_.load() : drivers::monotonic_ns();
+}
+
+void Station::pipeline_thread() {
+  if (options_.realtime_priority > 0) {
+    if (auto why = make_this_thread_realtime(options_.realtime_priority))
+      spdlog::warn("pipeline thread: {}", *why);
+    else
+      spdlog::info("pipeline and output threads: SCHED_FIFO priority {}",
+                   options_.realtime_priority);
+  }
+  while (!stopping_.load(std::memory_order_relaxed)) {
+    auto p = inbox_->packets.pop_for(kPopWait);
+    std::lock_guard lock(pipeline_mutex_);
+    if (inbox_->has_events.load(std::memory_order_acquire)) drain_events();
+    if (p) process(*p);
+    // Everything already queued, then the silent-device clock.
+    for (int i = 0; i < 256; ++i) {
+      auto more = inbox_->packets.try_pop();
+      if (!more) break;
+      if (inbox_->has_events.load(std::memory_order_acquire)) drain_events();
+      process(*more);
+    }
+    const std::int64_t now = drivers::monotonic_ns();
+    advance_silent(now);
+    refresh_snapshot(now, false);
+  }
+  // Clean stop: whatever the sources delivered before they stopped.
+  std::lock_guard lock(pipeline_mutex_);
+  drain_events();
+  while (auto p = inbox_->packets.try_pop()) process(*p);
+}
+
+void Station::run_until(std::int64_t t_ns) {
+  if (!options_.virtual_clock || !started_) return;
+  // Steps of sim_step_ns, as the realtime source would deliver them.
+  std::int64_t t = virtual_now_.load();
+  while (t < t_ns) {
+    t = std::min(t + options_.sim_step_ns, t_ns);
+    virtual_now_.store(t);
+    source_->produce_until(t, *inbox_);
+    std::lock_guard lock(pipeline_mutex_);
+    drain_events();
+    while (auto p = inbox_->packets.try_pop()) process(*p);
+    advance_silent(t);
+    refresh_snapshot(t, false);
+  }
+}
+
+void Station::advance_silent(std::int64_t now) {
+  {
+    std::lock_guard lock(command_mutex_);
+    for (auto& plan : pending_calibrations_) {
+      spdlog::info("calibration started ({} plan, {} steps, {:.1f} s)",
+                   plan.name.empty() ? "unnamed" : plan.name, plan.steps.size(), plan.duration_s());
+      record_calibration_start(now, plan);
+      pipeline_->start_calibration(std::move(plan), now);
+    }
+    pending_calibrations_.clear();
+  }
+  current_packet_ = nullptr;
+  pipeline_->advance_to(now - options_.silent_latency_ns,
+                        [this](const fusion::Frame& f) { on_frame(f); });
+}
+
+void Station::drain_events() {
+  for (SourceEvent& e : inbox_->take_events()) apply_event(e);
+}
+
+void Station::apply_event(SourceEvent& e) {
+  if (e.action == SourceEvent::Action::attach) {
+    auto why = e.report_descriptor.empty()
+                   ? pipeline_->attach(e.slot, e.device_id)
+                   : pipeline_->attach(e.slot, e.device_id, std::move(e.report_descriptor));
+    if (why) {
+      e.error = true;
+      e.reason += "; attach failed: " + *why;
+    }
+  } else if (e.action == SourceEvent::Action::detach) {
+    pipeline_->detach(e.device_id);
+  }
+  SlotState& st = slots_[e.slot];
+  if (!e.state.empty()) st.state = e.state;
+  st.reason = e.reason;
+  if (!e.logged) log_event(e);
+  if (recording_) {
+    recording_->event(e.t_ns, e.error ? mcap::EventKind::error : mcap::EventKind::state, e.slot,
+                      e.device_id + " " + e.state + ": " + e.reason);
+  }
+}
+
+void Station::record_calibration_start(std::int64_t t_ns, const fusion::CalibrationPlan& plan) {
+  if (!recording_) return;
+  if (const auto message = sim::calibration_event_message(plan)) {
+    recording_->event(t_ns, mcap::EventKind::state, std::string(sim::kCalibrationEventSource),
+                      *message);
+  } else {
+    spdlog::warn(
+        "recording: a calibration plan without a known name is not recorded; a replay "
+        "will not run it");
+  }
+}
+
+void Station::log_event(const SourceEvent& e) {
+  if (e.error) {
+    spdlog::warn("{} [{}] {}: {}", e.slot, e.device_id, e.state, e.reason);
+  } else {
+    spdlog::info("{} [{}] {}: {}", e.slot, e.device_id, e.state, e.reason);
+  }
+}
+
+void Station::process(Packet& p) {
+  if (recording_) recording_->packet(p);
+  current_packet_ = &p;
+  pipeline_->push(p, [this](const fusion::Frame& f) { on_frame(f); });
+  current_packet_ = nullptr;
+}
+
+void Station::on_frame(const fusion::Frame& f) {
+  auto shared = std::make_shared<const fusion::Frame>(f);
+  {
+    std::lock_guard lock(sinks_mutex_);
+    for (auto& r : runners_) r->offer(shared);
+  }
+  const std::int64_t now = now_ns();
+  if (current_packet_ != nullptr && !options_.virtual_clock) {
+    latencies_.push_back({now, now - current_packet_->t_ns});
+  }
+  frame_times_.push_back(now);
+  if (recording_) recording_->frame(shared);
+  last_frame_ = std::move(shared);
+  if (frame_observer_) frame_observer_(f);
+}
+
+void Station::refresh_snapshot(std::int64_t now, bool force) {
+  if (!force && now < next_snapshot_ns_) return;
+  next_snapshot_ns_ = now + kSnapshotPeriodNs;
+  while (!latencies_.empty() && latencies_.front().at_ns < now - kSecondNs) latencies_.pop_front();
+  while (!frame_times_.empty() && frame_times_.front() < now - kSecondNs) frame_times_.pop_front();
+
+  StationStatus s;
+  s.version = options_.version;
+  s.config_file = config_.file;
+  s.source = std::string(to_string(config_.source));
+  s.now_ns = now;
+  s.uptime_s = static_cast<double>(now - start_ns_) * 1e-9;
+  s.output_rate_hz = 1e9 / static_cast<double>(pipeline_config_.output_period_ns);
+  s.frames = pipeline_->counters().frames;
+  const double window_s = std::min(1.0, std::max(1e-3, s.uptime_s));
+  s.frame_rate_hz = static_cast<double>(frame_times_.size()) / window_s;
+  if (!latencies_.empty()) {
+    std::vector<std::int64_t> l;
+    l.reserve(latencies_.size());
+    for (const auto& x : latencies_) l.push_back(x.latency_ns);
+    std::sort(l.begin(), l.end());
+    s.pipeline_latency_p50_us = static_cast<double>(l[l.size() / 2]) * 1e-3;
+    s.pipeline_latency_p99_us = static_cast<double>(l[(l.size() * 99) / 100]) * 1e-3;
+  }
+  for (const PipelineDeviceStatus& d : pipeline_->devices()) {
+    DeviceStatus ds;
+    ds.slot = d.slot;
+    ds.device_id = d.device_id;
+    ds.codec = d.codec;
+    for (const auto& pd : pipeline_config_.devices) {
+      if (pd.slot == d.slot) ds.profile = pd.profile.name;
+    }
+    SlotState& st = slots_[d.slot];
+    ds.state = st.state;
+    ds.reason = st.reason;
+    ds.packets = d.packets;
+    ds.decode_errors = d.errors.total();
+    ds.last_error = d.errors.last_message();
+    auto& h = st.packet_history;
+    h.emplace_back(now, d.packets);
+    while (h.size() > 1 && h.front().first < now - kSecondNs) h.pop_front();
+    if (h.size() > 1 && h.back().first > h.front().first) {
+      ds.rate_hz = static_cast<double>(h.back().second - h.front().second) * 1e9 /
+                   static_cast<double>(h.back().first - h.front().first);
+    }
+    // A simulated device that went quiet shows it (unplug/stall injection).
+    if (config_.source == SourceKind::simulated && d.last_packet_ns != 0 &&
+        now - d.last_packet_ns > 500'000'000) {
+      ds.state = "stalled";
+    }
+    s.devices.push_back(std::move(ds));
+  }
+  if (last_frame_) {
+    for (std::size_t j = 0; j < skel::kJointCount; ++j) {
+      const auto side = skeleton_.info(static_cast<skel::JointIndex>(j)).side;
+      if (!side) continue;
+      SideStatus& ss = s.sides[static_cast<std::size_t>(*side)];
+      ++ss.joints_total;
+      const auto& fl = last_frame_->joints[j].flags;
+      if (fl.orientation_valid) ++ss.joints_valid;
+      if (fl.orientation_tracked) ++ss.joints_tracked;
+    }
+  }
+  {
+    std::lock_guard lock(sinks_mutex_);
+    for (const auto& r : runners_) s.outputs.push_back(r->status());
+  }
+  if (recording_) s.recording = recording_->status();
+  if (const auto* c = pipeline_->calibration()) {
+    s.calibration.state = std::string(to_string(c->status()));
+    if (c->step() < c->plan().steps.size()) {
+      s.calibration.step = c->plan().steps[c->step()].instruction;
+      s.calibration.progress = c->step_progress(now);
+    }
+    s.calibration.messages = c->messages();
+  }
+  std::lock_guard lock(status_mutex_);
+  status_ = std::move(s);
+}
+
+StationStatus Station::status() const {
+  std::lock_guard lock(status_mutex_);
+  return status_;
+}
+
+void Station::start_calibration(fusion::CalibrationPlan plan) {
+  std::lock_guard lock(command_mutex_);
+  pending_calibrations_.push_back(std::move(plan));
+}
+
+void Station::flush_outputs() {
+  std::vector<SinkRunner*> runners;
+  {
+    std::lock_guard lock(sinks_mutex_);
+    for (auto& r : runners_) runners.push_back(r.get());
+  }
+  for (SinkRunner* r : runners) r->flush();
+}
+
+bool Station::reload(const DaemonConfig& config, std::string& error) {
+  std::vector<std::unique_ptr<SinkRunner>> runners;
+  if (!build_outputs(config, runners, error)) return false;
+  std::vector<std::unique_ptr<SinkRunner>> old;
+  {
+    std::lock_guard lock(sinks_mutex_);
+    old = std::exchange(runners_, std::move(runners));
+  }
+  for (auto& r : old) r->stop();  // flushed; frames offered later go to the new ones
+  if (config.user.calibration_file) {
+    std::string why;
+    auto fuser_config = build_fuser_config(pipeline_config_, why);
+    const auto loaded = fuser_config
+                            ? load_calibration(*config.user.calibration_file, &fuser_config->imus)
+                            : CalibrationLoadResult{};
+    if (loaded.calibration) {
+      std::lock_guard lock(pipeline_mutex_);
+      if (auto problem = apply_calibration(*loaded.calibration, pipeline_->fuser())) {
+        spdlog::warn("reload: calibration {}: {}", *config.user.calibration_file, *problem);
+      } else {
+        spdlog::info("reload: calibration re-read from {}", *config.user.calibration_file);
+      }
+    } else {
+      spdlog::warn("reload: calibration {}: {}", *config.user.calibration_file,
+                   loaded.errors.empty() ? why : loaded.errors[0].to_string());
+    }
+  }
+  config_.vmc = config.vmc;
+  config_.dem_streams = config.dem_streams;
+  config_.dds = config.dds;
+  config_.user.calibration_file = config.user.calibration_file;
+  if (recording_) recording_->event(now_ns(), mcap::EventKind::state, "daemon", "reloaded");
+  spdlog::info("reloaded: {} outputs",
+               config.vmc.size() + config.dem_streams.size() + config.dds.size());
+  return true;
+}
+
+}  // namespace demtrack::daemon

@@ -1,0 +1,79 @@
+// A snapshot of everything the daemon's status shows: the terminal view
+// and the JSON status endpoint render this same struct
+// (daemon/status/status_json.hpp, daemon/status/status_view.hpp); the station fills it
+// (daemon/station/station.hpp). Plain data, copied out under a lock.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace demtrack::daemon {
+
+struct DeviceStatus {
+  std::string slot;
+  std::string device_id;  ///< "" while not found
+  std::string profile;
+  std::string codec;
+  /// "searching", "open", "streaming", "stalled", "gone", "reopening",
+  /// "simulated", "replay" (drivers/connection_state.hpp names for live devices).
+  std::string state;
+  std::string reason;  ///< why it is in that state (last event), "" if none
+  double rate_hz = 0;  ///< packets per second over the last second
+  std::uint64_t packets = 0;
+  std::uint64_t drops = 0;  ///< queue overflows and sequence gaps
+  std::uint64_t decode_errors = 0;
+  std::string last_error;  ///< newest decode/transport error text
+  double latency_ms = 0;   ///< mean packet t_ns → pipeline, last second
+};
+
+struct SideStatus {
+  std::uint32_t joints_valid = 0;    ///< of that side's arm + hand joints
+  std::uint32_t joints_tracked = 0;  ///< live data (not held/decayed/fixed)
+  std::uint32_t joints_total = 0;
+};
+
+struct OutputStatus {
+  std::string name;  ///< FrameSink::name()
+  std::uint64_t frames = 0;
+  std::uint64_t dropped = 0;  ///< dropped by the bounded queue in front of the sink
+  std::uint64_t errors = 0;
+  std::string last_error;
+};
+
+struct RecordingStatus {
+  bool active = false;
+  std::string path;
+  std::uint64_t bytes = 0;
+  std::uint64_t messages = 0;
+  std::uint64_t dropped = 0;
+  std::string error;  ///< why it stopped, "" while fine
+};
+
+struct CalibrationStatusView {
+  std::string state = "none";  ///< "none", "running", "done", "failed"
+  std::string step;            ///< current step's instruction
+  double progress = 0;         ///< of the current step, 0..1
+  std::vector<std::string> messages;
+};
+
+struct StationStatus {
+  std::string version;
+  std::string config_file;
+  std::string source;  ///< "simulated", "live", "replay"
+  std::int64_t now_ns = 0;
+  double uptime_s = 0;
+  double output_rate_hz = 0;  ///< configured
+  std::uint64_t frames = 0;
+  double frame_rate_hz = 0;            ///< measured over the last second
+  double pipeline_latency_p50_us = 0;  ///< packet receive → frame handed to sinks
+  double pipeline_latency_p99_us = 0;
+  std::vector<DeviceStatus> devices;
+  std::array<SideStatus, 2> sides{};  ///< [left, right]
+  std::vector<OutputStatus> outputs;
+  RecordingStatus recording;
+  CalibrationStatusView calibration;
+};
+
+}  // namespace demtrack::daemon

@@ -1,0 +1,145 @@
+#include "daemon/status/status_view.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace demtrack::daemon {
+
+namespace {
+
+// Control characters (C0, DEL) would let a device string move the cursor.
+std::string sanitize(const std::string& s) {
+  std::string out = s;
+  for (char& c : out) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7F) c = '?';
+  }
+  return out;
+}
+
+// Cuts to `width` code points (continuation bytes do not count).
+std::string fit(const std::string& s, std::size_t width) {
+  std::size_t points = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if ((static_cast<unsigned char>(s[i]) & 0xC0) == 0x80) continue;
+    if (points == width) return s.substr(0, i);
+    ++points;
+  }
+  return s;
+}
+
+std::string printf_string(const char* fmt, auto... args) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, fmt, args...);
+  return buf;
+}
+
+// Finite or a dash, so a NaN never reaches the screen.
+std::string fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "-";
+  return printf_string("%.*f", decimals, v);
+}
+
+std::string side_line(const char* name, const SideStatus& s) {
+  return printf_string("%s %u/%u valid, %u tracked", name, s.joints_valid, s.joints_total,
+                       s.joints_tracked);
+}
+
+}  // namespace
+
+std::string format_duration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) seconds = 0;
+  const auto total = static_cast<std::uint64_t>(seconds);
+  const auto h = total / 3600, m = total / 60 % 60, s = total % 60;
+  if (h > 0)
+    return printf_string("%lluh%02llum%02llus", static_cast<unsigned long long>(h),
+                         static_cast<unsigned long long>(m), static_cast<unsigned long long>(s));
+  if (m > 0)
+    return printf_string("%llum%02llus", static_cast<unsigned long long>(m),
+                         static_cast<unsigned long long>(s));
+  return printf_string("%llus", static_cast<unsigned long long>(s));
+}
+
+std::string format_bytes(std::uint64_t bytes) {
+  if (bytes < 1000) return std::to_string(bytes) + " B";
+  const char* units[] = {"kB", "MB", "GB", "TB"};
+  double v = static_cast<double>(bytes) / 1000;
+  std::size_t u = 0;
+  while (v >= 1000 && u + 1 < std::size(units)) {
+    v /= 1000;
+    ++u;
+  }
+  return printf_string("%.1f %s", v, units[u]);
+}
+
+std::vector<std::string> render_status(const StationStatus& st, std::size_t width) {
+  width = std::max<std::size_t>(width, 40);
+  std::vector<std::string> lines;
+  const auto add = [&](const std::string& s) { lines.push_back(fit(sanitize(s), width)); };
+
+  add("demtrackd " + (st.version.empty() ? std::string("?") : st.version) + "  " +
+      (st.source.empty() ? std::string("?") : st.source) + "  up " + format_duration(st.uptime_s) +
+      (st.config_file.empty() ? "" : "  " + st.config_file));
+  add("frames " + std::to_string(st.frames) + " @ " + fixed(st.frame_rate_hz, 1) + "/" +
+      fixed(st.output_rate_hz, 0) + " Hz  latency p50 " + fixed(st.pipeline_latency_p50_us, 0) +
+      " us  p99 " + fixed(st.pipeline_latency_p99_us, 0) + " us");
+
+  if (st.devices.empty()) {
+    add("devices: none configured");
+  } else {
+    add(printf_string("%-22s %-10s %8s %7s %7s %7s", "DEVICE", "STATE", "RATE Hz", "DROPS",
+                      "ERRORS", "LAT ms"));
+    for (const auto& d : st.devices) {
+      add(printf_string("%-22s %-10s %8s %7llu %7llu %7s", fit(sanitize(d.slot), 22).c_str(),
+                        fit(sanitize(d.state), 10).c_str(), fixed(d.rate_hz, 1).c_str(),
+                        static_cast<unsigned long long>(d.drops),
+                        static_cast<unsigned long long>(d.decode_errors),
+                        fixed(d.latency_ms, 1).c_str()));
+      // The why matters more than the id when something is wrong.
+      if (!d.last_error.empty()) {
+        add("  ! " + d.last_error);
+      } else if (!d.reason.empty()) {
+        add("  " + d.reason);
+      }
+    }
+  }
+  add("joints  " + side_line("left", st.sides[0]) + "  |  " + side_line("right", st.sides[1]));
+
+  if (st.outputs.empty()) {
+    add("outputs: none");
+  } else {
+    for (const auto& o : st.outputs) {
+      add("output " + o.name + "  frames " + std::to_string(o.frames) + "  dropped " +
+          std::to_string(o.dropped) + "  errors " + std::to_string(o.errors));
+      if (!o.last_error.empty()) add("  ! " + o.last_error);
+    }
+  }
+
+  const auto& r = st.recording;
+  if (r.active) {
+    // Figures first: a long path is what gets cut at the edge.
+    add("recording " + format_bytes(r.bytes) + "  " + std::to_string(r.messages) + " msgs  " +
+        std::to_string(r.dropped) + " dropped  " + r.path);
+  } else {
+    add(r.error.empty() ? "recording off" : "recording stopped: " + r.error);
+  }
+
+  const auto& c = st.calibration;
+  std::string cal = "calibration " + c.state;
+  if (c.state == "running") {
+    const double pct = std::isfinite(c.progress) ? std::clamp(c.progress, 0.0, 1.0) * 100 : 0;
+    cal += " " + fixed(pct, 0) + "%  " + c.step;
+  }
+  add(cal);
+  for (const auto& m : c.messages) add("  " + m);
+  return lines;
+}
+
+std::string redraw_sequence(std::size_t previous_lines) {
+  if (previous_lines == 0) return "";
+  // CSI n F: cursor to the start of the line n up; CSI J: clear to the end.
+  return "\x1b[" + std::to_string(previous_lines) + "F\x1b[J";
+}
+
+}  // namespace demtrack::daemon

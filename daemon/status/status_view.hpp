@@ -1,0 +1,35 @@
+// The daemon's compact terminal status: a few lines sized for a terminal
+// of `width` columns (80 by default) — header, pipeline figures, one line
+// per device (slot, state, rate, drops, decode errors, latency; its last
+// error or state reason on an indented line), joints per side, outputs,
+// recording and the calibration step.
+//
+// The renderer only returns lines; the caller decides whether stdout is a
+// terminal and, only then, prefixes each redraw with redraw_sequence() so
+// the view updates in place. Text from devices and files is sanitised
+// (control characters become '?') so it cannot move the cursor.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "daemon/status/station_status.hpp"
+
+namespace demtrack::daemon {
+
+/// The view, one string per line, none longer than `width` columns
+/// (counted in UTF-8 code points), no newlines. width ≥ 40.
+std::vector<std::string> render_status(const StationStatus& status, std::size_t width = 80);
+
+/// ANSI escape sequence that moves the cursor up over the `previous_lines`
+/// lines of the last render (each printed with a trailing newline) and
+/// clears to the end of the screen; "" when nothing was drawn yet.
+std::string redraw_sequence(std::size_t previous_lines);
+
+/// "1h02m03s", "4m05s", "12s".
+std::string format_duration(double seconds);
+/// "950 B", "12.3 kB", "4.5 MB", "1.2 GB" (powers of 1000).
+std::string format_bytes(std::uint64_t bytes);
+
+}  // namespace demtrack::daemon

@@ -1,0 +1,177 @@
+// Little-endian encoding and bounds-checked decoding of MCAP's primitive
+// types (integers, String, length-prefixed Bytes, Map, Array). Internal to
+// the MCAP writer, reader and the recording layer's message encodings.
+//
+// The cursor never reads past its span: every get_* returns false (and
+// leaves the cursor failed) instead, so a lying length in a hostile file
+// cannot cause an out-of-bounds read or a huge allocation.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "sim/mcap/mcap_format.hpp"
+
+namespace demtrack::mcap::bytes {
+
+/// Appends little-endian values to a byte vector.
+class Out {
+ public:
+  explicit Out(std::vector<std::uint8_t>& buffer) : buf_(buffer) {}
+
+  void u8(std::uint8_t v) { buf_.push_back(v); }
+  void u16(std::uint16_t v) { put_le(v, 2); }
+  void u32(std::uint32_t v) { put_le(v, 4); }
+  void u64(std::uint64_t v) { put_le(v, 8); }
+  void i64(std::int64_t v) { u64(static_cast<std::uint64_t>(v)); }
+  void f64(double v) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &v, sizeof bits);
+    u64(bits);
+  }
+  void raw(std::span<const std::uint8_t> b) { buf_.insert(buf_.end(), b.begin(), b.end()); }
+  void raw(std::string_view s) { buf_.insert(buf_.end(), s.begin(), s.end()); }
+  /// MCAP String: u32 length + bytes.
+  void str(std::string_view s) {
+    u32(static_cast<std::uint32_t>(s.size()));
+    raw(s);
+  }
+  void string_map(const StringMap& m) {
+    const std::size_t at = begin_length32();
+    for (const auto& [k, v] : m) {
+      str(k);
+      str(v);
+    }
+    end_length32(at);
+  }
+  /// Reserves a u32 byte length; end_length32 fills it with the bytes since.
+  std::size_t begin_length32() {
+    const std::size_t at = buf_.size();
+    u32(0);
+    return at;
+  }
+  void end_length32(std::size_t at) {
+    const auto n = static_cast<std::uint32_t>(buf_.size() - at - 4);
+    for (int i = 0; i < 4; ++i)
+      buf_[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(n >> (8 * i));
+  }
+  std::size_t size() const { return buf_.size(); }
+
+ private:
+  void put_le(std::uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) buf_.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+  }
+  std::vector<std::uint8_t>& buf_;
+};
+
+/// Bounds-checked little-endian reader over a span.
+class In {
+ public:
+  explicit In(std::span<const std::uint8_t> data) : data_(data) {}
+
+  std::size_t pos() const { return pos_; }
+  std::size_t remaining() const { return data_.size() - pos_; }
+  bool failed() const { return failed_; }
+
+  bool u8(std::uint8_t& v) {
+    std::uint64_t x = 0;
+    if (!get_le(x, 1)) return false;
+    v = static_cast<std::uint8_t>(x);
+    return true;
+  }
+  bool u16(std::uint16_t& v) {
+    std::uint64_t x = 0;
+    if (!get_le(x, 2)) return false;
+    v = static_cast<std::uint16_t>(x);
+    return true;
+  }
+  bool u32(std::uint32_t& v) {
+    std::uint64_t x = 0;
+    if (!get_le(x, 4)) return false;
+    v = static_cast<std::uint32_t>(x);
+    return true;
+  }
+  bool u64(std::uint64_t& v) { return get_le(v, 8); }
+  bool i64(std::int64_t& v) {
+    std::uint64_t x = 0;
+    if (!get_le(x, 8)) return false;
+    v = static_cast<std::int64_t>(x);
+    return true;
+  }
+  bool f64(double& v) {
+    std::uint64_t x = 0;
+    if (!get_le(x, 8)) return false;
+    std::memcpy(&v, &x, sizeof v);
+    return true;
+  }
+  /// A view of the next n bytes (no copy).
+  bool view(std::uint64_t n, std::span<const std::uint8_t>& out) {
+    if (failed_ || n > remaining()) return fail();
+    out = data_.subspan(pos_, static_cast<std::size_t>(n));
+    pos_ += static_cast<std::size_t>(n);
+    return true;
+  }
+  bool skip(std::uint64_t n) {
+    std::span<const std::uint8_t> ignored;
+    return view(n, ignored);
+  }
+  bool str(std::string& s) {
+    std::uint32_t n = 0;
+    std::span<const std::uint8_t> b;
+    if (!u32(n) || !view(n, b)) return false;
+    s.assign(b.begin(), b.end());
+    return true;
+  }
+  /// u32-length-prefixed bytes.
+  bool bytes32(std::vector<std::uint8_t>& v) {
+    std::uint32_t n = 0;
+    std::span<const std::uint8_t> b;
+    if (!u32(n) || !view(n, b)) return false;
+    v.assign(b.begin(), b.end());
+    return true;
+  }
+  /// A u32-length-prefixed block (Map, Array) as a sub-cursor.
+  bool block32(In& inner) {
+    std::uint32_t n = 0;
+    std::span<const std::uint8_t> b;
+    if (!u32(n) || !view(n, b)) return false;
+    inner = In(b);
+    return true;
+  }
+  bool string_map(StringMap& m) {
+    In inner({});
+    if (!block32(inner)) return false;
+    m.clear();
+    while (inner.remaining() > 0) {
+      std::string k;
+      std::string v;
+      if (!inner.str(k) || !inner.str(v)) return fail();
+      m[std::move(k)] = std::move(v);
+    }
+    return true;
+  }
+
+ private:
+  bool fail() {
+    failed_ = true;
+    return false;
+  }
+  bool get_le(std::uint64_t& v, int n) {
+    if (failed_ || remaining() < static_cast<std::size_t>(n)) return fail();
+    v = 0;
+    for (int i = 0; i < n; ++i)
+      v |= static_cast<std::uint64_t>(data_[pos_ + static_cast<std::size_t>(i)]) << (8 * i);
+    pos_ += static_cast<std::size_t>(n);
+    return true;
+  }
+
+  std::span<const std::uint8_t> data_;
+  std::size_t pos_ = 0;
+  bool failed_ = false;
+};
+
+}  // namespace demtrack::mcap::bytes

@@ -1,0 +1,954 @@
+#include "sim/mcap/mcap_reader.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <thread>
+
+#include "sim/mcap/mcap_bytes.hpp"
+#include "sim/mcap/mcap_chunk_prefetch.hpp"
+#include "sim/mcap/mcap_compression.hpp"
+#include "sim/mcap/mcap_records.hpp"
+
+namespace demtrack::mcap {
+
+using View = std::span<const std::uint8_t>;
+
+std::string_view to_string(ReadErrorKind k) {
+  switch (k) {
+    case ReadErrorKind::io: return "io";
+    case ReadErrorKind::bad_magic: return "bad_magic";
+    case ReadErrorKind::truncated: return "truncated";
+    case ReadErrorKind::bad_record: return "bad_record";
+    case ReadErrorKind::bad_crc: return "bad_crc";
+    case ReadErrorKind::bad_chunk: return "bad_chunk";
+    case ReadErrorKind::unknown_channel: return "unknown_channel";
+    case ReadErrorKind::conflict: return "conflict";
+    case ReadErrorKind::bad_index: return "bad_index";
+  }
+  return "unknown";
+}
+
+namespace {
+
+std::string hex32(std::uint32_t v) {
+  static const char* digits = "0123456789abcdef";
+  std::string s = "0x00000000";
+  for (int i = 0; i < 8; ++i) s[static_cast<std::size_t>(9 - i)] = digits[(v >> (4 * i)) & 0xF];
+  return s;
+}
+
+std::string opname(std::uint8_t op) {
+  const auto n = to_string(static_cast<Opcode>(op));
+  if (n != "unknown") return std::string(n);
+  return "opcode " + std::to_string(op);
+}
+
+bool is_magic(View data, std::uint64_t at) {
+  if (at > data.size() || data.size() - at < kMagic.size()) return false;
+  return std::equal(kMagic.begin(), kMagic.end(), data.begin() + static_cast<std::ptrdiff_t>(at));
+}
+
+// Exact-size checks used to resynchronise: true only if `content` is
+// exactly one well-formed record of that opcode (no trailing bytes), which
+// random bytes after a damaged region almost never are.
+bool exact_record(std::uint8_t op, View content, bool validate_crcs) {
+  using bytes::In;
+  In in(content);
+  std::string s;
+  switch (static_cast<Opcode>(op)) {
+    case Opcode::chunk: {
+      ChunkHeader h;
+      View records;
+      if (!records::decode(content, h, records)) return false;
+      const bool known = h.compression.empty() || h.compression == "zstd" || h.compression == "lz4";
+      return known &&
+             content.size() == 8 + 8 + 8 + 4 + 4 + h.compression.size() + 8 + h.compressed_size;
+    }
+    case Opcode::schema: {
+      std::uint16_t id = 0;
+      std::vector<std::uint8_t> d;
+      return in.u16(id) && id != 0 && in.str(s) && in.str(s) && in.bytes32(d) &&
+             in.remaining() == 0;
+    }
+    case Opcode::channel: {
+      std::uint16_t id = 0;
+      StringMap m;
+      return in.u16(id) && in.u16(id) && in.str(s) && in.str(s) && in.string_map(m) &&
+             in.remaining() == 0;
+    }
+    case Opcode::metadata: {
+      StringMap m;
+      return in.str(s) && in.string_map(m) && in.remaining() == 0;
+    }
+    case Opcode::attachment: {
+      Attachment a;
+      std::uint32_t stored = 0;
+      std::uint32_t computed = 0;
+      if (!records::decode(content, a, stored, computed)) return false;
+      return stored != 0 && (!validate_crcs || stored == computed) &&
+             content.size() ==
+                 8 + 8 + 4 + a.name.size() + 4 + a.media_type.size() + 8 + a.data.size() + 4;
+    }
+    default: return false;
+  }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- opening
+
+Reader Reader::open(std::span<const std::uint8_t> data, ReaderOptions options) {
+  Reader r;
+  r.data_ = data;
+  r.options_ = options;
+  r.scan();
+  return r;
+}
+
+Reader Reader::open_file(const std::string& path, ReaderOptions options) {
+  auto buf = std::make_shared<std::vector<std::uint8_t>>();
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  std::string failure;
+  if (fd < 0) {
+    failure = "cannot open " + path + ": " + std::strerror(errno);
+  } else {
+    struct stat st {};
+    if (::fstat(fd, &st) == 0 && st.st_size > 0) buf->reserve(static_cast<std::size_t>(st.st_size));
+    std::uint8_t block[1 << 16];
+    for (;;) {
+      const ssize_t n = ::read(fd, block, sizeof block);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        failure = "cannot read " + path + ": " + std::strerror(errno);
+        break;
+      }
+      if (n == 0) break;
+      buf->insert(buf->end(), block, block + n);
+    }
+    ::close(fd);
+  }
+  Reader r;
+  r.options_ = options;
+  if (!failure.empty()) {
+    r.error(ReadErrorKind::io, 0, failure);
+    return r;
+  }
+  r.owned_ = buf;
+  r.data_ = *buf;
+  r.scan();
+  return r;
+}
+
+std::string Reader::first_error() const {
+  if (errors_.empty()) return "";
+  const auto& e = errors_.front();
+  return std::string(to_string(e.kind)) + " at offset " + std::to_string(e.offset) + ": " +
+         e.message;
+}
+
+void Reader::error(ReadErrorKind kind, std::uint64_t offset, std::string message) {
+  ++error_total_;
+  ++error_counts_[static_cast<std::size_t>(kind)];
+  if (errors_.size() < options_.max_errors_kept)
+    errors_.push_back({kind, offset, std::move(message)});
+}
+
+// ---------------------------------------------------------------- data section
+
+void Reader::scan() {
+  if (!is_magic(data_, 0)) {
+    error(ReadErrorKind::bad_magic, 0,
+          data_.size() < kMagic.size()
+              ? "file of " + std::to_string(data_.size()) + " bytes is shorter than the magic"
+              : "file does not start with the MCAP magic");
+    return;
+  }
+  const unsigned threads =
+      std::max(1U, std::min(options_.threads, std::max(1U, std::thread::hardware_concurrency())));
+  ChunkPrefetch prefetch(data_, threads, options_.max_chunk_bytes, options_.retain_chunk_bytes,
+                         options_.validate_crcs);
+  prefetch_ = &prefetch;
+  std::uint64_t pos = kMagic.size();
+  valid_end_ = pos;
+  bool first = true;
+  while (pos < data_.size()) {
+    const std::uint64_t left = data_.size() - pos;
+    if (left < kRecordPrefixSize) {
+      error(ReadErrorKind::truncated, pos,
+            "file ends inside a record prefix (" + std::to_string(left) +
+                " of 9 bytes); last complete record ends at " + std::to_string(valid_end_));
+      break;
+    }
+    const std::uint8_t op = data_[pos];
+    std::uint64_t len = 0;
+    for (int i = 0; i < 8; ++i)
+      len |= static_cast<std::uint64_t>(data_[pos + 1 + static_cast<std::uint64_t>(i)]) << (8 * i);
+    if (op == 0x00 || (first && op != static_cast<std::uint8_t>(Opcode::header))) {
+      error(ReadErrorKind::bad_record, pos,
+            first ? "first record is " + opname(op) + ", expected header" : "invalid opcode 0x00");
+      first = false;
+      const auto next = options_.resync ? resync_from(pos + 1) : std::nullopt;
+      if (!next) break;
+      pos = *next;
+      continue;
+    }
+    if (len > left - kRecordPrefixSize) {
+      // Either the file was cut here, or the length is damaged. A cut
+      // file is the common case; resync finds out if more records follow.
+      const auto next = options_.resync ? resync_from(pos + 1) : std::nullopt;
+      if (next) {
+        error(ReadErrorKind::bad_record, pos,
+              opname(op) + " record declares " + std::to_string(len) +
+                  " bytes, beyond the end of the file; resynchronised at offset " +
+                  std::to_string(*next));
+        pos = *next;
+        continue;
+      }
+      error(ReadErrorKind::truncated, pos,
+            opname(op) + " record declares " + std::to_string(len) + " bytes but only " +
+                std::to_string(left - kRecordPrefixSize) +
+                " remain; last complete record ends at " + std::to_string(valid_end_));
+      break;
+    }
+    first = false;
+    const View content = data_.subspan(static_cast<std::size_t>(pos + kRecordPrefixSize),
+                                       static_cast<std::size_t>(len));
+    const bool go_on = scan_record(pos, op, content);
+    pos += kRecordPrefixSize + len;
+    valid_end_ = pos;
+    if (!go_on) break;
+  }
+  finish_chunk_indexes();
+  prefetch_ = nullptr;
+  if (data_end_found_) {
+    read_summary();
+  } else if (!footer_without_data_end_ && error_count(ReadErrorKind::truncated) == 0) {
+    error(ReadErrorKind::truncated, data_.size(),
+          "file ends without a data end record, summary and footer");
+  }
+  if (summary_) check_summary();
+}
+
+bool Reader::scan_record(std::uint64_t pos, std::uint8_t op, View content) {
+  if (op != static_cast<std::uint8_t>(Opcode::message_index)) finish_chunk_indexes();
+  auto bad = [&](const char* what) {
+    error(ReadErrorKind::bad_record, pos, opname(op) + " record malformed: " + what);
+  };
+  switch (static_cast<Opcode>(op)) {
+    case Opcode::header:
+      if (pos != kMagic.size()) {
+        bad("a second header");
+      } else if (!records::decode(content, header_)) {
+        bad("profile/library strings do not fit");
+      }
+      return true;
+    case Opcode::schema: {
+      Schema s;
+      if (!records::decode(content, s)) return bad("fields do not fit its length"), true;
+      add_schema(pos, std::move(s));
+      return true;
+    }
+    case Opcode::channel: {
+      Channel c;
+      if (!records::decode(content, c)) return bad("fields do not fit its length"), true;
+      add_channel(pos, std::move(c));
+      return true;
+    }
+    case Opcode::message: {
+      records::MessageView m;
+      if (!records::decode(content, m)) return bad("shorter than its 22-byte header"), true;
+      add_message_ref(pos, m.channel_id, m.log_time, kNoChunk, pos);
+      return true;
+    }
+    case Opcode::chunk: scan_chunk(pos, kRecordPrefixSize + content.size(), content); return true;
+    case Opcode::message_index:
+      scan_message_index(pos, kRecordPrefixSize + content.size(), content);
+      return true;
+    case Opcode::attachment: {
+      AttachmentInfo a{pos, kRecordPrefixSize + content.size(), {}};
+      std::uint32_t stored = 0;
+      std::uint32_t computed = 0;
+      if (!records::decode(content, a.attachment, stored, computed))
+        return bad("fields do not fit its length"), true;
+      if (options_.validate_crcs && stored != 0 && stored != computed) {
+        error(ReadErrorKind::bad_crc, pos,
+              "attachment \"" + a.attachment.name + "\" CRC " + hex32(stored) + ", data gives " +
+                  hex32(computed));
+        return true;
+      }
+      attachments_.push_back(std::move(a));
+      ++scanned_.attachment_count;
+      return true;
+    }
+    case Opcode::metadata: {
+      MetadataInfo m{pos, kRecordPrefixSize + content.size(), {}};
+      if (!records::decode(content, m.metadata)) return bad("fields do not fit its length"), true;
+      metadata_.push_back(std::move(m));
+      ++scanned_.metadata_count;
+      return true;
+    }
+    case Opcode::data_end: {
+      std::uint32_t crc = 0;
+      if (!records::decode_data_end(content, crc)) return bad("shorter than its 4-byte CRC"), true;
+      if (options_.validate_crcs && crc != 0) {
+        const auto prefetched = prefetch_ ? prefetch_->data_crc(pos) : std::nullopt;
+        const std::uint32_t computed =
+            prefetched ? *prefetched : crc32(0, data_.data(), static_cast<std::size_t>(pos));
+        if (computed != crc)
+          error(ReadErrorKind::bad_crc, pos,
+                "data section CRC " + hex32(crc) + ", bytes 0.." + std::to_string(pos) + " give " +
+                    hex32(computed));
+      }
+      data_end_found_ = true;
+      data_end_next_ = pos + kRecordPrefixSize + content.size();
+      return false;  // the summary follows; read_summary() takes it from the footer
+    }
+    case Opcode::footer:
+      // A file without DataEnd (another writer): the footer and magic end it.
+      if (pos + kRecordPrefixSize + content.size() + kMagic.size() == data_.size() &&
+          is_magic(data_, data_.size() - kMagic.size())) {
+        error(ReadErrorKind::bad_record, pos, "footer without a preceding data end record");
+        footer_without_data_end_ = true;
+        return false;
+      }
+      bad("footer before the end of the file");
+      return true;
+    case Opcode::chunk_index:
+    case Opcode::attachment_index:
+    case Opcode::statistics:
+    case Opcode::metadata_index:
+    case Opcode::summary_offset:
+      bad("summary record in the data section (data end missing)");
+      return true;
+  }
+  // Reserved or application opcodes: skipped, as the spec asks.
+  return true;
+}
+
+void Reader::add_schema(std::uint64_t pos, Schema s) {
+  if (s.id == 0) return;  // invalid by spec; readers ignore it
+  const auto it = schemas_.find(s.id);
+  if (it == schemas_.end()) {
+    scanned_.schema_count = static_cast<std::uint16_t>(scanned_.schema_count + 1);
+    schemas_.emplace(s.id, std::move(s));
+  } else if (!(it->second == s)) {
+    error(ReadErrorKind::conflict, pos,
+          "schema " + std::to_string(s.id) + " redefined with different content");
+  }
+}
+
+void Reader::add_channel(std::uint64_t pos, Channel c) {
+  if (c.schema_id != 0 && schemas_.count(c.schema_id) == 0) {
+    error(ReadErrorKind::unknown_channel, pos,
+          "channel " + std::to_string(c.id) + " (" + c.topic + ") refers to undefined schema " +
+              std::to_string(c.schema_id));
+    return;
+  }
+  const auto it = channels_.find(c.id);
+  if (it == channels_.end()) {
+    ++scanned_.channel_count;
+    channels_.emplace(c.id, std::move(c));
+  } else if (!(it->second == c)) {
+    error(ReadErrorKind::conflict, pos,
+          "channel " + std::to_string(c.id) + " redefined with different content");
+  }
+}
+
+bool Reader::add_message_ref(std::uint64_t pos, std::uint16_t channel_id, std::uint64_t log_time,
+                             std::uint32_t chunk, std::uint64_t offset) {
+  if (channels_.count(channel_id) == 0) {
+    error(ReadErrorKind::unknown_channel, pos,
+          "message on undefined channel " + std::to_string(channel_id) +
+              (chunk == kNoChunk ? std::string()
+                                 : " at offset " + std::to_string(offset) + " in the chunk"));
+    return false;
+  }
+  messages_.push_back({log_time, chunk, channel_id, 0, offset, messages_.size()});
+  if (scanned_.message_count == 0)
+    scanned_.message_start_time = scanned_.message_end_time = log_time;
+  scanned_.message_start_time = std::min(scanned_.message_start_time, log_time);
+  scanned_.message_end_time = std::max(scanned_.message_end_time, log_time);
+  ++scanned_.message_count;
+  ++scanned_.channel_message_counts[channel_id];
+  return true;
+}
+
+bool Reader::load_chunk(std::size_t i, std::vector<std::uint8_t>& out, std::string& err) const {
+  return decompress_chunk(i, out, err, options_.validate_crcs);
+}
+
+std::shared_ptr<const std::vector<std::uint8_t>> Reader::retained_chunk(std::size_t i) const {
+  return i < retained_.size() ? retained_[i] : nullptr;
+}
+
+bool Reader::decompress_chunk(std::size_t i, std::vector<std::uint8_t>& out, std::string& err,
+                              bool check_crc) const {
+  if (i >= chunks_.size()) {
+    err = "no such chunk";
+    return false;
+  }
+  const ChunkInfo& c = chunks_[i];
+  const View content = data_.subspan(static_cast<std::size_t>(c.offset + kRecordPrefixSize),
+                                     static_cast<std::size_t>(c.length - kRecordPrefixSize));
+  ChunkHeader h;
+  View stored;
+  if (!records::decode(content, h, stored)) {
+    err = "chunk header does not fit its length";
+    return false;
+  }
+  if (!decompress(h.compression, stored, h.uncompressed_size, options_.max_chunk_bytes, out, err))
+    return false;
+  if (check_crc && h.uncompressed_crc != 0) {
+    const std::uint32_t crc = crc32(0, out.data(), out.size());
+    if (crc != h.uncompressed_crc) {
+      err = "chunk CRC " + hex32(h.uncompressed_crc) + ", decompressed records give " + hex32(crc);
+      return false;
+    }
+  }
+  return true;
+}
+
+void Reader::scan_chunk(std::uint64_t pos, std::uint64_t length, View content) {
+  ChunkInfo info;
+  info.offset = pos;
+  info.length = length;
+  View stored;
+  if (!records::decode(content, info.header, stored)) {
+    error(ReadErrorKind::bad_record, pos,
+          "chunk record malformed: its records field does not fit its length");
+    return;
+  }
+  const auto index = chunks_.size();
+  chunks_.push_back(info);
+  chunk_messages_.push_back({messages_.size(), messages_.size()});
+  last_chunk_ = index;
+  ChunkInfo& c = chunks_.back();
+  // Decompressed on another thread when prefetched (same result).
+  ChunkPrefetch::Chunk* pre = prefetch_ ? prefetch_->take(pos) : nullptr;
+  std::vector<std::uint8_t>& records_buf = pre ? pre->records : scan_buffer_;
+  std::string err;
+  const bool decompressed =
+      pre ? pre->ok
+          : decompress(c.header.compression, stored, c.header.uncompressed_size,
+                       options_.max_chunk_bytes, records_buf, err);
+  if (!decompressed) {
+    error(ReadErrorKind::bad_chunk, pos, "chunk: " + (pre ? pre->error : err));
+    return;
+  }
+  if (options_.validate_crcs && c.header.uncompressed_crc != 0) {
+    const std::uint32_t crc = pre ? pre->crc : crc32(0, records_buf.data(), records_buf.size());
+    if (crc != c.header.uncompressed_crc) {
+      error(ReadErrorKind::bad_crc, pos,
+            "chunk CRC " + hex32(c.header.uncompressed_crc) + ", decompressed records give " +
+                hex32(crc));
+      return;
+    }
+  }
+  // Parse the records inside; a chunk is valid only if all of it parses.
+  const View recs(records_buf);
+  std::uint64_t p = 0;
+  bool ok = true;
+  std::uint64_t min_t = UINT64_MAX;
+  std::uint64_t max_t = 0;
+  const std::size_t first_message = messages_.size();
+  while (p < recs.size()) {
+    const std::uint64_t left = recs.size() - p;
+    if (left < kRecordPrefixSize) {
+      error(ReadErrorKind::bad_chunk, pos,
+            "chunk records end inside a record prefix at records offset " + std::to_string(p));
+      ok = false;
+      break;
+    }
+    const std::uint8_t op = recs[p];
+    std::uint64_t len = 0;
+    for (int i = 0; i < 8; ++i)
+      len |= static_cast<std::uint64_t>(recs[p + 1 + static_cast<std::uint64_t>(i)]) << (8 * i);
+    if (len > left - kRecordPrefixSize) {
+      error(ReadErrorKind::bad_chunk, pos,
+            opname(op) + " record at records offset " + std::to_string(p) + " declares " +
+                std::to_string(len) + " bytes, beyond the chunk's records");
+      ok = false;
+      break;
+    }
+    const View inner = recs.subspan(static_cast<std::size_t>(p + kRecordPrefixSize),
+                                    static_cast<std::size_t>(len));
+    if (op == static_cast<std::uint8_t>(Opcode::message)) {
+      records::MessageView m;
+      if (!records::decode(inner, m)) {
+        error(ReadErrorKind::bad_chunk, pos,
+              "message at records offset " + std::to_string(p) + " shorter than its header");
+        ok = false;
+        break;
+      }
+      if (add_message_ref(pos, m.channel_id, m.log_time, static_cast<std::uint32_t>(index), p)) {
+        min_t = std::min(min_t, m.log_time);
+        max_t = std::max(max_t, m.log_time);
+      }
+    } else if (op == static_cast<std::uint8_t>(Opcode::schema)) {
+      Schema s;
+      if (!records::decode(inner, s)) {
+        error(ReadErrorKind::bad_chunk, pos,
+              "schema at records offset " + std::to_string(p) + " malformed");
+        ok = false;
+        break;
+      }
+      add_schema(pos, std::move(s));
+    } else if (op == static_cast<std::uint8_t>(Opcode::channel)) {
+      Channel ch;
+      if (!records::decode(inner, ch)) {
+        error(ReadErrorKind::bad_chunk, pos,
+              "channel at records offset " + std::to_string(p) + " malformed");
+        ok = false;
+        break;
+      }
+      add_channel(pos, std::move(ch));
+    } else if (op == 0 || op < 0x80) {
+      error(ReadErrorKind::bad_chunk, pos,
+            opname(op) + " record inside a chunk at records offset " + std::to_string(p));
+      ok = false;
+      break;
+    }
+    p += kRecordPrefixSize + len;
+  }
+  if (!ok) {
+    // Forget this chunk's messages: a chunk is read whole or not at all.
+    for (std::size_t i = first_message; i < messages_.size(); ++i) {
+      const auto& m = messages_[i];
+      --scanned_.message_count;
+      if (--scanned_.channel_message_counts[m.channel_id] == 0)
+        scanned_.channel_message_counts.erase(m.channel_id);
+    }
+    messages_.resize(first_message);
+    // Start/end times are recomputed lazily from valid chunks.
+    scanned_.message_start_time = scanned_.message_end_time = 0;
+    bool any = false;
+    for (const auto& m : messages_) {
+      if (!any) scanned_.message_start_time = scanned_.message_end_time = m.log_time;
+      any = true;
+      scanned_.message_start_time = std::min(scanned_.message_start_time, m.log_time);
+      scanned_.message_end_time = std::max(scanned_.message_end_time, m.log_time);
+    }
+    return;
+  }
+  c.message_count = messages_.size() - first_message;
+  chunk_messages_.back().second = messages_.size();
+  if (c.message_count > 0 &&
+      (c.header.message_start_time != min_t || c.header.message_end_time != max_t)) {
+    error(ReadErrorKind::bad_index, pos,
+          "chunk declares log times " + std::to_string(c.header.message_start_time) + ".." +
+              std::to_string(c.header.message_end_time) + ", its messages span " +
+              std::to_string(min_t) + ".." + std::to_string(max_t));
+  }
+  c.valid = true;
+  ++scanned_.chunk_count;
+  if (retained_bytes_ + records_buf.size() <= options_.retain_chunk_bytes) {
+    retained_bytes_ += records_buf.size();
+    retained_.resize(chunks_.size());
+    retained_[index] = std::make_shared<const std::vector<std::uint8_t>>(std::move(records_buf));
+    records_buf = {};
+  }
+}
+
+void Reader::scan_message_index(std::uint64_t pos, std::uint64_t length, View content) {
+  MessageIndex mi;
+  if (!records::decode(content, mi)) {
+    error(ReadErrorKind::bad_record, pos,
+          "message index record malformed: entries do not fit its length");
+    return;
+  }
+  if (!last_chunk_) {
+    error(ReadErrorKind::bad_index, pos, "message index record not preceded by a chunk");
+    return;
+  }
+  ChunkInfo& c = chunks_[*last_chunk_];
+  if (c.message_index_offsets.count(mi.channel_id) != 0) {
+    error(ReadErrorKind::bad_index, pos,
+          "second message index for channel " + std::to_string(mi.channel_id) + " after one chunk");
+    return;
+  }
+  c.message_index_offsets[mi.channel_id] = pos;
+  c.message_index_length += length;
+  if (!c.valid) return;  // nothing to check against
+  // Every entry must point at a message of this channel with this log time,
+  // and every message of the channel must have an entry.
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> actual;  // (offset, log_time)
+  const auto [b, e] = chunk_messages_[*last_chunk_];
+  for (std::size_t i = b; i < e; ++i)
+    if (messages_[i].channel_id == mi.channel_id)
+      actual.push_back({messages_[i].offset, messages_[i].log_time});
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> listed;
+  listed.reserve(mi.records.size());
+  for (const auto& r : mi.records) listed.push_back({r.offset, r.log_time});
+  std::sort(listed.begin(), listed.end());
+  if (listed != actual) {
+    error(
+        ReadErrorKind::bad_index, pos,
+        "message index for channel " + std::to_string(mi.channel_id) + " lists " +
+            std::to_string(listed.size()) + " entries; the chunk at offset " +
+            std::to_string(c.offset) + " has " + std::to_string(actual.size()) +
+            (listed.size() == actual.size() ? " messages at other offsets or times" : " messages"));
+  }
+}
+
+void Reader::finish_chunk_indexes() {
+  if (!last_chunk_) return;
+  ChunkInfo& c = chunks_[*last_chunk_];
+  const std::size_t idx = *last_chunk_;
+  last_chunk_.reset();
+  if (!c.valid || c.message_index_offsets.empty()) return;  // unindexed chunks are allowed
+  const auto [b, e] = chunk_messages_[idx];
+  for (std::size_t i = b; i < e; ++i) {
+    if (c.message_index_offsets.count(messages_[i].channel_id) == 0) {
+      error(ReadErrorKind::bad_index, c.offset,
+            "chunk has messages on channel " + std::to_string(messages_[i].channel_id) +
+                " but no message index for it");
+      return;
+    }
+  }
+}
+
+std::optional<std::uint64_t> Reader::resync_from(std::uint64_t pos) const {
+  for (std::uint64_t p = pos; p + kRecordPrefixSize <= data_.size(); ++p) {
+    const std::uint8_t op = data_[p];
+    if (op != 0x03 && op != 0x04 && op != 0x06 && op != 0x09 && op != 0x0C) continue;
+    std::uint64_t len = 0;
+    for (int i = 0; i < 8; ++i)
+      len |= static_cast<std::uint64_t>(data_[p + 1 + static_cast<std::uint64_t>(i)]) << (8 * i);
+    if (len > data_.size() - p - kRecordPrefixSize) continue;
+    const View content = data_.subspan(static_cast<std::size_t>(p + kRecordPrefixSize),
+                                       static_cast<std::size_t>(len));
+    if (exact_record(op, content, options_.validate_crcs)) return p;
+  }
+  return std::nullopt;
+}
+
+// ---------------------------------------------------------------- summary
+
+void Reader::read_summary() {
+  const std::uint64_t size = data_.size();
+  if (size < data_end_next_ + kFooterTailSize) {
+    error(ReadErrorKind::truncated, data_end_next_,
+          "file ends " + std::to_string(size - data_end_next_) +
+              " bytes after the data end record, before a complete footer");
+    return;
+  }
+  if (!is_magic(data_, size - kMagic.size())) {
+    error(ReadErrorKind::bad_magic, size - kMagic.size(),
+          "file does not end with the MCAP magic (truncated or damaged tail)");
+    return;
+  }
+  const std::uint64_t footer_at = size - kFooterTailSize;
+  if (data_[footer_at] != static_cast<std::uint8_t>(Opcode::footer)) {
+    error(ReadErrorKind::bad_record, footer_at, "no footer record before the trailing magic");
+    return;
+  }
+  bytes::In prefix(data_.subspan(static_cast<std::size_t>(footer_at + 1), 8));
+  std::uint64_t flen = 0;
+  prefix.u64(flen);
+  if (flen != kFooterContentSize) {
+    error(ReadErrorKind::bad_record, footer_at,
+          "footer length " + std::to_string(flen) + ", expected 20");
+    return;
+  }
+  Footer f;
+  records::decode(
+      data_.subspan(static_cast<std::size_t>(footer_at + kRecordPrefixSize), kFooterContentSize),
+      f);
+  Summary s;
+  if (f.summary_start == 0) {
+    if (f.summary_offset_start != 0)
+      error(ReadErrorKind::bad_record, footer_at, "footer has summary offsets but no summary");
+    if (data_end_next_ != footer_at)
+      error(ReadErrorKind::bad_record, data_end_next_,
+            "bytes between data end and footer but the footer names no summary");
+    summary_ = s;
+    return;
+  }
+  if (f.summary_start != data_end_next_) {
+    error(ReadErrorKind::bad_index, footer_at,
+          "footer summary_start " + std::to_string(f.summary_start) +
+              ", but the summary begins at " + std::to_string(data_end_next_));
+    return;
+  }
+  const std::uint64_t summary_end =
+      f.summary_offset_start != 0 ? f.summary_offset_start : footer_at;
+  if (summary_end < f.summary_start || summary_end > footer_at) {
+    error(ReadErrorKind::bad_index, footer_at,
+          "footer summary_offset_start " + std::to_string(f.summary_offset_start) +
+              " outside the summary");
+    return;
+  }
+  if (options_.validate_crcs && f.summary_crc != 0) {
+    const std::uint64_t crc_end = footer_at + kRecordPrefixSize + 16;
+    const std::uint32_t crc = crc32(0, data_.data() + f.summary_start,
+                                    static_cast<std::size_t>(crc_end - f.summary_start));
+    if (crc != f.summary_crc) {
+      error(ReadErrorKind::bad_crc, f.summary_start,
+            "summary CRC " + hex32(f.summary_crc) + ", summary bytes give " + hex32(crc));
+      return;
+    }
+  }
+  s.summary_start = f.summary_start;
+  // Records of the summary, then of the summary offset section.
+  std::uint64_t pos = f.summary_start;
+  std::uint8_t last_op = 0;
+  std::vector<std::uint8_t> seen_groups;
+  auto parse_section = [&](std::uint64_t end, bool offsets) -> bool {
+    while (pos < end) {
+      if (end - pos < kRecordPrefixSize) {
+        error(ReadErrorKind::bad_record, pos, "summary ends inside a record prefix");
+        return false;
+      }
+      const std::uint8_t op = data_[pos];
+      std::uint64_t len = 0;
+      for (int i = 0; i < 8; ++i)
+        len |= static_cast<std::uint64_t>(data_[pos + 1 + static_cast<std::uint64_t>(i)])
+               << (8 * i);
+      if (len > end - pos - kRecordPrefixSize) {
+        error(ReadErrorKind::bad_record, pos,
+              opname(op) + " summary record declares " + std::to_string(len) +
+                  " bytes, beyond its section");
+        return false;
+      }
+      const View content = data_.subspan(static_cast<std::size_t>(pos + kRecordPrefixSize),
+                                         static_cast<std::size_t>(len));
+      bool ok = true;
+      if (!offsets && op != last_op) {
+        if (std::find(seen_groups.begin(), seen_groups.end(), op) != seen_groups.end())
+          error(ReadErrorKind::bad_record, pos,
+                "summary records not grouped by opcode (" + opname(op) + " again)");
+        seen_groups.push_back(op);
+        last_op = op;
+      }
+      switch (static_cast<Opcode>(op)) {
+        case Opcode::schema: {
+          Schema x;
+          ok = !offsets && records::decode(content, x);
+          if (ok) s.schemas.push_back(std::move(x));
+          break;
+        }
+        case Opcode::channel: {
+          Channel x;
+          ok = !offsets && records::decode(content, x);
+          if (ok) s.channels.push_back(std::move(x));
+          break;
+        }
+        case Opcode::chunk_index: {
+          ChunkIndex x;
+          ok = !offsets && records::decode(content, x);
+          if (ok) s.chunk_indexes.push_back(std::move(x));
+          break;
+        }
+        case Opcode::attachment_index: {
+          AttachmentIndex x;
+          ok = !offsets && records::decode(content, x);
+          if (ok) s.attachment_indexes.push_back(std::move(x));
+          break;
+        }
+        case Opcode::metadata_index: {
+          MetadataIndex x;
+          ok = !offsets && records::decode(content, x);
+          if (ok) s.metadata_indexes.push_back(std::move(x));
+          break;
+        }
+        case Opcode::statistics: {
+          Statistics x;
+          ok = !offsets && !s.statistics && records::decode(content, x);
+          if (ok) s.statistics = std::move(x);
+          break;
+        }
+        case Opcode::summary_offset: {
+          SummaryOffset x;
+          ok = offsets && records::decode(content, x);
+          if (ok) s.summary_offsets.push_back(x);
+          break;
+        }
+        default: ok = op >= 0x80;  // application records may appear; MCAP ones here may not
+      }
+      if (!ok)
+        error(ReadErrorKind::bad_record, pos,
+              opname(op) + " record malformed or not allowed in the " +
+                  (offsets ? "summary offset section" : "summary"));
+      pos += kRecordPrefixSize + len;
+    }
+    return true;
+  };
+  if (!parse_section(summary_end, false)) return;
+  if (f.summary_offset_start != 0 && !parse_section(footer_at, true)) return;
+  summary_ = std::move(s);
+}
+
+void Reader::check_summary() {
+  const Summary& s = *summary_;
+  const std::uint64_t at = s.summary_start;
+  for (const auto& x : s.schemas) {
+    const auto it = schemas_.find(x.id);
+    if (it == schemas_.end() || !(it->second == x))
+      error(ReadErrorKind::bad_index, at,
+            "summary schema " + std::to_string(x.id) + " does not match the data section");
+  }
+  for (const auto& x : s.channels) {
+    const auto it = channels_.find(x.id);
+    if (it == channels_.end() || !(it->second == x))
+      error(ReadErrorKind::bad_index, at,
+            "summary channel " + std::to_string(x.id) + " does not match the data section");
+  }
+  // Chunk indexes against the chunks scanned (same offsets, same facts).
+  std::map<std::uint64_t, const ChunkInfo*> by_offset;
+  for (const auto& c : chunks_) by_offset[c.offset] = &c;
+  for (const auto& ci : s.chunk_indexes) {
+    const auto it = by_offset.find(ci.chunk_start_offset);
+    if (it == by_offset.end()) {
+      error(ReadErrorKind::bad_index, at,
+            "chunk index points at offset " + std::to_string(ci.chunk_start_offset) +
+                ", where no chunk was read");
+      continue;
+    }
+    const ChunkInfo& c = *it->second;
+    if (ci.chunk_length != c.length || ci.compression != c.header.compression ||
+        ci.compressed_size != c.header.compressed_size ||
+        ci.uncompressed_size != c.header.uncompressed_size ||
+        ci.message_start_time != c.header.message_start_time ||
+        ci.message_end_time != c.header.message_end_time ||
+        ci.message_index_offsets != c.message_index_offsets ||
+        ci.message_index_length != c.message_index_length)
+      error(ReadErrorKind::bad_index, at,
+            "chunk index for the chunk at offset " + std::to_string(c.offset) +
+                " disagrees with the chunk or its message indexes");
+  }
+  if (s.chunk_indexes.size() != chunks_.size())
+    error(ReadErrorKind::bad_index, at,
+          "summary has " + std::to_string(s.chunk_indexes.size()) + " chunk indexes, file has " +
+              std::to_string(chunks_.size()) + " chunks");
+  for (const auto& ai : s.attachment_indexes) {
+    const auto it = std::find_if(attachments_.begin(), attachments_.end(),
+                                 [&](const AttachmentInfo& a) { return a.offset == ai.offset; });
+    if (it == attachments_.end() || it->length != ai.length || it->attachment.name != ai.name ||
+        it->attachment.media_type != ai.media_type || it->attachment.data.size() != ai.data_size ||
+        it->attachment.log_time != ai.log_time || it->attachment.create_time != ai.create_time)
+      error(ReadErrorKind::bad_index, at,
+            "attachment index \"" + ai.name + "\" at offset " + std::to_string(ai.offset) +
+                " disagrees with the file");
+  }
+  for (const auto& mi : s.metadata_indexes) {
+    const auto it = std::find_if(metadata_.begin(), metadata_.end(),
+                                 [&](const MetadataInfo& m) { return m.offset == mi.offset; });
+    if (it == metadata_.end() || it->length != mi.length || it->metadata.name != mi.name)
+      error(ReadErrorKind::bad_index, at,
+            "metadata index \"" + mi.name + "\" at offset " + std::to_string(mi.offset) +
+                " disagrees with the file");
+  }
+  for (const auto& so : s.summary_offsets) {
+    bool ok = so.group_start >= s.summary_start && so.group_length >= kRecordPrefixSize &&
+              so.group_start <= data_.size() && so.group_length <= data_.size() - so.group_start &&
+              data_[so.group_start] == so.group_opcode;
+    if (!ok)
+      error(ReadErrorKind::bad_index, so.group_start,
+            "summary offset for " + opname(so.group_opcode) + " points outside its group");
+  }
+  if (s.statistics) {
+    const Statistics& st = *s.statistics;
+    auto check = [&](const char* what, std::uint64_t stored, std::uint64_t found) {
+      if (stored != found)
+        error(ReadErrorKind::bad_index, at,
+              std::string("statistics ") + what + " " + std::to_string(stored) + ", file has " +
+                  std::to_string(found));
+    };
+    check("message_count", st.message_count, scanned_.message_count);
+    check("schema_count", st.schema_count, scanned_.schema_count);
+    check("channel_count", st.channel_count, scanned_.channel_count);
+    check("attachment_count", st.attachment_count, scanned_.attachment_count);
+    check("metadata_count", st.metadata_count, scanned_.metadata_count);
+    check("chunk_count", st.chunk_count, chunks_.size());
+    check("message_start_time", st.message_start_time, scanned_.message_start_time);
+    check("message_end_time", st.message_end_time, scanned_.message_end_time);
+    if (!st.channel_message_counts.empty() &&
+        st.channel_message_counts != scanned_.channel_message_counts)
+      error(ReadErrorKind::bad_index, at,
+            "statistics per-channel message counts disagree with the file");
+  }
+}
+
+// ---------------------------------------------------------------- iteration
+
+std::uint64_t Reader::for_each_message(Order order,
+                                       const std::function<bool(const MessageRef&)>& fn) const {
+  std::vector<Located> seq(messages_);
+  const auto earlier = [](const Located& a, const Located& b) { return a.log_time < b.log_time; };
+  // Recorders write in time order, so the sort is usually a no-op: skip it.
+  if (order == Order::log_time && !std::is_sorted(seq.begin(), seq.end(), earlier))
+    std::stable_sort(seq.begin(), seq.end(), earlier);
+  // Each chunk is decompressed when its first message is due and dropped
+  // after its last one; non-overlapping chunks keep one in memory.
+  std::vector<std::size_t> last_use(chunks_.size(), 0);
+  for (std::size_t i = 0; i < seq.size(); ++i)
+    if (seq[i].chunk != kNoChunk) last_use[seq[i].chunk] = i;
+  std::map<std::uint32_t, std::vector<std::uint8_t>> loaded;
+  std::vector<std::vector<std::uint8_t>> spare;  // dropped chunks' buffers, reused
+  std::uint64_t delivered = 0;
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const Located& m = seq[i];
+    View record;
+    if (m.chunk == kNoChunk) {
+      record = data_.subspan(static_cast<std::size_t>(m.offset));
+    } else if (m.chunk < retained_.size() && retained_[m.chunk]) {
+      record = View(*retained_[m.chunk]).subspan(static_cast<std::size_t>(m.offset));
+    } else {
+      auto it = loaded.find(m.chunk);
+      if (it == loaded.end()) {
+        std::vector<std::uint8_t> buf;
+        if (!spare.empty()) {
+          buf = std::move(spare.back());
+          spare.pop_back();
+        }
+        std::string err;
+        // Only messages of chunks the scan read whole (decompressed and
+        // CRC-checked) are listed, so no second CRC pass.
+        if (!decompress_chunk(m.chunk, buf, err, false)) continue;  // cannot happen
+        it = loaded.emplace(m.chunk, std::move(buf)).first;
+      }
+      record = View(it->second).subspan(static_cast<std::size_t>(m.offset));
+    }
+    std::uint64_t len = 0;
+    for (int k = 0; k < 8; ++k)
+      len |= static_cast<std::uint64_t>(record[1 + static_cast<std::size_t>(k)]) << (8 * k);
+    records::MessageView mv;
+    records::decode(record.subspan(kRecordPrefixSize, static_cast<std::size_t>(len)), mv);
+    MessageRef ref;
+    ref.channel_id = mv.channel_id;
+    ref.sequence = mv.sequence;
+    ref.log_time = mv.log_time;
+    ref.publish_time = mv.publish_time;
+    ref.data = mv.data;
+    ref.channel = &channels_.at(mv.channel_id);
+    ref.in_chunk = m.chunk != kNoChunk;
+    ref.record_offset = ref.in_chunk ? chunks_[m.chunk].offset : m.offset;
+    ref.chunk = ref.in_chunk ? m.chunk : 0;
+    ++delivered;
+    const bool go_on = fn(ref);
+    if (const auto done = loaded.find(m.chunk); done != loaded.end() && last_use[m.chunk] == i) {
+      spare.push_back(std::move(done->second));
+      loaded.erase(done);
+    }
+    if (!go_on) break;
+  }
+  return delivered;
+}
+
+std::vector<Message> Reader::read_all(Order order) const {
+  std::vector<Message> out;
+  out.reserve(messages_.size());
+  for_each_message(order, [&](const MessageRef& m) {
+    out.push_back(
+        {m.channel_id, m.sequence, m.log_time, m.publish_time, {m.data.begin(), m.data.end()}});
+    return true;
+  });
+  return out;
+}
+
+}  // namespace demtrack::mcap

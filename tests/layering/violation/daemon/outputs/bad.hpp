@@ -1,0 +1,3 @@
+// Deliberate violation: an output knows no station.
+#include "daemon/outputs/missing.hpp"
+#include "daemon/station/station.hpp"

@@ -1,0 +1,2 @@
+// Deliberate violation: a source of sim/ outside every room.
+#pragma once

@@ -1,0 +1,2 @@
+// Deliberate violation: the MCAP library stands alone.
+#include "sim/motion/motion.hpp"
