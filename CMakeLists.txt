@@ -30,6 +30,15 @@ add_subdirectory(sim)
 add_subdirectory(client)
 add_subdirectory(daemon)
 
+# The source tree's path for tests, benchmarks and fuzz targets that read
+# shipped files, from one translation unit (tests/source_root.hpp says why).
+if(DEMTRACK_BUILD_TESTS OR DEMTRACK_FUZZ OR DEMTRACK_BUILD_BENCH)
+  add_library(demtrack_source_root STATIC tests/source_root.cpp)
+  demtrack_defaults(demtrack_source_root)
+  target_compile_definitions(demtrack_source_root PRIVATE
+                             DEMTRACK_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
+endif()
+
 if(DEMTRACK_BUILD_TESTS OR DEMTRACK_FUZZ)
   enable_testing()
   add_subdirectory(tests)

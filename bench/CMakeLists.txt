@@ -7,7 +7,8 @@ function(demtrack_bench name)
   cmake_parse_arguments(B "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${B_SOURCES})
   demtrack_defaults(${name})
-  target_link_libraries(${name} PRIVATE ${B_LIBS} benchmark::benchmark benchmark::benchmark_main)
+  target_link_libraries(${name} PRIVATE ${B_LIBS} demtrack_source_root benchmark::benchmark
+                                benchmark::benchmark_main)
 endfunction()
 
 # Every subfolder with a CMakeLists.txt is an area of its own.

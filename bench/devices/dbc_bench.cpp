@@ -6,14 +6,14 @@
 
 #include "devices/dbc/dbc_parser.hpp"
 #include "devices/dbc/mti_can_decoder.hpp"
+#include "tests/source_root.hpp"
 
 namespace {
 
 using namespace demtrack;
 
 const std::string kDbc =
-    (std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() /
-     "devices/dbc/xsens_mti680.dbc")
+    (std::filesystem::path(demtrack::test::source_root()) / "devices/dbc/xsens_mti680.dbc")
         .string();
 
 std::shared_ptr<const dbc::Database> database() {

@@ -9,13 +9,12 @@
 #include "daemon/cli/config_command.hpp"
 #include "daemon/config/config_loader.hpp"
 #include "daemon/station/config_pipeline.hpp"
+#include "tests/source_root.hpp"
 
 namespace demtrack::daemon {
 namespace {
 
-const std::string kConfigDir =
-    std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().string() +
-    "/daemon/config/";
+const std::string kConfigDir = demtrack::test::source_root() + "/daemon/config/";
 
 struct Outcome {
   int code;

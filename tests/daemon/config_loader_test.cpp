@@ -7,14 +7,13 @@
 #include <vector>
 
 #include "daemon/config/config_loader.hpp"
+#include "tests/source_root.hpp"
 
 namespace demtrack::daemon {
 namespace {
 
 // The source tree, from this file's path (as the devices tests find their profiles).
-const std::string kConfigDir =
-    std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().string() +
-    "/daemon/config/";
+const std::string kConfigDir = demtrack::test::source_root() + "/daemon/config/";
 
 std::vector<std::string> messages(const ConfigLoadResult& r) {
   std::vector<std::string> out;

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "tests/source_root.hpp"
+
 namespace demtrack::daemon {
 namespace {
 
@@ -73,8 +75,8 @@ TEST(PermissionHint, CanSocketRefusal) {
 }
 
 TEST(PermissionHint, CoveredVendorsAreTheShippedRulesOnes) {
-  // The source tree, from this file's path.
-  const auto root = std::filesystem::path(__FILE__).parent_path().parent_path().parent_path();
+  // The source tree this build was configured from.
+  const auto root = std::filesystem::path(demtrack::test::source_root());
   std::ifstream in(root / std::string(kUdevRulesFile));
   ASSERT_TRUE(in) << kUdevRulesFile;
   std::stringstream s;

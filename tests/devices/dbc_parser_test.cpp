@@ -5,13 +5,13 @@
 #include <filesystem>
 
 #include "devices/dbc/dbc_parser.hpp"
+#include "tests/source_root.hpp"
 
 namespace demtrack::dbc {
 namespace {
 
 // The repository root, from this file's own (absolute) path.
-const std::string kRoot =
-    std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().string();
+const std::string kRoot = demtrack::test::source_root();
 
 constexpr std::string_view kSample = R"(VERSION "1.2"
 

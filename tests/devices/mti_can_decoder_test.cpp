@@ -6,14 +6,14 @@
 
 #include "devices/dbc/dbc_parser.hpp"
 #include "devices/dbc/mti_can_decoder.hpp"
+#include "tests/source_root.hpp"
 
 namespace demtrack {
 namespace {
 
 using Bytes = std::vector<std::uint8_t>;
 
-const std::string kRoot =
-    std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().string();
+const std::string kRoot = demtrack::test::source_root();
 
 struct Collect final : SampleSink {
   std::vector<ImuSample> imu;

@@ -20,11 +20,11 @@
 #include "devices/profiles/device_profile.hpp"
 #include "devices/xbus/xbus_frame.hpp"
 #include "devices/xbus/xbus_mtdata2.hpp"
+#include "tests/source_root.hpp"
 
 namespace demtrack::pipeline_test {
 
-inline const std::string kRoot =
-    std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().string();
+inline const std::string kRoot = demtrack::test::source_root();
 
 /// A shipped profile (devices/profiles/<name>.toml).
 inline DeviceProfile shipped_profile(const std::string& name) {

@@ -6,12 +6,12 @@
 
 #include "devices/dbc/dbc_parser.hpp"
 #include "devices/profiles/device_profile.hpp"
+#include "tests/source_root.hpp"
 
 namespace demtrack {
 namespace {
 
-const std::string kRoot =
-    std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().string();
+const std::string kRoot = demtrack::test::source_root();
 const std::string kProfiles = kRoot + "/devices/profiles";
 
 std::string errors_of(const ProfileLoadResult& r) {

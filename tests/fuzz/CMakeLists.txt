@@ -9,5 +9,6 @@ foreach(source ${targets})
   demtrack_defaults(${name})
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
-  target_link_libraries(${name} PRIVATE demtrack_sim demtrack_devices demtrack_fusion demtrack_client)
+  target_link_libraries(${name} PRIVATE demtrack_sim demtrack_devices demtrack_fusion demtrack_client
+                                        demtrack_source_root)
 endforeach()

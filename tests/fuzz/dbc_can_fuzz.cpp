@@ -9,6 +9,7 @@
 
 #include "devices/dbc/dbc_parser.hpp"
 #include "devices/dbc/mti_can_decoder.hpp"
+#include "tests/source_root.hpp"
 
 namespace {
 
@@ -36,8 +37,8 @@ struct Check final : demtrack::SampleSink {
 };
 
 std::shared_ptr<const demtrack::dbc::Database> load() {
-  const auto path = std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() /
-                    "devices/dbc/xsens_mti680.dbc";
+  const auto path =
+      std::filesystem::path(demtrack::test::source_root()) / "devices/dbc/xsens_mti680.dbc";
   std::ifstream in(path);
   std::ostringstream ss;
   ss << in.rdbuf() << kExtra;

@@ -10,12 +10,12 @@
 #include "devices/profiles/device_profile.hpp"
 #include "sim/devices/sim_device_imu.hpp"
 #include "sim/devices/sim_device_xsens_can.hpp"
+#include "tests/source_root.hpp"
 
 namespace demtrack::sim {
 namespace {
 
-const std::string kRoot =
-    std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().string();
+const std::string kRoot = demtrack::test::source_root();
 
 struct Collect final : SampleSink {
   std::vector<ImuSample> imu;

@@ -12,12 +12,12 @@
 #include "devices/profiles/device_profile.hpp"
 #include "devices/xbus/xbus_decoder.hpp"
 #include "sim/trainee/simulated_trainee.hpp"
+#include "tests/source_root.hpp"
 
 namespace demtrack::sim {
 namespace {
 
-const std::string kRoot =
-    std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().string();
+const std::string kRoot = demtrack::test::source_root();
 
 constexpr std::int64_t kStart = 2'000'000'000;  // host ns of motion time 0
 constexpr std::int64_t kMs = 1'000'000;

@@ -14,6 +14,7 @@
 #include "devices/profiles/device_profile.hpp"
 #include "sim/trainee/simulated_trainee.hpp"
 #include "tests/sim/arm_joint_error.hpp"
+#include "tests/source_root.hpp"
 
 namespace demtrack::sim {
 namespace {
@@ -23,8 +24,7 @@ using skel::HandJoint;
 using skel::joint;
 using skel::Side;
 
-const std::string kRoot =
-    std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().string();
+const std::string kRoot = demtrack::test::source_root();
 constexpr std::int64_t kStart = 1'000'000'000;
 constexpr double kRad = 180.0 / 3.14159265358979323846;
 constexpr double kSessionS = 12.0;  // scored, from 1 s after the calibration

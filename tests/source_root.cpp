@@ -1,0 +1,10 @@
+#include "tests/source_root.hpp"
+
+namespace demtrack::test {
+
+const std::string& source_root() {
+  static const std::string root = DEMTRACK_SOURCE_ROOT;
+  return root;
+}
+
+}  // namespace demtrack::test
