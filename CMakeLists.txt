@@ -30,6 +30,13 @@ add_subdirectory(sim)
 add_subdirectory(client)
 add_subdirectory(daemon)
 
+# liblo: the reference OSC implementation, a third-party reader for the
+# tests of what the VMC output sends and the baseline of bench/daemon's
+# osc_bench. The product does not link it.
+if((DEMTRACK_BUILD_TESTS OR DEMTRACK_BUILD_BENCH) AND NOT DEMTRACK_FUZZ)
+  pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET GLOBAL liblo)
+endif()
+
 if(DEMTRACK_BUILD_TESTS OR DEMTRACK_FUZZ)
   enable_testing()
   add_subdirectory(tests)

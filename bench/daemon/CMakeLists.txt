@@ -4,3 +4,5 @@ foreach(source ${benches})
   get_filename_component(name ${source} NAME_WE)
   demtrack_bench(${name} SOURCES ${source} LIBS demtrack_daemon)
 endforeach()
+# osc_bench's baseline is liblo's encoder and reader.
+target_link_libraries(osc_bench PRIVATE PkgConfig::LIBLO)

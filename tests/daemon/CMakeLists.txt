@@ -5,11 +5,17 @@ demtrack_tests_in(${CMAKE_CURRENT_SOURCE_DIR} LIBS demtrack_daemon LABELS daemon
 # independent OSC implementation (test-only npm package; scripts/install-npm-tools).
 add_executable(vmc_conformance_writer ${CMAKE_CURRENT_SOURCE_DIR}/vmc_conformance_writer.cpp)
 demtrack_defaults(vmc_conformance_writer)
-target_link_libraries(vmc_conformance_writer PRIVATE demtrack_daemon)
+target_link_libraries(vmc_conformance_writer PRIVATE demtrack_daemon PkgConfig::LIBLO)
 add_test(NAME vmc_osc_conformance
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vmc-osc-conformance/run.sh
           $<TARGET_FILE:vmc_conformance_writer> ${CMAKE_CURRENT_BINARY_DIR}/vmc-osc-conformance)
 set_tests_properties(vmc_osc_conformance PROPERTIES LABELS "daemon;conformance" SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# Suites that read what the VMC output sent do so with liblo
+# (liblo_osc_reader.hpp), a third-party OSC reader.
+foreach(t osc_liblo_conformance_test osc_message_test vmc_sink_test e2e_vmc_test)
+  target_link_libraries(${t} PRIVATE PkgConfig::LIBLO)
+endforeach()
 
 # Process-level suites run the real programs: their paths as compile
 # definitions, and the programs built first.

@@ -12,12 +12,12 @@
 #include <string>
 #include <vector>
 
-#include "daemon/outputs/vmc/osc_decoder.hpp"
 #include "daemon/outputs/vmc/vmc_bones.hpp"
 #include "daemon/outputs/vmc/vmc_coordinates.hpp"
 #include "daemon/station/sim_source.hpp"
 #include "daemon/station/station.hpp"
 #include "station_test_support.hpp"
+#include "tests/daemon/liblo_osc_reader.hpp"
 
 namespace demtrack::daemon {
 namespace {
@@ -34,7 +34,7 @@ std::vector<VmcFrame> parse(const std::vector<std::vector<std::uint8_t>>& datagr
                             std::string& error) {
   std::vector<VmcFrame> frames(1);
   for (const auto& d : datagrams) {
-    const auto r = osc::decode_packet(d);
+    const auto r = test::liblo_read(d);
     if (!r.packet) {
       error = r.error;
       return {};

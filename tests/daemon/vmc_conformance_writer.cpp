@@ -1,6 +1,6 @@
 // Writes VMC datagrams (and one message with every OSC argument type) to
-// files, each with a JSON manifest of what our encoder meant to put in it,
-// for tests/daemon/vmc-osc-conformance/check.mjs to decode with an
+// files, each with a JSON manifest of what liblo reads in it, for
+// tests/daemon/vmc-osc-conformance/check.mjs to decode with a second
 // independent OSC implementation (osc.js) and compare field by field.
 // Usage: vmc_conformance_writer <out-dir>
 #include <array>
@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "daemon/outputs/vmc/osc_decoder.hpp"
 #include "daemon/outputs/vmc/osc_message.hpp"
 #include "daemon/outputs/vmc/vmc_encoder.hpp"
+#include "tests/daemon/liblo_osc_reader.hpp"
 #include "tests/daemon/output_test_support.hpp"
 
 namespace {
@@ -33,9 +33,9 @@ std::string number(double d) {
   return buf;
 }
 
-// The manifest is our decoder's view of the bytes; the encoder's unit
-// tests pin our decoder against the specification's byte examples.
-std::string manifest(const osc::DecodedPacket& p) {
+// The manifest is liblo's view of the bytes; osc_liblo_conformance_test
+// pins liblo's view to the values our encoder was given.
+std::string manifest(const test::LoPacket& p) {
   std::string j = "{\"is_bundle\":" + std::string(p.is_bundle ? "true" : "false") +
                   ",\"time_tag_hi\":" + std::to_string(p.time_tag >> 32) +
                   ",\"time_tag_lo\":" + std::to_string(p.time_tag & 0xffffffffu) +
@@ -58,7 +58,7 @@ std::string manifest(const osc::DecodedPacket& p) {
       else if (t == 'd')
         j += number(std::get<double>(v));
       else if (t == 't') {
-        const auto tt = std::get<osc::DecodedTimeTag>(v).value;
+        const auto tt = std::get<test::LoTimeTag>(v).value;
         j += "[" + std::to_string(tt >> 32) + "," + std::to_string(tt & 0xffffffffu) + "]";
       } else if (t == 'b') {
         j += "[";
@@ -76,9 +76,9 @@ std::string manifest(const osc::DecodedPacket& p) {
 }
 
 bool write(const std::string& dir, const std::string& stem, std::span<const std::uint8_t> bytes) {
-  const osc::DecodeResult r = osc::decode_packet(bytes);
+  const test::LoReadResult r = test::liblo_read(bytes);
   if (!r.packet) {
-    std::fprintf(stderr, "%s: our own decoder rejects it: %s\n", stem.c_str(), r.error.c_str());
+    std::fprintf(stderr, "%s: liblo rejects it: %s\n", stem.c_str(), r.error.c_str());
     return false;
   }
   std::ofstream(dir + "/" + stem + ".osc", std::ios::binary)

@@ -1,5 +1,5 @@
 // The VMC output end to end: a receiver on loopback decodes what the sink
-// sent with our OSC decoder and checks bone names, counts, datagram sizes,
+// sent with liblo (a third-party OSC reader) and checks bone names, counts, datagram sizes,
 // and that the rotations, converted back to our frame, are the frame's.
 #include "daemon/outputs/vmc/vmc_sink.hpp"
 
@@ -9,9 +9,9 @@
 #include <set>
 #include <string>
 
-#include "daemon/outputs/vmc/osc_decoder.hpp"
 #include "daemon/outputs/vmc/vmc_bones.hpp"
 #include "daemon/outputs/vmc/vmc_coordinates.hpp"
+#include "tests/daemon/liblo_osc_reader.hpp"
 #include "tests/daemon/output_test_support.hpp"
 
 namespace demtrack::daemon {
@@ -43,13 +43,13 @@ ReceivedFrame receive_frame(test::UdpReceiver& rx) {
     }
     ++f.datagrams;
     f.largest = std::max(f.largest, d->size());
-    const osc::DecodeResult r = osc::decode_packet(*d);
+    const test::LoReadResult r = test::liblo_read(*d);
     if (!r.packet) {
       ADD_FAILURE() << r.error;
       return f;
     }
     EXPECT_TRUE(r.packet->is_bundle);
-    for (const osc::DecodedMessage& m : r.packet->messages) {
+    for (const test::LoMessage& m : r.packet->messages) {
       f.order.push_back(m.address);
       if (m.address == "/VMC/Ext/Bone/Pos") {
         EXPECT_EQ(m.type_tags, "sfffffff");
