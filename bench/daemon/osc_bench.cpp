@@ -1,7 +1,9 @@
-// Our OSC encoder and decoder against liblo's on one VMC frame as the
-// daemon sends it, to decide whether ours earns its place (the rule: keep
-// ours only where it is measured faster on the path that matters, the
-// per-frame encode).
+// Our OSC encoder against liblo's on one VMC frame as the daemon sends
+// it, to decide whether ours earns its place (the rule: keep ours only
+// where it is measured faster on the path that matters, the per-frame
+// encode; the figures are in osc_message.hpp). Our decoder was measured
+// here too (commit f34d5e0: 7.3 us per frame against liblo's 13.1 us) and
+// then deleted: only tests read OSC, and they now read it with liblo.
 //
 // The frame: vmc::Encoder's output for a random performer frame (root, 41
 // bones of two arms and hands, /VMC/Ext/OK, /VMC/Ext/T; no blendshapes),
@@ -20,7 +22,6 @@
 #include <string>
 #include <vector>
 
-#include "daemon/outputs/vmc/osc_decoder.hpp"
 #include "daemon/outputs/vmc/osc_message.hpp"
 #include "daemon/outputs/vmc/vmc_encoder.hpp"
 #include "tests/daemon/liblo_osc_reader.hpp"
@@ -185,39 +186,5 @@ void BM_VmcEncoderWholeFrame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_VmcEncoderWholeFrame)->Name("Encode/vmc_encoder_whole");
-
-void BM_DecodeOurs(benchmark::State& state) {
-  const VmcFrame& frame = vmc_frame();
-  std::size_t messages = 0;
-  for (auto _ : state) {
-    messages = 0;
-    for (const auto& d : frame.datagrams) {
-      const auto r = daemon::osc::decode_packet(d);
-      messages += r.packet ? r.packet->messages.size() : 0;
-    }
-    benchmark::DoNotOptimize(messages);
-  }
-  if (messages != frame.messages.size()) state.SkipWithError("decoded a different frame");
-}
-BENCHMARK(BM_DecodeOurs)->Name("Decode/ours");
-
-// liblo as a receiver reads: lo_server_dispatch_data (bundle validation,
-// lo_message_deserialise per element, a catch-all handler), values copied
-// out the same way ours owns them.
-void BM_DecodeLiblo(benchmark::State& state) {
-  const VmcFrame& frame = vmc_frame();
-  daemon::test::LibloReader reader;
-  std::size_t messages = 0;
-  for (auto _ : state) {
-    messages = 0;
-    for (const auto& d : frame.datagrams) {
-      const auto r = reader.read(d);
-      messages += r.packet ? r.packet->messages.size() : 0;
-    }
-    benchmark::DoNotOptimize(messages);
-  }
-  if (messages != frame.messages.size()) state.SkipWithError("decoded a different frame");
-}
-BENCHMARK(BM_DecodeLiblo)->Name("Decode/liblo");
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include "daemon/outputs/vmc/vmc_encoder.hpp"
 #include "fusion/dem.hpp"
 #include "tests/daemon/liblo_osc_reader.hpp"
+#include "tests/daemon/osc_every_type.hpp"
 #include "tests/daemon/output_test_support.hpp"
 
 namespace demtrack::daemon {
@@ -22,31 +23,15 @@ namespace {
 using test::liblo_read;
 using test::LoMessage;
 
-constexpr std::uint64_t kTag = (std::uint64_t{3900000000} << 32) | 0x80000000u;
-
-const std::array<std::uint8_t, 5> kBlob = {9, 8, 7, 6, 5};
-
-std::array<osc::Arg, 9> every_type() {
-  return {std::int32_t{-7},
-          0.1f,
-          osc::Str{"Left\"Hand"},
-          osc::Blob{kBlob},
-          std::int64_t{-9000000000123},
-          3.141592653589793,
-          osc::TimeTag{(std::uint64_t{3900000000} << 32) | 5},
-          true,
-          false};
-}
-
 void expect_every_type(const LoMessage& m) {
-  EXPECT_EQ(m.address, "/demtrack/all-types");
+  EXPECT_EQ(m.address, test::kEveryTypeAddress);
   EXPECT_EQ(m.type_tags, "ifsbhdtTF");
   ASSERT_EQ(m.args.size(), 9u);
   EXPECT_EQ(std::get<std::int32_t>(m.args[0]), -7);
   EXPECT_EQ(std::get<float>(m.args[1]), 0.1f);
   EXPECT_EQ(std::get<std::string>(m.args[2]), "Left\"Hand");
   EXPECT_EQ(std::get<std::vector<std::uint8_t>>(m.args[3]),
-            std::vector<std::uint8_t>(kBlob.begin(), kBlob.end()));
+            std::vector<std::uint8_t>(test::kEveryTypeBlob.begin(), test::kEveryTypeBlob.end()));
   EXPECT_EQ(std::get<std::int64_t>(m.args[4]), -9000000000123);
   EXPECT_EQ(std::get<double>(m.args[5]), 3.141592653589793);
   EXPECT_EQ(std::get<test::LoTimeTag>(m.args[6]).value, (std::uint64_t{3900000000} << 32) | 5);
@@ -56,8 +41,8 @@ void expect_every_type(const LoMessage& m) {
 
 TEST(OscLibloConformance, ReadsEveryArgumentTypeOfABareMessage) {
   std::vector<std::uint8_t> bytes;
-  const auto args = every_type();
-  osc::append_message(bytes, "/demtrack/all-types", args);
+  const auto args = test::every_type_args();
+  osc::append_message(bytes, test::kEveryTypeAddress, args);
   const auto r = liblo_read(bytes);
   ASSERT_TRUE(r.packet) << r.error;
   EXPECT_FALSE(r.packet->is_bundle);
@@ -68,16 +53,16 @@ TEST(OscLibloConformance, ReadsEveryArgumentTypeOfABareMessage) {
 TEST(OscLibloConformance, ReadsABundlesTimeTagAndElementsInOrder) {
   std::vector<std::uint8_t> bytes;
   osc::BundleWriter w(bytes);
-  w.begin(kTag);
-  const auto args = every_type();
-  w.add("/demtrack/all-types", args);
+  w.begin(test::kEveryTypeBundleTag);
+  const auto args = test::every_type_args();
+  w.add(test::kEveryTypeAddress, args);
   w.add("/demtrack/empty", {});
   const std::array<osc::Arg, 1> s = {osc::Str{""}};  // the shortest string: four NULs
   w.add("/s", s);
   const auto r = liblo_read(bytes);
   ASSERT_TRUE(r.packet) << r.error;
   EXPECT_TRUE(r.packet->is_bundle);
-  EXPECT_EQ(r.packet->time_tag, kTag);
+  EXPECT_EQ(r.packet->time_tag, test::kEveryTypeBundleTag);
   ASSERT_EQ(r.packet->messages.size(), 3u);
   expect_every_type(r.packet->messages[0]);
   EXPECT_EQ(r.packet->messages[1].address, "/demtrack/empty");

@@ -1,13 +1,15 @@
-// OSC 1.0 encoding against the specification's own byte examples, bundle
-// layout, and the decoder's round trip and its errors on malformed bytes.
+// OSC 1.0 encoding against the specification's own byte examples and the
+// bundle layout byte by byte, the bundle also read back by liblo (what a
+// third-party reader makes of every argument type is in
+// osc_liblo_conformance_test).
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cstdint>
 #include <vector>
 
-#include "daemon/outputs/vmc/osc_decoder.hpp"
 #include "daemon/outputs/vmc/osc_message.hpp"
+#include "tests/daemon/liblo_osc_reader.hpp"
 
 namespace demtrack::daemon::osc {
 namespace {
@@ -66,7 +68,7 @@ TEST(OscBundle, HasHeaderTimeTagAndSizePrefixedElements) {
   EXPECT_EQ(w.elements(), 2u);
   EXPECT_EQ(w.size(), out.size());
 
-  const DecodeResult r = decode_packet(out);
+  const auto r = test::liblo_read(out);
   ASSERT_TRUE(r.packet) << r.error;
   EXPECT_TRUE(r.packet->is_bundle);
   EXPECT_EQ(r.packet->time_tag, 0x0102030405060708ull);
@@ -75,106 +77,6 @@ TEST(OscBundle, HasHeaderTimeTagAndSizePrefixedElements) {
   EXPECT_EQ(std::get<std::int32_t>(r.packet->messages[0].args.at(0)), 7);
   EXPECT_EQ(r.packet->messages[1].address, "/bb");
   EXPECT_TRUE(r.packet->messages[1].args.empty());
-}
-
-TEST(OscDecoder, RoundTripsEveryArgumentType) {
-  const std::array<std::uint8_t, 5> blob = {1, 2, 3, 4, 5};
-  const std::array<Arg, 8> args = {
-      std::int32_t{-42}, 3.5f, Str{"text"}, Blob{blob}, std::int64_t{-1234567890123}, 2.25,
-      TimeTag{99},       true};
-  Bytes out;
-  append_message(out, "/all", args);
-  out.resize(out.size());
-  const DecodeResult r = decode_packet(out);
-  ASSERT_TRUE(r.packet) << r.error;
-  ASSERT_EQ(r.packet->messages.size(), 1u);
-  const DecodedMessage& m = r.packet->messages[0];
-  EXPECT_EQ(m.type_tags, "ifsbhdtT");
-  EXPECT_EQ(std::get<std::int32_t>(m.args[0]), -42);
-  EXPECT_EQ(std::get<float>(m.args[1]), 3.5f);
-  EXPECT_EQ(std::get<std::string>(m.args[2]), "text");
-  EXPECT_EQ(std::get<std::vector<std::uint8_t>>(m.args[3]),
-            std::vector<std::uint8_t>(blob.begin(), blob.end()));
-  EXPECT_EQ(std::get<std::int64_t>(m.args[4]), -1234567890123);
-  EXPECT_EQ(std::get<double>(m.args[5]), 2.25);
-  EXPECT_EQ(std::get<DecodedTimeTag>(m.args[6]).value, 99u);
-  EXPECT_EQ(std::get<bool>(m.args[7]), true);
-}
-
-Bytes sample_message() {
-  Bytes out;
-  const std::array<Arg, 2> args = {Str{"name"}, 1.0f};
-  append_message(out, "/x/y", args);
-  return out;
-}
-
-TEST(OscDecoder, RejectsEveryTruncation) {
-  const Bytes full = sample_message();
-  for (std::size_t n = 0; n < full.size(); ++n) {
-    const Bytes cut(full.begin(), full.begin() + static_cast<std::ptrdiff_t>(n));
-    const DecodeResult r = decode_packet(cut);
-    // A cut right after the address is an (old-style) argument-less message.
-    if (n == 8) {
-      ASSERT_TRUE(r.packet) << r.error;
-      EXPECT_TRUE(r.packet->messages[0].args.empty());
-      continue;
-    }
-    EXPECT_FALSE(r.packet) << "length " << n;
-    EXPECT_FALSE(r.error.empty());
-  }
-}
-
-TEST(OscDecoder, NamesWhatIsWrong) {
-  Bytes b = sample_message();
-  b[6] = 'z';  // padding after "/x/y\0"
-  EXPECT_NE(decode_packet(b).error.find("non-zero string padding at byte 0"), std::string::npos)
-      << decode_packet(b).error;
-
-  b = sample_message();
-  b[9] = 'q';  // type tag
-  EXPECT_NE(decode_packet(b).error.find("unsupported type tag 'q'"), std::string::npos);
-
-  b = sample_message();
-  b[0] = 'x';
-  EXPECT_NE(decode_packet(b).error.find("does not start with '/'"), std::string::npos);
-
-  b = sample_message();
-  b.push_back(0);
-  b.push_back(0);
-  b.push_back(0);
-  b.push_back(0);
-  EXPECT_NE(decode_packet(b).error.find("bytes left after the last argument"), std::string::npos);
-
-  Bytes bundle;
-  BundleWriter w(bundle);
-  w.begin();
-  w.add("/a", {});
-  bundle[19] = 200;  // element size past the end
-  EXPECT_NE(decode_packet(bundle).error.find("element runs past the end at byte 20"),
-            std::string::npos)
-      << decode_packet(bundle).error;
-  bundle[19] = 6;  // not a multiple of 4
-  EXPECT_NE(decode_packet(bundle).error.find("not a multiple of 4"), std::string::npos);
-
-  EXPECT_EQ(decode_packet(Bytes{}).error, "empty packet");
-}
-
-TEST(OscDecoder, LimitsBundleNesting) {
-  // A bundle holding a bundle holding a message.
-  Bytes inner;
-  BundleWriter wi(inner);
-  wi.begin();
-  wi.add("/deep", {});
-  Bytes outer;
-  BundleWriter wo(outer);
-  wo.begin();
-  const std::size_t at = outer.size();
-  outer.resize(at + 4);
-  outer[at + 3] = static_cast<std::uint8_t>(inner.size());
-  outer.insert(outer.end(), inner.begin(), inner.end());
-  ASSERT_TRUE(decode_packet(outer, 2).packet);
-  EXPECT_EQ(decode_packet(outer, 2).packet->messages.at(0).address, "/deep");
-  EXPECT_NE(decode_packet(outer, 1).error.find("nested too deep"), std::string::npos);
 }
 
 }  // namespace

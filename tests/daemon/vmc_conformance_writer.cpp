@@ -12,6 +12,7 @@
 #include "daemon/outputs/vmc/osc_message.hpp"
 #include "daemon/outputs/vmc/vmc_encoder.hpp"
 #include "tests/daemon/liblo_osc_reader.hpp"
+#include "tests/daemon/osc_every_type.hpp"
 #include "tests/daemon/output_test_support.hpp"
 
 namespace {
@@ -113,23 +114,14 @@ int main(int argc, char** argv) {
     }
   }
   // Every argument type our encoder writes, as a bare message and in a bundle.
-  const std::array<std::uint8_t, 5> blob = {9, 8, 7, 6, 5};
-  const std::array<osc::Arg, 9> args = {std::int32_t{-7},
-                                        0.1f,
-                                        osc::Str{"Left\"Hand"},
-                                        osc::Blob{blob},
-                                        std::int64_t{-9000000000123},
-                                        3.141592653589793,
-                                        osc::TimeTag{(std::uint64_t{3900000000} << 32) | 5},
-                                        true,
-                                        false};
+  const auto args = test::every_type_args();
   std::vector<std::uint8_t> bytes;
-  osc::append_message(bytes, "/demtrack/all-types", args);
+  osc::append_message(bytes, test::kEveryTypeAddress, args);
   ok = write(dir, "all-types", bytes) && ok;
   bytes.clear();
   osc::BundleWriter w(bytes);
-  w.begin((std::uint64_t{3900000000} << 32) | 0x80000000u);
-  w.add("/demtrack/all-types", args);
+  w.begin(test::kEveryTypeBundleTag);
+  w.add(test::kEveryTypeAddress, args);
   w.add("/demtrack/empty", {});
   ok = write(dir, "bundle-all-types", bytes) && ok;
   files += 2;

@@ -4,6 +4,17 @@
 // type tag string (",ifs…") and the arguments; a bundle is "#bundle", a
 // 64-bit NTP time tag and size-prefixed elements. The encoder appends to a
 // caller-owned buffer so a sink can reuse one allocation per frame.
+//
+// Why ours and not liblo (liblo-dev, which the tests use as the reader):
+// this runs for every output frame, and it is 5.8x faster than liblo's
+// fastest path (lo_message/lo_bundle built per frame, lo_bundle_serialise
+// into a caller buffer; liblo heap-allocates every message and bundle). One
+// performer frame, 44 messages in 3 datagrams, byte-identical from both:
+// 2.85 us against 16.5 us (CPU time, medians of 5, one run, release
+// preset, 2 shared cores under load;
+//   build/release/bench/daemon/osc_bench --benchmark_repetitions=5
+//       --benchmark_report_aggregates_only=true
+// on one line). osc_liblo_conformance_test checks liblo reads our bytes.
 #pragma once
 
 #include <cstddef>
