@@ -39,6 +39,13 @@ if(DEMTRACK_BUILD_TESTS OR DEMTRACK_FUZZ OR DEMTRACK_BUILD_BENCH)
                              DEMTRACK_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
 endif()
 
+# liblo: the reference OSC implementation, a third-party reader for the
+# tests of what the VMC output sends and the baseline of bench/daemon's
+# osc_bench. The product does not link it.
+if((DEMTRACK_BUILD_TESTS OR DEMTRACK_BUILD_BENCH) AND NOT DEMTRACK_FUZZ)
+  pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET GLOBAL liblo)
+endif()
+
 if(DEMTRACK_BUILD_TESTS OR DEMTRACK_FUZZ)
   enable_testing()
   add_subdirectory(tests)

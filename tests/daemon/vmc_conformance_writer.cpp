@@ -1,6 +1,6 @@
 // Writes VMC datagrams (and one message with every OSC argument type) to
-// files, each with a JSON manifest of what our encoder meant to put in it,
-// for tests/daemon/vmc-osc-conformance/check.mjs to decode with an
+// files, each with a JSON manifest of what liblo reads in it, for
+// tests/daemon/vmc-osc-conformance/check.mjs to decode with a second
 // independent OSC implementation (osc.js) and compare field by field.
 // Usage: vmc_conformance_writer <out-dir>
 #include <array>
@@ -9,9 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "daemon/outputs/vmc/osc_decoder.hpp"
 #include "daemon/outputs/vmc/osc_message.hpp"
 #include "daemon/outputs/vmc/vmc_encoder.hpp"
+#include "tests/daemon/liblo_osc_reader.hpp"
+#include "tests/daemon/osc_every_type.hpp"
 #include "tests/daemon/output_test_support.hpp"
 
 namespace {
@@ -33,9 +34,9 @@ std::string number(double d) {
   return buf;
 }
 
-// The manifest is our decoder's view of the bytes; the encoder's unit
-// tests pin our decoder against the specification's byte examples.
-std::string manifest(const osc::DecodedPacket& p) {
+// The manifest is liblo's view of the bytes; osc_liblo_conformance_test
+// pins liblo's view to the values our encoder was given.
+std::string manifest(const test::LoPacket& p) {
   std::string j = "{\"is_bundle\":" + std::string(p.is_bundle ? "true" : "false") +
                   ",\"time_tag_hi\":" + std::to_string(p.time_tag >> 32) +
                   ",\"time_tag_lo\":" + std::to_string(p.time_tag & 0xffffffffu) +
@@ -58,7 +59,7 @@ std::string manifest(const osc::DecodedPacket& p) {
       else if (t == 'd')
         j += number(std::get<double>(v));
       else if (t == 't') {
-        const auto tt = std::get<osc::DecodedTimeTag>(v).value;
+        const auto tt = std::get<test::LoTimeTag>(v).value;
         j += "[" + std::to_string(tt >> 32) + "," + std::to_string(tt & 0xffffffffu) + "]";
       } else if (t == 'b') {
         j += "[";
@@ -76,9 +77,9 @@ std::string manifest(const osc::DecodedPacket& p) {
 }
 
 bool write(const std::string& dir, const std::string& stem, std::span<const std::uint8_t> bytes) {
-  const osc::DecodeResult r = osc::decode_packet(bytes);
+  const test::LoReadResult r = test::liblo_read(bytes);
   if (!r.packet) {
-    std::fprintf(stderr, "%s: our own decoder rejects it: %s\n", stem.c_str(), r.error.c_str());
+    std::fprintf(stderr, "%s: liblo rejects it: %s\n", stem.c_str(), r.error.c_str());
     return false;
   }
   std::ofstream(dir + "/" + stem + ".osc", std::ios::binary)
@@ -113,23 +114,14 @@ int main(int argc, char** argv) {
     }
   }
   // Every argument type our encoder writes, as a bare message and in a bundle.
-  const std::array<std::uint8_t, 5> blob = {9, 8, 7, 6, 5};
-  const std::array<osc::Arg, 9> args = {std::int32_t{-7},
-                                        0.1f,
-                                        osc::Str{"Left\"Hand"},
-                                        osc::Blob{blob},
-                                        std::int64_t{-9000000000123},
-                                        3.141592653589793,
-                                        osc::TimeTag{(std::uint64_t{3900000000} << 32) | 5},
-                                        true,
-                                        false};
+  const auto args = test::every_type_args();
   std::vector<std::uint8_t> bytes;
-  osc::append_message(bytes, "/demtrack/all-types", args);
+  osc::append_message(bytes, test::kEveryTypeAddress, args);
   ok = write(dir, "all-types", bytes) && ok;
   bytes.clear();
   osc::BundleWriter w(bytes);
-  w.begin((std::uint64_t{3900000000} << 32) | 0x80000000u);
-  w.add("/demtrack/all-types", args);
+  w.begin(test::kEveryTypeBundleTag);
+  w.add(test::kEveryTypeAddress, args);
   w.add("/demtrack/empty", {});
   ok = write(dir, "bundle-all-types", bytes) && ok;
   files += 2;
