@@ -19,6 +19,8 @@ include(DemtrackDefaults)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
+# JSON (header-only): sim/ (recordings' JSON channels) and daemon/ (status).
+find_package(nlohmann_json 3 REQUIRED)
 
 # Dependency order (DESIGN.md): daemon -> sim -> devices -> fusion,
 # daemon -> drivers. tests/layering_test checks the includes follow it.

@@ -5,7 +5,8 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
 demtrack_library(demtrack_daemon ${CMAKE_CURRENT_SOURCE_DIR})
 demtrack_link(demtrack_daemon demtrack_sim demtrack_devices demtrack_drivers
-              demtrack_fusion demtrack_client CLI11::CLI11 spdlog::spdlog PkgConfig::TOMLPP)
+              demtrack_fusion demtrack_client CLI11::CLI11 spdlog::spdlog PkgConfig::TOMLPP
+              nlohmann_json::nlohmann_json)
 
 # Cyclone DDS output (daemon/outputs/dds/dds_sink.cpp): only when the package is found;
 # without it the daemon builds and make_dds_sink() says so. The IDL's

@@ -1,191 +1,275 @@
 #include "daemon/status/status_json.hpp"
 
-#include <charconv>
+#include <array>
 #include <cmath>
-#include <cstdio>
+#include <concepts>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <type_traits>
+#include <vector>
 
 namespace demtrack::daemon {
 
 namespace {
 
-// Length of the valid UTF-8 sequence starting at s[i], 0 if invalid.
-std::size_t utf8_length(std::string_view s, std::size_t i) {
-  const auto b = static_cast<unsigned char>(s[i]);
-  std::size_t n = 0;
-  std::uint32_t cp = 0;
-  if (b < 0x80) return 1;
-  if ((b & 0xE0) == 0xC0) {
-    n = 2;
-    cp = b & 0x1F;
-  } else if ((b & 0xF0) == 0xE0) {
-    n = 3;
-    cp = b & 0x0F;
-  } else if ((b & 0xF8) == 0xF0) {
-    n = 4;
-    cp = b & 0x07;
-  } else {
-    return 0;
-  }
-  if (i + n > s.size()) return 0;
-  for (std::size_t k = 1; k < n; ++k) {
-    const auto c = static_cast<unsigned char>(s[i + k]);
-    if ((c & 0xC0) != 0x80) return 0;
-    cp = (cp << 6) | (c & 0x3F);
-  }
-  // Overlong forms, surrogates and beyond U+10FFFF are invalid.
-  const std::uint32_t min[] = {0, 0, 0x80, 0x800, 0x10000};
-  if (cp < min[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
-  return n;
+// Writing keeps the keys in the order fields() lists them (ordered_json),
+// so the document reads like the struct; reading looks keys up by name.
+using Out = nlohmann::ordered_json;
+using In = nlohmann::json;
+
+// A status document is three levels deep; a far deeper one is not
+// ours and is refused before it is built.
+constexpr int kMaxDepth = 32;
+
+constexpr const char* kSides[] = {"left", "right"};  // StationStatus::sides, as an object
+
+template <typename T>
+constexpr bool kIsRecord = std::is_same_v<T, DeviceStatus> || std::is_same_v<T, SideStatus> ||
+                           std::is_same_v<T, OutputStatus> || std::is_same_v<T, RecordingStatus> ||
+                           std::is_same_v<T, CalibrationStatusView>;
+
+// S is T, or const T when writing.
+template <typename S, typename T>
+concept either = std::is_same_v<std::remove_const_t<S>, T>;
+
+// Each struct's keys, once, in the document's order: to_json and
+// parse_status_json both walk these, so the two cannot drift apart.
+template <typename V, either<DeviceStatus> S>
+void fields(V& v, S& d) {
+  v("slot", d.slot);
+  v("device_id", d.device_id);
+  v("profile", d.profile);
+  v("codec", d.codec);
+  v("state", d.state);
+  v("reason", d.reason);
+  v("rate_hz", d.rate_hz);
+  v("packets", d.packets);
+  v("drops", d.drops);
+  v("decode_errors", d.decode_errors);
+  v("last_error", d.last_error);
+  v("latency_ms", d.latency_ms);
+}
+template <typename V, either<SideStatus> S>
+void fields(V& v, S& s) {
+  v("joints_valid", s.joints_valid);
+  v("joints_tracked", s.joints_tracked);
+  v("joints_total", s.joints_total);
+}
+template <typename V, either<OutputStatus> S>
+void fields(V& v, S& o) {
+  v("name", o.name);
+  v("frames", o.frames);
+  v("dropped", o.dropped);
+  v("errors", o.errors);
+  v("last_error", o.last_error);
+}
+template <typename V, either<RecordingStatus> S>
+void fields(V& v, S& r) {
+  v("active", r.active);
+  v("path", r.path);
+  v("bytes", r.bytes);
+  v("messages", r.messages);
+  v("dropped", r.dropped);
+  v("error", r.error);
+}
+template <typename V, either<CalibrationStatusView> S>
+void fields(V& v, S& c) {
+  v("state", c.state);
+  v("step", c.step);
+  v("progress", c.progress);
+  v("messages", c.messages);
+}
+template <typename V, either<StationStatus> S>
+void fields(V& v, S& s) {
+  v("version", s.version);
+  v("config_file", s.config_file);
+  v("source", s.source);
+  v("now_ns", s.now_ns);
+  v("uptime_s", s.uptime_s);
+  v("output_rate_hz", s.output_rate_hz);
+  v("frames", s.frames);
+  v("frame_rate_hz", s.frame_rate_hz);
+  v("pipeline_latency_p50_us", s.pipeline_latency_p50_us);
+  v("pipeline_latency_p99_us", s.pipeline_latency_p99_us);
+  v("devices", s.devices);
+  v("sides", s.sides);
+  v("outputs", s.outputs);
+  v("recording", s.recording);
+  v("calibration", s.calibration);
 }
 
-// Builds one JSON object; keys are written in call order.
-class Object {
+// Builds one object from fields(): a struct member as a nested object, a
+// vector of them as an array; everything else as nlohmann converts it.
+class Writer {
  public:
-  Object& raw(std::string_view key, const std::string& value) {
-    out_ += first_ ? "" : ",";
-    first_ = false;
-    out_ += json_string(key);
-    out_ += ':';
-    out_ += value;
-    return *this;
+  template <typename T>
+  void operator()(const char* key, const T& v) {
+    out_[key] = value(v);
   }
-  Object& str(std::string_view key, std::string_view v) { return raw(key, json_string(v)); }
-  Object& num(std::string_view key, double v) { return raw(key, json_number(v)); }
-  Object& uint(std::string_view key, std::uint64_t v) { return raw(key, std::to_string(v)); }
-  Object& sint(std::string_view key, std::int64_t v) { return raw(key, std::to_string(v)); }
-  Object& boolean(std::string_view key, bool v) { return raw(key, v ? "true" : "false"); }
-  std::string done() { return out_ + "}"; }
+  template <typename T>
+  static Out object(const T& v) {
+    Writer w;
+    fields(w, v);
+    return std::move(w.out_);
+  }
 
  private:
-  std::string out_ = "{";
-  bool first_ = true;
+  template <typename T>
+  static Out value(const T& v) {
+    if constexpr (kIsRecord<T>) {
+      return object(v);
+    } else if constexpr (std::is_same_v<T, std::vector<DeviceStatus>> ||
+                         std::is_same_v<T, std::vector<OutputStatus>>) {
+      Out a = Out::array();
+      for (const auto& item : v) a.push_back(object(item));
+      return a;
+    } else if constexpr (std::is_same_v<T, std::array<SideStatus, 2>>) {
+      return {{kSides[0], object(v[0])}, {kSides[1], object(v[1])}};
+    } else {
+      return v;  // strings, numbers (a non-finite double dumps as null), bools, string lists
+    }
+  }
+
+  Out out_ = Out::object();
 };
 
-template <typename T, typename F>
-std::string array(const std::vector<T>& items, F&& item) {
-  std::string out = "[";
-  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? "," : "") + item(items[i]);
-  return out + "]";
-}
+// Reads the members fields() lists from one object: a missing key keeps
+// the default, a wrong type records the first error with the key's path.
+class Reader {
+ public:
+  Reader(const In& o, std::string path, std::string& error)
+      : o_(o), path_(std::move(path)), error_(error) {}
 
-std::string device_json(const DeviceStatus& d) {
-  return Object()
-      .str("slot", d.slot)
-      .str("device_id", d.device_id)
-      .str("profile", d.profile)
-      .str("codec", d.codec)
-      .str("state", d.state)
-      .str("reason", d.reason)
-      .num("rate_hz", d.rate_hz)
-      .uint("packets", d.packets)
-      .uint("drops", d.drops)
-      .uint("decode_errors", d.decode_errors)
-      .str("last_error", d.last_error)
-      .num("latency_ms", d.latency_ms)
-      .done();
-}
+  template <typename T>
+  void operator()(const char* key, T& out) {
+    const auto it = o_.find(key);
+    if (it != o_.end()) read(*it, path_.empty() ? key : path_ + "." + key, out);
+  }
 
-std::string side_json(const SideStatus& s) {
-  return Object()
-      .uint("joints_valid", s.joints_valid)
-      .uint("joints_tracked", s.joints_tracked)
-      .uint("joints_total", s.joints_total)
-      .done();
-}
+ private:
+  void read(const In& v, const std::string& at, std::string& out) {
+    if (v.is_string())
+      out = v.get<std::string>();
+    else
+      bad(at, "a string");
+  }
+  // null stands for a non-finite number (to_json writes NaN and ±inf so).
+  void read(const In& v, const std::string& at, double& out) {
+    if (v.is_number())
+      out = v.get<double>();
+    else if (v.is_null())
+      out = std::nan("");
+    else
+      bad(at, "a number");
+  }
+  void read(const In& v, const std::string& at, bool& out) {
+    if (v.is_boolean())
+      out = v.get<bool>();
+    else
+      bad(at, "true or false");
+  }
+  // now_ns: our writer writes an integer, read exactly.
+  void read(const In& v, const std::string& at, std::int64_t& out) {
+    constexpr std::uint64_t max = std::numeric_limits<std::int64_t>::max();
+    if (v.is_number_integer() && (!v.is_number_unsigned() || v.get<std::uint64_t>() <= max))
+      out = v.get<std::int64_t>();
+    else
+      bad(at, "a whole number of nanoseconds");
+  }
+  // Counts. Our writer writes integers; a whole float (7.0, 1e3) counts too.
+  template <std::unsigned_integral T>
+  requires(!std::is_same_v<T, bool>) void read(const In& v, const std::string& at, T& out) {
+    const double d = v.is_number_float() ? v.get<double>() : -1;
+    std::uint64_t n = 0;
+    if (v.is_number_unsigned())
+      n = v.get<std::uint64_t>();
+    else if (d >= 0 && d == std::floor(d) && d < 0x1p64)
+      n = static_cast<std::uint64_t>(d);
+    else
+      return bad(at, "a whole number ≥ 0");
+    constexpr std::uint64_t max = std::numeric_limits<T>::max();
+    if (n > max) return bad(at, "a whole number ≤ " + std::to_string(max));
+    out = static_cast<T>(n);
+  }
+  // Calibration messages: ones that are not strings are skipped, not an error.
+  void read(const In& v, const std::string& at, std::vector<std::string>& out) {
+    if (!v.is_array()) return bad(at, "an array");
+    for (const auto& m : v)
+      if (m.is_string()) out.push_back(m.get<std::string>());
+  }
+  template <typename T>
+  requires kIsRecord<T>
+  void read(const In& v, const std::string& at, T& out) {
+    if (!v.is_object()) return bad(at, "an object");
+    Reader r(v, at, error_);
+    fields(r, out);
+  }
+  // Stops at the first element that is not an object.
+  template <typename T>
+  requires kIsRecord<T>
+  void read(const In& v, const std::string& at, std::vector<T>& out) {
+    if (!v.is_array()) return bad(at, "an array");
+    for (std::size_t i = 0; i < v.size() && error_.empty(); ++i)
+      read(v[i], at + "[" + std::to_string(i) + "]", out.emplace_back());
+  }
+  void read(const In& v, const std::string& at, std::array<SideStatus, 2>& out) {
+    if (!v.is_object()) return bad(at, "an object");
+    Reader r(v, at, error_);
+    for (std::size_t k = 0; k < out.size(); ++k) r(kSides[k], out[k]);
+  }
+  void bad(const std::string& at, const std::string& what) {
+    if (error_.empty()) error_ = "status '" + at + "': expected " + what;
+  }
 
-std::string output_json(const OutputStatus& o) {
-  return Object()
-      .str("name", o.name)
-      .uint("frames", o.frames)
-      .uint("dropped", o.dropped)
-      .uint("errors", o.errors)
-      .str("last_error", o.last_error)
-      .done();
+  const In& o_;
+  std::string path_;
+  std::string& error_;
+};
+
+// nlohmann's parse_error text without its "[json.exception.parse_error.N]
+// parse error at line L, column C: " prefix: the byte offset says where.
+std::string parse_error_text(const In::parse_error& e) {
+  const std::string what = e.what();
+  const auto at = what.find("column ");
+  const auto colon = at == std::string::npos ? at : what.find(": ", at);
+  return colon == std::string::npos ? what : what.substr(colon + 2);
 }
 
 }  // namespace
 
-std::string json_string(std::string_view s) {
-  std::string out = "\"";
-  static const char* kHex = "0123456789abcdef";
-  for (std::size_t i = 0; i < s.size();) {
-    const char c = s[i];
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (c == '\n') {
-      out += "\\n";
-    } else if (c == '\r') {
-      out += "\\r";
-    } else if (c == '\t') {
-      out += "\\t";
-    } else if (u < 0x20 || u == 0x7F) {
-      out += "\\u00";
-      out += kHex[u >> 4];
-      out += kHex[u & 0xF];
-    } else if (u >= 0x80) {
-      const std::size_t n = utf8_length(s, i);
-      if (n == 0) {
-        out += "\\ufffd";
-        ++i;
-        continue;
-      }
-      out.append(s.substr(i, n));
-      i += n;
-      continue;
-    } else {
-      out += c;
-    }
-    ++i;
-  }
-  return out + "\"";
-}
-
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 std::string to_json(const StationStatus& s) {
-  const auto& c = s.calibration;
-  const std::string calibration =
-      Object()
-          .str("state", c.state)
-          .str("step", c.step)
-          .num("progress", c.progress)
-          .raw("messages", array(c.messages, [](const std::string& m) { return json_string(m); }))
-          .done();
-  const auto& r = s.recording;
-  const std::string recording = Object()
-                                    .boolean("active", r.active)
-                                    .str("path", r.path)
-                                    .uint("bytes", r.bytes)
-                                    .uint("messages", r.messages)
-                                    .uint("dropped", r.dropped)
-                                    .str("error", r.error)
-                                    .done();
-  const std::string sides =
-      Object().raw("left", side_json(s.sides[0])).raw("right", side_json(s.sides[1])).done();
-  return Object()
-      .str("version", s.version)
-      .str("config_file", s.config_file)
-      .str("source", s.source)
-      .sint("now_ns", s.now_ns)
-      .num("uptime_s", s.uptime_s)
-      .num("output_rate_hz", s.output_rate_hz)
-      .uint("frames", s.frames)
-      .num("frame_rate_hz", s.frame_rate_hz)
-      .num("pipeline_latency_p50_us", s.pipeline_latency_p50_us)
-      .num("pipeline_latency_p99_us", s.pipeline_latency_p99_us)
-      .raw("devices", array(s.devices, device_json))
-      .raw("sides", sides)
-      .raw("outputs", array(s.outputs, output_json))
-      .raw("recording", recording)
-      .raw("calibration", calibration)
-      .done();
+  // Invalid UTF-8 (device text) is written as U+FFFD.
+  return Writer::object(s).dump(-1, ' ', false, Out::error_handler_t::replace);
+}
+
+std::optional<StationStatus> parse_status_json(std::string_view text, std::string& error) {
+  error.clear();
+  bool too_deep = false;
+  const auto limit_depth = [&](int depth, In::parse_event_t, In&) {
+    too_deep = too_deep || depth > kMaxDepth;
+    return !too_deep;
+  };
+  In root;
+  try {
+    root = In::parse(text, limit_depth);
+  } catch (const In::parse_error& e) {
+    error =
+        "JSON at byte " + std::to_string(e.byte > 0 ? e.byte - 1 : 0) + ": " + parse_error_text(e);
+    return std::nullopt;
+  }
+  if (too_deep) {
+    error = "JSON: nested too deeply (more than " + std::to_string(kMaxDepth) + " levels)";
+    return std::nullopt;
+  }
+  if (!root.is_object()) {
+    error = "status: expected a JSON object";
+    return std::nullopt;
+  }
+  StationStatus s;
+  Reader r(root, "", error);
+  fields(r, s);
+  if (!error.empty()) return std::nullopt;
+  return s;
 }
 
 }  // namespace demtrack::daemon

@@ -7,8 +7,10 @@
 // {"left": {...}, "right": {...}}. Units are in the key names where they
 // matter (uptime_s, latency_ms, pipeline_latency_p50_us, now_ns: CLOCK_MONOTONIC).
 // Non-finite numbers are written as null, so the document is always valid
-// JSON; strings are escaped per RFC 8259 (control characters as \u00XX,
-// invalid UTF-8 bytes replaced by U+FFFD).
+// JSON; counts and now_ns are JSON integers, doubles always have a '.' or
+// an exponent (100.0) and read back bit-identical; strings are
+// escaped per RFC 8259 (control characters escaped, invalid UTF-8 bytes
+// replaced by U+FFFD, valid UTF-8 kept as is).
 #pragma once
 
 #include <optional>
@@ -22,17 +24,12 @@ namespace demtrack::daemon {
 /// The JSON document, compact (one line, no trailing newline).
 std::string to_json(const StationStatus& status);
 
-/// Reads a status document back (daemon/status/status_json_parse.cpp): unknown
-/// keys are ignored, missing ones keep their defaults, a wrong type for a
-/// known key or malformed JSON is an error naming the key or byte offset;
-/// null numbers read as NaN (status_view prints them as "-"). now_ns is
-/// exact up to 2^53 ns (JSON numbers are doubles).
+/// Reads a status document back: unknown keys are ignored, missing ones
+/// keep their defaults, a wrong type for a known key is an error naming the
+/// key ("status 'devices[0].slot': expected a string"), malformed JSON one
+/// naming the byte offset ("JSON at byte 11: ..."), a document nested
+/// deeper than 32 levels is refused; null numbers read as NaN (status_view
+/// prints them as "-"). now_ns is read exactly.
 std::optional<StationStatus> parse_status_json(std::string_view text, std::string& error);
-
-/// `s` as a JSON string literal, quotes included.
-std::string json_string(std::string_view s);
-
-/// A double as JSON: shortest round-trip form, null when not finite.
-std::string json_number(double v);
 
 }  // namespace demtrack::daemon

@@ -1,7 +1,7 @@
 #include "sim/recording/recording.hpp"
 
-#include <charconv>
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "sim/mcap/mcap_bytes.hpp"
 
@@ -126,35 +126,10 @@ bool get(In& in, Eigen::Quaterniond& q) {
   return true;
 }
 
-// Shortest text that reads back as the same double (deterministic).
-void json_number(std::string& out, double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
-}
-
-void json_string(std::string& out, std::string_view s) {
-  out.push_back('"');
-  for (const char ch : s) {
-    const auto c = static_cast<unsigned char>(ch);
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (c < 0x20) {
-          static const char* hex = "0123456789abcdef";
-          out += "\\u00";
-          out.push_back(hex[c >> 4]);
-          out.push_back(hex[c & 0xF]);
-        } else {
-          out.push_back(ch);
-        }
-    }
-  }
-  out.push_back('"');
+// Compact, keys in insertion order (the order the schemas list them);
+// invalid UTF-8 in a device's text becomes U+FFFD instead of failing.
+std::string dump(const nlohmann::ordered_json& j) {
+  return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
 View as_bytes(std::string_view s) {
@@ -451,36 +426,18 @@ std::optional<std::string> frame_transforms_json(std::int64_t t_ns,
   if (t_ns < 0) return std::nullopt;
   const std::int64_t sec = t_ns / 1'000'000'000;
   const std::int64_t nsec = t_ns % 1'000'000'000;
-  std::string out = "{\"transforms\":[";
-  bool first = true;
+  auto list = nlohmann::ordered_json::array();
   for (const auto& t : transforms) {
     if (!finite(t.translation_m) || !finite(t.rotation)) return std::nullopt;
-    if (!first) out.push_back(',');
-    first = false;
-    out += "{\"timestamp\":{\"sec\":" + std::to_string(sec) + ",\"nsec\":" + std::to_string(nsec) +
-           "},";
-    out += "\"parent_frame_id\":";
-    json_string(out, t.parent);
-    out += ",\"child_frame_id\":";
-    json_string(out, t.child);
-    out += ",\"translation\":{\"x\":";
-    json_number(out, t.translation_m.x());
-    out += ",\"y\":";
-    json_number(out, t.translation_m.y());
-    out += ",\"z\":";
-    json_number(out, t.translation_m.z());
-    out += "},\"rotation\":{\"x\":";
-    json_number(out, t.rotation.x());
-    out += ",\"y\":";
-    json_number(out, t.rotation.y());
-    out += ",\"z\":";
-    json_number(out, t.rotation.z());
-    out += ",\"w\":";
-    json_number(out, t.rotation.w());
-    out += "}}";
+    const auto& p = t.translation_m;
+    const auto& q = t.rotation;
+    list.push_back({{"timestamp", {{"sec", sec}, {"nsec", nsec}}},
+                    {"parent_frame_id", t.parent},
+                    {"child_frame_id", t.child},
+                    {"translation", {{"x", p.x()}, {"y", p.y()}, {"z", p.z()}}},
+                    {"rotation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}});
   }
-  out += "]}";
-  return out;
+  return dump({{"transforms", std::move(list)}});
 }
 
 // ------------------------------------------------------------ recorder
@@ -655,13 +612,8 @@ bool Recorder::record_event(std::int64_t t_ns, EventKind kind, std::string_view 
       event_schema_ = writer_.add_schema("demtrack.Event", "jsonschema", kEventSchema);
     events_ = writer_.add_channel(event_schema_, "/events", "json");
   }
-  std::string json = "{\"t_ns\":" + std::to_string(t_ns) + ",\"kind\":";
-  json_string(json, to_string(kind));
-  json += ",\"source\":";
-  json_string(json, source);
-  json += ",\"message\":";
-  json_string(json, message);
-  json += "}";
+  const std::string json =
+      dump({{"t_ns", t_ns}, {"kind", to_string(kind)}, {"source", source}, {"message", message}});
   return write(events_, events_seq_, t_ns, as_bytes(json), now_ns);
 }
 

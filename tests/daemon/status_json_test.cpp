@@ -2,7 +2,9 @@
 // round trip through the reader `demtrack status` uses.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "daemon/status/status_json.hpp"
@@ -11,30 +13,63 @@
 namespace demtrack::daemon {
 namespace {
 
+// A device's reason as the document writes it, quotes included.
+std::string written_reason(const std::string& reason) {
+  StationStatus s;
+  s.devices.push_back({});
+  s.devices[0].reason = reason;
+  const std::string j = to_json(s);
+  const std::string key = "\"reason\":";
+  const auto at = j.find(key) + key.size();
+  return j.substr(at, j.find(",\"rate_hz\"") - at);
+}
+
 TEST(StatusJson, EscapesQuotesBackslashesAndControls) {
-  EXPECT_EQ(json_string("a\"b\\c"), R"("a\"b\\c")");
-  EXPECT_EQ(json_string("l1\nl2\tx\r"), R"("l1\nl2\tx\r")");
-  EXPECT_EQ(json_string(std::string("\x01\x1b[2J\x7f", 6)), R"("\u0001\u001b[2J\u007f")");
-  EXPECT_EQ(json_string(std::string("nul\0x", 5)), R"("nul\u0000x")");
+  EXPECT_EQ(written_reason("a\"b\\c"), R"("a\"b\\c")");
+  EXPECT_EQ(written_reason("l1\nl2\tx\r"), R"("l1\nl2\tx\r")");
+  EXPECT_EQ(written_reason(std::string("\x01\x1b[2J\b\f", 7)), R"("\u0001\u001b[2J\b\f")");
+  EXPECT_EQ(written_reason(std::string("nul\0x", 5)), R"("nul\u0000x")");
 }
 
 TEST(StatusJson, KeepsValidUtf8AndReplacesInvalidBytes) {
-  EXPECT_EQ(json_string("µT 30°"), "\"µT 30°\"");
-  EXPECT_EQ(json_string("\xF0\x9F\x91\x8D"), "\"\xF0\x9F\x91\x8D\"");  // U+1F44D
-  EXPECT_EQ(json_string("a\xFF"
-                        "b"),
-            R"("a\ufffdb")");                                         // never valid
-  EXPECT_EQ(json_string("\xC0\xAF"), R"("\ufffd\ufffd")");            // overlong '/'
-  EXPECT_EQ(json_string("\xED\xA0\x80"), R"("\ufffd\ufffd\ufffd")");  // a surrogate
-  EXPECT_EQ(json_string("\xE2\x82"), R"("\ufffd\ufffd")");            // truncated
+  const std::string fffd = "\xEF\xBF\xBD";  // U+FFFD
+  EXPECT_EQ(written_reason("µT 30°"), "\"µT 30°\"");
+  EXPECT_EQ(written_reason("\xF0\x9F\x91\x8D"), "\"\xF0\x9F\x91\x8D\"");  // U+1F44D
+  EXPECT_EQ(written_reason("a\xFF"
+                           "b"),
+            "\"a" + fffd + "b\"");                                              // never valid
+  EXPECT_EQ(written_reason("\xC0\xAF"), "\"" + fffd + fffd + "\"");             // overlong '/'
+  EXPECT_EQ(written_reason("\xED\xA0\x80"), "\"" + fffd + fffd + fffd + "\"");  // a surrogate
+  EXPECT_EQ(written_reason("\xE2\x82"), "\"" + fffd + "\"");                    // truncated
 }
 
-TEST(StatusJson, NumbersAreShortestAndNonFiniteIsNull) {
-  EXPECT_EQ(json_number(0.1), "0.1");
-  EXPECT_EQ(json_number(100), "100");
-  EXPECT_EQ(json_number(-2.5e-7), "-2.5e-07");
-  EXPECT_EQ(json_number(std::nan("")), "null");
-  EXPECT_EQ(json_number(std::numeric_limits<double>::infinity()), "null");
+TEST(StatusJson, NumbersRoundTripBitIdenticalAndNonFiniteIsNull) {
+  StationStatus s;
+  s.uptime_s = 0.1;
+  s.output_rate_hz = 100;
+  s.frame_rate_hz = -2.5e-7;
+  s.pipeline_latency_p50_us = 0.1 + 0.2;
+  s.pipeline_latency_p99_us = std::numeric_limits<double>::infinity();
+  s.calibration.progress = std::nan("");
+  const std::string j = to_json(s);
+  for (const char* key :
+       {"\"uptime_s\":0.1,", "\"output_rate_hz\":100.0,", "\"frame_rate_hz\":-2.5e-07,",
+        "\"pipeline_latency_p99_us\":null,", "\"progress\":null,"})
+    EXPECT_NE(j.find(key), std::string::npos) << key << " in " << j;
+  const double awkward[] = {0.1 + 0.2,
+                            1.0 / 3,
+                            std::numeric_limits<double>::denorm_min(),
+                            std::numeric_limits<double>::min(),
+                            std::numeric_limits<double>::max(),
+                            -123456.789e-300,
+                            9007199254740993.0};
+  for (const double v : awkward) {
+    s.uptime_s = v;
+    std::string error;
+    const auto back = parse_status_json(to_json(s), error);
+    ASSERT_TRUE(back) << error;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(back->uptime_s), std::bit_cast<std::uint64_t>(v)) << v;
+  }
 }
 
 TEST(StatusJson, DocumentHasEveryFieldUnderItsName) {
@@ -86,17 +121,34 @@ TEST(StatusJson, ReaderRejectsMalformedDocuments) {
     const char* error;
   };
   const Case cases[] = {
-      {"", "JSON at byte 0: unexpected end"},
-      {"{\"frames\":1", "JSON at byte 11: expected ',' or '}'"},
-      {"{\"frames\":1}x", "JSON at byte 12: unexpected text after the document"},
+      {"",
+       "JSON at byte 0: syntax error while parsing value - unexpected end of input; expected '[', "
+       "'{', or a literal"},
+      {"{\"frames\":1",
+       "JSON at byte 11: syntax error while parsing object - unexpected end of input; expected "
+       "'}'"},
+      {"{\"frames\":1}x",
+       "JSON at byte 12: syntax error while parsing value - invalid literal; last read: '1}x'; "
+       "expected end of input"},
       {"[1,2]", "status: expected a JSON object"},
       {"{\"frames\":\"many\"}", "status 'frames': expected a whole number ≥ 0"},
       {"{\"frames\":-1}", "status 'frames': expected a whole number ≥ 0"},
+      {"{\"frames\":1.5}", "status 'frames': expected a whole number ≥ 0"},
+      {"{\"sides\":{\"left\":{\"joints_total\":4294967296}}}",
+       "status 'sides.left.joints_total': expected a whole number ≤ 4294967295"},
+      {"{\"now_ns\":1.5}", "status 'now_ns': expected a whole number of nanoseconds"},
       {"{\"devices\":[{\"slot\":3}]}", "status 'devices[0].slot': expected a string"},
+      {"{\"devices\":[{},7]}", "status 'devices[1]': expected an object"},
       {"{\"sides\":{\"left\":[]}}", "status 'sides.left': expected an object"},
-      {"{\"source\":\"a\x01\"}", "JSON at byte 13: control character in a string"},
-      {"{\"source\":\"\\x\"}", "JSON at byte 13: bad escape"},
-      {"{\"a\":tru}", "JSON at byte 5: invalid literal"},
+      {"{\"source\":\"a\x01\"}",
+       "JSON at byte 12: syntax error while parsing value - invalid string: control character "
+       "U+0001 (SOH) must be escaped to \\u0001; last read: '\"a<U+0001>'"},
+      {"{\"source\":\"\\x\"}",
+       "JSON at byte 12: syntax error while parsing value - invalid string: forbidden character "
+       "after backslash; last read: '\"\\x'"},
+      {"{\"a\":tru}",
+       "JSON at byte 8: syntax error while parsing value - invalid literal; last read: "
+       "'\"a\":tru}'"},
   };
   for (const auto& c : cases) {
     std::string error;

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -18,61 +19,43 @@ namespace {
 
 using namespace demtrack::daemon;
 
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
-
-std::string number(double d) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", d);
-  return buf;
-}
-
 // The manifest is our decoder's view of the bytes; the encoder's unit
 // tests pin our decoder against the specification's byte examples.
 std::string manifest(const osc::DecodedPacket& p) {
-  std::string j = "{\"is_bundle\":" + std::string(p.is_bundle ? "true" : "false") +
-                  ",\"time_tag_hi\":" + std::to_string(p.time_tag >> 32) +
-                  ",\"time_tag_lo\":" + std::to_string(p.time_tag & 0xffffffffu) +
-                  ",\"messages\":[";
-  for (std::size_t m = 0; m < p.messages.size(); ++m) {
-    const auto& msg = p.messages[m];
-    j += (m ? "," : "") + std::string("{\"address\":") + json_string(msg.address) + ",\"args\":[";
+  using Json = nlohmann::ordered_json;
+  Json messages = Json::array();
+  for (const auto& msg : p.messages) {
+    Json args = Json::array();
     for (std::size_t a = 0; a < msg.args.size(); ++a) {
       const char t = msg.type_tags[a];
-      j += (a ? "," : "") + std::string("{\"type\":\"") + t + "\",\"value\":";
       const auto& v = msg.args[a];
+      Json value;
       if (t == 'i')
-        j += std::to_string(std::get<std::int32_t>(v));
+        value = std::get<std::int32_t>(v);
       else if (t == 'f')
-        j += number(std::get<float>(v));
+        value = std::get<float>(v);
       else if (t == 's')
-        j += json_string(std::get<std::string>(v));
+        value = std::get<std::string>(v);
       else if (t == 'h')
-        j += "\"" + std::to_string(std::get<std::int64_t>(v)) + "\"";
+        value = std::to_string(std::get<std::int64_t>(v));  // beyond JavaScript's exact integers
       else if (t == 'd')
-        j += number(std::get<double>(v));
+        value = std::get<double>(v);
       else if (t == 't') {
         const auto tt = std::get<osc::DecodedTimeTag>(v).value;
-        j += "[" + std::to_string(tt >> 32) + "," + std::to_string(tt & 0xffffffffu) + "]";
-      } else if (t == 'b') {
-        j += "[";
-        const auto& b = std::get<std::vector<std::uint8_t>>(v);
-        for (std::size_t k = 0; k < b.size(); ++k) j += (k ? "," : "") + std::to_string(b[k]);
-        j += "]";
-      } else {
-        j += std::get<bool>(v) ? "true" : "false";
-      }
-      j += "}";
+        value = {tt >> 32, tt & 0xffffffffu};
+      } else if (t == 'b')
+        value = std::get<std::vector<std::uint8_t>>(v);
+      else
+        value = std::get<bool>(v);
+      args.push_back({{"type", std::string(1, t)}, {"value", std::move(value)}});
     }
-    j += "]}";
+    messages.push_back({{"address", msg.address}, {"args", std::move(args)}});
   }
-  return j + "]}";
+  const Json j = {{"is_bundle", p.is_bundle},
+                  {"time_tag_hi", p.time_tag >> 32},
+                  {"time_tag_lo", p.time_tag & 0xffffffffu},
+                  {"messages", std::move(messages)}};
+  return j.dump();
 }
 
 bool write(const std::string& dir, const std::string& stem, std::span<const std::uint8_t> bytes) {

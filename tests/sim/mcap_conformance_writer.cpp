@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -27,21 +28,6 @@ namespace {
 using namespace demtrack;
 using namespace demtrack::mcap;
 
-std::string json_str(const std::string& s) {
-  std::string o = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') o.push_back('\\');
-    o.push_back(c);
-  }
-  return o + "\"";
-}
-
-std::string json_map(const StringMap& m) {
-  std::string o = "{";
-  for (const auto& [k, v] : m) o += (o.size() > 1 ? "," : "") + json_str(k) + ":" + json_str(v);
-  return o + "}";
-}
-
 // The expectations the reference reader is checked against.
 struct Manifest {
   std::vector<Schema> schemas;
@@ -53,37 +39,37 @@ struct Manifest {
   std::vector<Metadata> metadata;
   std::string compression;
 
+  // Times as strings: JavaScript numbers would round them.
   std::string json() const {
-    std::string o = "{\n  \"compression\": " + json_str(compression) +
-                    ",\n  \"messageCount\": " + std::to_string(messages) +
-                    ",\n  \"chunkCount\": " + std::to_string(chunks) +
-                    ",\n  \"messageStartTime\": \"" + std::to_string(start) +
-                    "\",\n  \"messageEndTime\": \"" + std::to_string(end) + "\",\n  \"schemas\": [";
-    for (std::size_t i = 0; i < schemas.size(); ++i)
-      o += std::string(i ? ",\n" : "\n") + "    {\"id\": " + std::to_string(schemas[i].id) +
-           ", \"name\": " + json_str(schemas[i].name) +
-           ", \"encoding\": " + json_str(schemas[i].encoding) +
-           ", \"dataLength\": " + std::to_string(schemas[i].data.size()) + "}";
-    o += "],\n  \"channels\": [";
-    for (std::size_t i = 0; i < channels.size(); ++i) {
-      const auto& c = channels[i];
-      o += std::string(i ? ",\n" : "\n") + "    {\"id\": " + std::to_string(c.id) +
-           ", \"topic\": " + json_str(c.topic) + ", \"schemaId\": " + std::to_string(c.schema_id) +
-           ", \"messageEncoding\": " + json_str(c.message_encoding) +
-           ", \"metadata\": " + json_map(c.metadata) +
-           ", \"count\": " + std::to_string(counts.count(c.id) ? counts.at(c.id) : 0) +
-           ", \"digest\": " + std::to_string(digests.count(c.id) ? digests.at(c.id) : 0) + "}";
-    }
-    o += "],\n  \"attachments\": [";
-    for (std::size_t i = 0; i < attachments.size(); ++i)
-      o += std::string(i ? ",\n" : "\n") + "    {\"name\": " + json_str(attachments[i].name) +
-           ", \"mediaType\": " + json_str(attachments[i].media_type) +
-           ", \"size\": " + std::to_string(attachments[i].data_size) + "}";
-    o += "],\n  \"metadata\": [";
-    for (std::size_t i = 0; i < metadata.size(); ++i)
-      o += std::string(i ? ",\n" : "\n") + "    {\"name\": " + json_str(metadata[i].name) +
-           ", \"metadata\": " + json_map(metadata[i].metadata) + "}";
-    return o + "]\n}\n";
+    using Json = nlohmann::ordered_json;
+    Json j = {{"compression", compression},
+              {"messageCount", messages},
+              {"chunkCount", chunks},
+              {"messageStartTime", std::to_string(start)},
+              {"messageEndTime", std::to_string(end)},
+              {"schemas", Json::array()},
+              {"channels", Json::array()},
+              {"attachments", Json::array()},
+              {"metadata", Json::array()}};
+    for (const auto& sc : schemas)
+      j["schemas"].push_back({{"id", sc.id},
+                              {"name", sc.name},
+                              {"encoding", sc.encoding},
+                              {"dataLength", sc.data.size()}});
+    for (const auto& c : channels)
+      j["channels"].push_back({{"id", c.id},
+                               {"topic", c.topic},
+                               {"schemaId", c.schema_id},
+                               {"messageEncoding", c.message_encoding},
+                               {"metadata", c.metadata},
+                               {"count", counts.count(c.id) ? counts.at(c.id) : 0},
+                               {"digest", digests.count(c.id) ? digests.at(c.id) : 0}});
+    for (const auto& a : attachments)
+      j["attachments"].push_back(
+          {{"name", a.name}, {"mediaType", a.media_type}, {"size", a.data_size}});
+    for (const auto& x : metadata)
+      j["metadata"].push_back({{"name", x.name}, {"metadata", x.metadata}});
+    return j.dump(2) + "\n";
   }
 };
 

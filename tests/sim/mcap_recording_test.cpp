@@ -140,12 +140,12 @@ TEST(McapRecording, FrameTransformsJsonIsFoxgloveShaped) {
   EXPECT_EQ(*json,
             "{\"transforms\":[{\"timestamp\":{\"sec\":3,\"nsec\":123},\"parent_frame_id\":"
             "\"world\",\"child_frame_id\":"
-            "\"torso\",\"translation\":{\"x\":0,\"y\":0.5,\"z\":1.25},\"rotation\":{\"x\":0,\"y\":"
-            "0,\"z\":0,\"w\":1}},"
+            "\"torso\",\"translation\":{\"x\":0.0,\"y\":0.5,\"z\":1.25},\"rotation\":{\"x\":0.0,"
+            "\"y\":0.0,\"z\":0.0,\"w\":1.0}},"
             "{\"timestamp\":{\"sec\":3,\"nsec\":123},\"parent_frame_id\":\"torso\",\"child_frame_"
             "id\":\"arm \\\"r\\\"\","
-            "\"translation\":{\"x\":0.1,\"y\":0,\"z\":0},\"rotation\":{\"x\":1,\"y\":0,\"z\":0,"
-            "\"w\":0}}]}");
+            "\"translation\":{\"x\":0.1,\"y\":0.0,\"z\":0.0},\"rotation\":{\"x\":1.0,\"y\":0.0,"
+            "\"z\":0.0,\"w\":0.0}}]}");
   const Transform nan[] = {
       {"a", "b", Eigen::Vector3d(std::nan(""), 0, 0), Eigen::Quaterniond::Identity()}};
   EXPECT_FALSE(frame_transforms_json(0, nan));
