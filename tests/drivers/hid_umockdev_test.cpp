@@ -1,7 +1,8 @@
 // Tier 1 for the HID transport: hidapi (hidraw backend) against umockdev
-// testbeds that emulate two identical gloves (same VID/PID, different
-// serials) with report descriptors, input reports, output and feature
-// reports, removal and re-adding.
+// testbeds that emulate gloves with report descriptors, input reports,
+// output and feature reports, removal and re-adding. The behaviour tests
+// are shared with the virtual-kernel tier (hid_transport_cases.cpp); this
+// file holds the testbed and what only the mock can check.
 #include <linux/hidraw.h>
 #include <linux/ioctl.h>
 #include <umockdev.h>
@@ -19,6 +20,7 @@
 #include "drivers/connection.hpp"
 #include "drivers/hid_transport.hpp"
 #include "tests/drivers/connection_test_support.hpp"
+#include "tests/drivers/hid_testbed.hpp"
 #include "tests/drivers/umockdev_env.hpp"
 
 namespace demtrack::drivers {
@@ -26,35 +28,44 @@ namespace {
 
 using namespace std::chrono_literals;
 
-// Vendor page 0xFF00 usage 1; numbered: input id 1 (8 bytes), output id 2
-// (4 bytes), feature id 3 (4 bytes).
-const std::vector<std::uint8_t> kDescriptor = {
-    0x06, 0x00, 0xFF, 0x09, 0x01, 0xA1, 0x01, 0x85, 0x01, 0x15, 0x00, 0x26, 0xFF,
-    0x00, 0x75, 0x08, 0x95, 0x08, 0x09, 0x02, 0x81, 0x02, 0x85, 0x02, 0x95, 0x04,
-    0x09, 0x03, 0x91, 0x02, 0x85, 0x03, 0x95, 0x04, 0x09, 0x04, 0xB1, 0x02, 0xC0};
+using test_support::Bytes;
+using test_support::HidDeviceSpec;
+
+class UmockdevHidTestbed;
 
 // One emulated hidraw device: what the ioctl/read/write handlers serve and
 // capture. Handlers run on umockdev's worker thread, hence the mutex.
-struct MockHid {
-  std::string node;  // "hidraw0"
-  std::string serial;
-  std::string port;  // "1-2"
-  std::mutex m;
-  std::deque<std::vector<std::uint8_t>> inputs;
-  std::vector<std::vector<std::uint8_t>> outputs;
-  std::vector<std::vector<std::uint8_t>> set_features;
-  std::vector<std::uint8_t> feature3 = {0x03, 0x10, 0x20, 0x30, 0x40};
+class MockHid : public test_support::EmulatedHid {
+ public:
+  MockHid(UmockdevHidTestbed& tb, HidDeviceSpec s, std::string node)
+      : tb_(tb), spec(std::move(s)), node_name(std::move(node)) {}
+
+  std::string node() const override { return "/dev/" + node_name; }
+  bool send_input(const Bytes& r) override {
+    std::lock_guard lock(m);
+    inputs.push_back(r);
+    return true;
+  }
+  std::vector<Bytes> outputs() const override {
+    std::lock_guard lock(m);
+    return written;
+  }
+  std::vector<Bytes> feature_sets() const override {
+    std::lock_guard lock(m);
+    return set_features;
+  }
+  void unplug() override;
+  void replug() override;
+
+  UmockdevHidTestbed& tb_;
+  HidDeviceSpec spec;
+  std::string node_name;  // "hidraw0"
+  mutable std::mutex m;
+  std::deque<Bytes> inputs;
+  std::vector<Bytes> written;
+  std::vector<Bytes> set_features;
   bool unplugged = false;  // reads fail with EIO, as hidraw does after disconnect
   UMockdevIoctlBase* handler = nullptr;
-
-  void push(std::vector<std::uint8_t> r) {
-    std::lock_guard lock(m);
-    inputs.push_back(std::move(r));
-  }
-  std::size_t pending() {
-    std::lock_guard lock(m);
-    return inputs.size();
-  }
 };
 
 gboolean on_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer user) {
@@ -65,7 +76,7 @@ gboolean on_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer user
   if (req == HIDIOCGRDESCSIZE) {
     UMockdevIoctlData* d = umockdev_ioctl_data_resolve(arg, 0, sizeof(int), &err);
     if (!d) return FALSE;
-    const int size = static_cast<int>(kDescriptor.size());
+    const int size = static_cast<int>(dev->spec.report_descriptor.size());
     umockdev_ioctl_data_update(d, 0, reinterpret_cast<guint8*>(const_cast<int*>(&size)),
                                sizeof size);
     umockdev_ioctl_client_complete(client, 0, 0);
@@ -77,8 +88,9 @@ gboolean on_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer user
     if (!d) return FALSE;
     hidraw_report_descriptor rd{};
     std::memcpy(&rd, d->data, sizeof rd);
-    rd.size = static_cast<std::uint32_t>(kDescriptor.size());
-    std::memcpy(rd.value, kDescriptor.data(), kDescriptor.size());
+    const Bytes& desc = dev->spec.report_descriptor;
+    rd.size = static_cast<std::uint32_t>(desc.size());
+    std::memcpy(rd.value, desc.data(), desc.size());
     umockdev_ioctl_data_update(d, 0, reinterpret_cast<guint8*>(&rd), sizeof rd);
     umockdev_ioctl_client_complete(client, 0, 0);
     return TRUE;
@@ -88,8 +100,8 @@ gboolean on_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer user
     if (!d) return FALSE;
     hidraw_devinfo info{};
     info.bustype = 3;  // BUS_USB
-    info.vendor = 0x5d70;
-    info.product = 0x0011;
+    info.vendor = test_support::kDg5Vid;
+    info.product = test_support::kDg5Pid;
     umockdev_ioctl_data_update(d, 0, reinterpret_cast<guint8*>(&info), sizeof info);
     umockdev_ioctl_client_complete(client, 0, 0);
     return TRUE;
@@ -105,12 +117,13 @@ gboolean on_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer user
       return TRUE;
     }
     // HIDIOCGFEATURE: byte 0 names the report.
-    if (len == 0 || d->data[0] != 0x03) {
+    const auto f = len == 0 ? dev->spec.features.end() : dev->spec.features.find(d->data[0]);
+    if (f == dev->spec.features.end()) {
       umockdev_ioctl_client_complete(client, -1, EINVAL);
       return TRUE;
     }
-    const std::size_t n = std::min(len, dev->feature3.size());
-    umockdev_ioctl_data_update(d, 0, dev->feature3.data(), static_cast<gint>(n));
+    const std::size_t n = std::min(len, f->second.size());
+    umockdev_ioctl_data_update(d, 0, const_cast<guint8*>(f->second.data()), static_cast<gint>(n));
     umockdev_ioctl_client_complete(client, static_cast<glong>(n), 0);
     return TRUE;
   }
@@ -143,30 +156,34 @@ gboolean on_write(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer user
   auto* dev = static_cast<MockHid*>(user);
   UMockdevIoctlData* arg = umockdev_ioctl_client_get_arg(client);
   std::lock_guard lock(dev->m);
-  dev->outputs.emplace_back(arg->data, arg->data + arg->data_len);
+  dev->written.emplace_back(arg->data, arg->data + arg->data_len);
   umockdev_ioctl_client_complete(client, arg->data_len, 0);
   return TRUE;
 }
 
-class HidTestbed {
+class UmockdevHidTestbed : public test_support::HidTestbed {
  public:
-  HidTestbed() : tb_(umockdev_testbed_new()) {}
-  ~HidTestbed() {
+  UmockdevHidTestbed() : tb_(umockdev_testbed_new()) {}
+  ~UmockdevHidTestbed() override {
     for (auto& d : devs_) {
       if (d->handler) g_object_unref(d->handler);
     }
     g_object_unref(tb_);
   }
 
-  MockHid& add(std::string node, std::string serial, std::string port) {
-    auto dev = std::make_unique<MockHid>();
-    dev->node = std::move(node);
-    dev->serial = std::move(serial);
-    dev->port = std::move(port);
-    plug(*dev);
-    devs_.push_back(std::move(dev));
+  // Nodes are numbered in order of adding: hidraw0, hidraw1, ...
+  MockHid& add(const HidDeviceSpec& spec) override {
+    devs_.push_back(
+        std::make_unique<MockHid>(*this, spec, "hidraw" + std::to_string(devs_.size())));
+    plug(*devs_.back());
     return *devs_.back();
   }
+  bool behind_usb_interface() const override { return true; }
+  bool drops_undeclared_reports() const override { return false; }
+  ConnectionOptions options(std::string name, DeviceMatcher matcher) const override {
+    return test_support::quick_options(std::move(name), std::move(matcher), 80ms);
+  }
+  std::chrono::milliseconds short_watchdog() const override { return 80ms; }
 
   // (Re-)adds the sysfs chain and node; the ioctl handler must be attached
   // before the node exists.
@@ -182,31 +199,34 @@ class HidTestbed {
       dev.unplugged = false;
     }
     GError* err = nullptr;
-    const std::string devnode = "/dev/" + dev.node;
+    const std::string devnode = dev.node();
     ASSERT_TRUE(umockdev_testbed_attach_ioctl(tb_, devnode.c_str(), dev.handler, &err))
         << (err ? err->message : "");
-    const std::string minor = dev.node.substr(6);
-    const std::string usb = "/devices/pci0000:00/0000:00:14.0/usb1/" + dev.port;
-    const std::string intf = usb + "/" + dev.port + ":1.0";
+    const std::string& node = dev.node_name;
+    const std::string& port = dev.spec.port;
+    const std::string minor = node.substr(6);
+    const std::string usb = "/devices/pci0000:00/0000:00:14.0/usb1/" + port;
+    const std::string intf = usb + "/" + port + ":1.0";
     const std::string hid = intf + "/0003:5D70:0011.000" + minor;
     const std::string desc =
-        "P: " + hid + "/hidraw/" + dev.node + "\n" + "N: " + dev.node + "=00\n" +
-        "E: DEVNAME=/dev/" + dev.node + "\nE: SUBSYSTEM=hidraw\nA: dev=241:" + minor +
-        "\nL: device=../..\n\n" + "P: " + hid + "\nE: SUBSYSTEM=hid\nE: DRIVER=hid-generic\n" +
-        "E: HID_ID=0003:00005D70:00000011\nE: HID_NAME=5DT Data Glove 5 Ultra\n" +
-        "E: HID_PHYS=usb-0000:00:14.0-" + dev.port + "/input0\nE: HID_UNIQ=" + dev.serial +
-        "\nH: report_descriptor=" + test::umockdev_hex(kDescriptor) + "\n\n" + "P: " + intf +
+        "P: " + hid + "/hidraw/" + node + "\n" + "N: " + node + "=00\n" + "E: DEVNAME=/dev/" +
+        node + "\nE: SUBSYSTEM=hidraw\nA: dev=241:" + minor + "\nL: device=../..\n\n" +
+        "P: " + hid + "\nE: SUBSYSTEM=hid\nE: DRIVER=hid-generic\n" +
+        "E: HID_ID=0003:00005D70:00000011\nE: HID_NAME=5DT " + test_support::kDg5Product +
+        "\nE: HID_PHYS=usb-0000:00:14.0-" + port + "/input0\nE: HID_UNIQ=" + dev.spec.serial +
+        "\nH: report_descriptor=" + test::umockdev_hex(dev.spec.report_descriptor) + "\n\n" +
+        "P: " + intf +
         "\nE: SUBSYSTEM=usb\nE: DEVTYPE=usb_interface\nA: bInterfaceNumber=00\n"
         "A: bInterfaceClass=03\n\n" +
         "P: " + usb +
         "\nE: SUBSYSTEM=usb\nE: DEVTYPE=usb_device\nA: idVendor=5d70\nA: idProduct=0011\n"
-        "A: manufacturer=5DT\nA: product=Data Glove 5 Ultra\nA: serial=" +
-        dev.serial + "\nA: bcdDevice=0100\nA: busnum=1\nA: devnum=" + minor + "2\n";
+        "A: manufacturer=5DT\nA: product=" +
+        test_support::kDg5Product + "\nA: serial=" + dev.spec.serial +
+        "\nA: bcdDevice=0100\nA: busnum=1\nA: devnum=" + minor + "2\n";
     ASSERT_TRUE(umockdev_testbed_add_from_string(tb_, desc.c_str(), &err))
         << (err ? err->message : "");
     // Leaf first, so every class link goes with its device.
-    paths_[&dev] = {"/sys" + hid + "/hidraw/" + dev.node, "/sys" + hid, "/sys" + intf,
-                    "/sys" + usb};
+    paths_[&dev] = {"/sys" + hid + "/hidraw/" + node, "/sys" + hid, "/sys" + intf, "/sys" + usb};
   }
 
   // Removes the device the way a replug does: reads fail, the node and the
@@ -219,11 +239,9 @@ class HidTestbed {
     for (const auto& p : paths_[&dev]) umockdev_testbed_remove_device(tb_, p.c_str());
 
     GError* err = nullptr;
-    umockdev_testbed_detach_ioctl(tb_, ("/dev/" + dev.node).c_str(), &err);
+    umockdev_testbed_detach_ioctl(tb_, dev.node().c_str(), &err);
     if (err) g_error_free(err);
   }
-
-  UMockdevTestbed* raw() { return tb_; }
 
  private:
   UMockdevTestbed* tb_;
@@ -231,228 +249,24 @@ class HidTestbed {
   std::map<MockHid*, std::vector<std::string>> paths_;
 };
 
-using test_support::drain;
-using test_support::EventLog;
-using test_support::eventually;
+void MockHid::unplug() { tb_.unplug(*this); }
 
-std::vector<std::uint8_t> report(std::uint8_t n) { return {0x01, n, 2, 3, 4, 5, 6, 7, 8}; }
+// Back on another port (below a hub): only the serial names the glove.
+void MockHid::replug() {
+  spec.port += ".1";
+  tb_.plug(*this);
+}
+
+using test_support::HidTier;
+using test_support::HidTransport;
+
+INSTANTIATE_TEST_SUITE_P(
+    Umockdev, HidTransport,
+    ::testing::Values(HidTier{
+        "hidraw", test_support::make_testbed<test_support::HidTestbed, UmockdevHidTestbed>}),
+    test_support::tier_name<HidTier>);
 
 TEST(HidUmockdev, RunsUnderThePreload) { EXPECT_TRUE(test::umockdev_preloaded()); }
-
-TEST(HidUmockdev, EnumeratesTwoIdenticalGlovesWithSerialUsageAndStrings) {
-  HidTestbed tb;
-  tb.add("hidraw0", "A1", "1-2");
-  tb.add("hidraw1", "B2", "1-3");
-  HidBackend be;
-  auto devs = be.enumerate();
-  ASSERT_EQ(devs.size(), 2U);
-  std::map<std::string, DeviceInfo> by_serial;
-  for (auto& d : devs) by_serial[d.serial] = d;
-  ASSERT_TRUE(by_serial.count("A1"));
-  ASSERT_TRUE(by_serial.count("B2"));
-  const auto& a = by_serial["A1"];
-  EXPECT_EQ(a.vendor_id, 0x5d70);
-  EXPECT_EQ(a.product_id, 0x0011);
-  EXPECT_EQ(a.path, "/dev/hidraw0");
-  EXPECT_EQ(a.usage_page, 0xFF00);
-  EXPECT_EQ(a.usage, 0x0001);
-  EXPECT_EQ(a.interface_number, 0);
-  EXPECT_EQ(a.manufacturer, "5DT");
-  EXPECT_EQ(a.product, "Data Glove 5 Ultra");
-  EXPECT_EQ(a.id, "hid:5d70:0011:sn=A1:if0");
-  EXPECT_EQ(a.identity, IdentitySource::serial);
-  EXPECT_NE(by_serial["B2"].id, a.id);
-
-  auto b = pick(devs, {accept_vid_pid(0x5d70, 0x0011) & accept_serial("B2"), 0});
-  ASSERT_TRUE(b);
-  EXPECT_EQ(b->path, "/dev/hidraw1");
-  auto second = pick(devs, {accept_usage(0xFF00, 0x01), 1});
-  ASSERT_TRUE(second);
-  EXPECT_EQ(second->serial, "B2");
-}
-
-TEST(HidUmockdev, ReportDescriptorOutputAndFeatureReports) {
-  HidTestbed tb;
-  auto& dev = tb.add("hidraw0", "A1", "1-2");
-  HidBackend be;
-  auto devs = be.enumerate();
-  ASSERT_EQ(devs.size(), 1U);
-  auto opened = be.open(devs[0]);
-  ASSERT_TRUE(opened.channel) << (opened.error ? opened.error->message : "");
-  auto* ch = dynamic_cast<HidChannel*>(opened.channel.get());
-  ASSERT_NE(ch, nullptr);
-
-  auto desc = ch->report_descriptor();
-  ASSERT_FALSE(desc.error) << desc.error->message;
-  EXPECT_EQ(desc.bytes, kDescriptor);
-
-  OutMessage out;
-  out.request = Request::hid_output;
-  out.data = {0x02, 0xAA, 0xBB, 0xCC, 0xDD};
-  auto w = ch->write(out);
-  ASSERT_TRUE(w.ok()) << w.error->message;
-  EXPECT_EQ(w.transferred, 5U);
-
-  OutMessage set;
-  set.request = Request::hid_set_feature;
-  set.data = {0x03, 1, 2, 3, 4};
-  ASSERT_TRUE(ch->write(set).ok());
-
-  OutMessage get;
-  get.request = Request::hid_get_feature;
-  get.data = {0x03};
-  get.length = 5;
-  auto g = ch->write(get);
-  ASSERT_TRUE(g.ok()) << g.error->message;
-  EXPECT_EQ(g.data, (std::vector<std::uint8_t>{0x03, 0x10, 0x20, 0x30, 0x40}));
-
-  OutMessage empty;
-  empty.request = Request::hid_output;
-  EXPECT_EQ(ch->write(empty).error->kind, ErrorKind::invalid_argument);
-
-  std::lock_guard lock(dev.m);
-  ASSERT_EQ(dev.outputs.size(), 1U);
-  EXPECT_EQ(dev.outputs[0], out.data);
-  ASSERT_EQ(dev.set_features.size(), 1U);
-  EXPECT_EQ(dev.set_features[0], set.data);
-}
-
-TEST(HidUmockdev, SysfsReportDescriptorFallback) {
-  HidTestbed tb;
-  tb.add("hidraw0", "A1", "1-2");
-  // A node path that cannot be opened makes the reader use sysfs.
-  auto d = read_hid_report_descriptor("/nonexistent/hidraw0");
-  ASSERT_FALSE(d.error) << d.error->message;
-  EXPECT_EQ(d.bytes, kDescriptor);
-  auto missing = read_hid_report_descriptor("/dev/hidraw7");
-  ASSERT_TRUE(missing.error);
-  EXPECT_EQ(missing.error->kind, ErrorKind::missing);
-}
-
-ConnectionOptions glove_options(const std::string& serial) {
-  return test_support::quick_options(
-      "glove-" + serial, {accept_vid_pid(0x5d70, 0x0011) & accept_serial(serial), 0}, 80ms);
-}
-
-TEST(HidUmockdev, SteadyStreamsFromTwoGlovesStaySeparate) {
-  HidTestbed tb;
-  auto& a = tb.add("hidraw0", "A1", "1-2");
-  auto& b = tb.add("hidraw1", "B2", "1-3");
-  auto be = std::make_shared<HidBackend>();
-  Connection ca(be, glove_options("A1"));
-  Connection cb(be, glove_options("B2"));
-  ca.start();
-  cb.start();
-  for (std::uint8_t i = 0; i < 50; ++i) {
-    a.push(report(i));
-    b.push({0x01, static_cast<std::uint8_t>(100 + i), 0, 0, 0, 0, 0, 0, 0});
-  }
-  auto pa = drain(ca, 50);
-  auto pb = drain(cb, 50);
-  ca.stop();
-  cb.stop();
-  ASSERT_EQ(pa.size(), 50U);
-  ASSERT_EQ(pb.size(), 50U);
-  for (std::size_t i = 0; i < 50; ++i) {
-    EXPECT_EQ(pa[i].device_id, "hid:5d70:0011:sn=A1:if0");
-    EXPECT_EQ(pb[i].device_id, "hid:5d70:0011:sn=B2:if0");
-    EXPECT_EQ(pa[i].seq, i);
-    EXPECT_EQ(pa[i].kind, PacketKind::hid_input);
-    ASSERT_EQ(pa[i].bytes.size(), 9U);
-    EXPECT_EQ(pa[i].bytes[0], 0x01);  // numbered device: the report id comes first
-    EXPECT_EQ(pa[i].bytes[1], i);
-    EXPECT_EQ(pb[i].bytes[1], 100 + i);
-  }
-  EXPECT_EQ(ca.stats().packets, 50U);
-  EXPECT_EQ(ca.stats().bytes, 450U);
-}
-
-TEST(HidUmockdev, ShortOversizedAndGarbageReportsAreCountedNotFatal) {
-  HidTestbed tb;
-  auto& a = tb.add("hidraw0", "A1", "1-2");
-  HidOptions ho;
-  ho.exact_report_bytes = 9;
-  ho.max_report_bytes = 16;
-  auto be = std::make_shared<HidBackend>(ho);
-  Connection c(be, glove_options("A1"));
-  c.start();
-  a.push(report(0));
-  a.push({0x01, 1, 2});                         // short
-  a.push(std::vector<std::uint8_t>(12, 0x01));  // longer than the device's report
-  a.push(std::vector<std::uint8_t>(40, 0xEE));  // larger than the buffer
-  a.push(report(1));
-  auto pk = drain(c, 2);
-  ASSERT_TRUE(eventually([&] { return c.stats().errors_total == 3; }));
-  c.stop();
-  ASSERT_EQ(pk.size(), 2U);
-  EXPECT_EQ(pk[0].bytes[1], 0);
-  EXPECT_EQ(pk[1].bytes[1], 1);
-  EXPECT_EQ(pk[1].seq, 1U);
-  const auto s = c.stats();
-  EXPECT_EQ(s.error_count(ErrorKind::short_read), 1U);
-  EXPECT_EQ(s.error_count(ErrorKind::oversized), 2U);
-  EXPECT_EQ(s.opens, 1U);
-}
-
-TEST(HidUmockdev, RemovalMidStreamThenReaddingReopensWithNothingDuplicated) {
-  HidTestbed tb;
-  auto& a = tb.add("hidraw0", "A1", "1-2");
-  auto be = std::make_shared<HidBackend>();
-  EventLog log;
-  Connection c(be, glove_options("A1"), log.callback());
-  c.start();
-  for (std::uint8_t i = 0; i < 20; ++i) a.push(report(i));
-  auto first = drain(c, 20);
-  ASSERT_EQ(first.size(), 20U);
-  tb.unplug(a);
-  ASSERT_TRUE(eventually([&] { return log.reached(ConnectionState::gone); })) << log.dump();
-  // Re-added on another port: the serial keeps its identity.
-  a.port = "1-4";
-  tb.plug(a);
-  ASSERT_TRUE(eventually([&] { return c.stats().opens == 2; }));
-  for (std::uint8_t i = 20; i < 40; ++i) a.push(report(i));
-  auto second = drain(c, 20);
-  c.stop();
-  ASSERT_EQ(second.size(), 20U);
-  for (std::size_t i = 0; i < 20; ++i) {
-    EXPECT_EQ(second[i].seq, 20 + i);
-    EXPECT_EQ(second[i].bytes[1], 20 + i);
-    EXPECT_EQ(second[i].device_id, first[0].device_id);
-  }
-  EXPECT_TRUE(log.saw_removal()) << log.dump();
-  EXPECT_TRUE(log.saw(TransitionCause::reopened)) << log.dump();
-}
-
-TEST(HidUmockdev, StalledDeviceIsReportedAndRecovers) {
-  HidTestbed tb;
-  auto& a = tb.add("hidraw0", "A1", "1-2");
-  auto be = std::make_shared<HidBackend>();
-  EventLog log;
-  Connection c(be, glove_options("A1"), log.callback());
-  c.start();
-  a.push(report(0));
-  ASSERT_EQ(drain(c, 1).size(), 1U);
-  ASSERT_TRUE(eventually([&] { return c.state() == ConnectionState::stalled; }));
-  a.push(report(1));
-  ASSERT_EQ(drain(c, 1).size(), 1U);
-  ASSERT_TRUE(eventually([&] { return c.state() == ConnectionState::streaming; }));
-  c.stop();
-  EXPECT_TRUE(log.stalled_then_recovered()) << log.dump();
-}
-
-TEST(HidUmockdev, OpeningAMissingNodeIsASpecificError) {
-  HidTestbed tb;
-  DeviceInfo d;
-  d.path = "/dev/hidraw9";
-  d.vendor_id = 0x5d70;
-  d.product_id = 0x0011;
-  make_device_id(d);
-  auto r = HidChannel::open(d, {});
-  ASSERT_FALSE(r.channel);
-  ASSERT_TRUE(r.error);
-  EXPECT_EQ(r.error->kind, ErrorKind::missing);
-  EXPECT_NE(r.error->message.find("/dev/hidraw9"), std::string::npos);
-}
 
 }  // namespace
 }  // namespace demtrack::drivers

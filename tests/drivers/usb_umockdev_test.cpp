@@ -1,7 +1,10 @@
 // Tier 1 for the USB transport: libusb against a umockdev testbed that
 // emulates a vendor-class device (bulk IN 0x81, bulk OUT 0x02, interrupt IN
 // 0x83) by answering the usbfs ioctls: claim, URB submit/reap/discard,
-// control transfers, clear-halt; plus removal and re-adding.
+// control transfers, clear-halt; plus removal and re-adding. The behaviour
+// tests are shared with the virtual-kernel tier (usb_transport_cases.cpp);
+// this file holds the testbed and what only the mock can do (two identical
+// devices, an interrupt endpoint, babble and stalls on demand).
 #include <linux/ioctl.h>
 #include <linux/usbdevice_fs.h>
 #include <umockdev.h>
@@ -14,6 +17,7 @@
 #include <cstdio>
 #include <cstring>
 #include <deque>
+#include <future>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -22,6 +26,7 @@
 #include "drivers/usb_transport.hpp"
 #include "tests/drivers/connection_test_support.hpp"
 #include "tests/drivers/umockdev_env.hpp"
+#include "tests/drivers/usb_testbed.hpp"
 
 namespace demtrack::drivers {
 namespace {
@@ -50,17 +55,60 @@ struct Urb {
 
 usbdevfs_urb* urb_of(UMockdevIoctlData* d) { return reinterpret_cast<usbdevfs_urb*>(d->data); }
 
+using test_support::Bytes;
+
+class UmockdevUsbTestbed;
+
 // The emulated device. Handlers run on umockdev's worker thread.
-struct MockUsb {
+struct MockUsb : test_support::EmulatedUsb {
+  MockUsb(UmockdevUsbTestbed& testbed, std::string n, std::string sn, int dn)
+      : tb(testbed), name(std::move(n)), serial(std::move(sn)), devnum(dn) {}
+
+  std::string bus_path() const override { return name; }
+  std::string path() const override {
+    char p[8];
+    std::snprintf(p, sizeof p, "001:%03d", devnum);
+    return p;
+  }
+  void send_bulk_in(std::vector<Bytes> transfers) override {
+    for (auto& t : transfers) push(0x81, std::move(t));
+  }
+  // OUT transfers are captured as they are submitted; the future waits for
+  // the one after those captured so far.
+  std::future<Bytes> next_bulk_out() override {
+    std::size_t seen = 0;
+    {
+      std::lock_guard lock(m);
+      seen = bulk_out.size();
+    }
+    return std::async(std::launch::async, [this, seen] {
+      const bool came = test_support::eventually(
+          [&] {
+            std::lock_guard lock(m);
+            return bulk_out.size() > seen;
+          },
+          5s);
+      std::lock_guard lock(m);
+      return came ? bulk_out[seen] : Bytes{};
+    });
+  }
+  std::vector<Bytes> control_out() const override {
+    std::lock_guard lock(m);
+    return control_outs;
+  }
+  void unplug() override;
+  void replug() override;
+
+  UmockdevUsbTestbed& tb;
   std::string name;  // "1-2"
   std::string serial;
   int devnum = 2;
-  std::mutex m;
+  mutable std::mutex m;
   std::map<std::uint8_t, std::deque<std::vector<std::uint8_t>>> in_data;  // per IN endpoint
   std::deque<Urb> pending;                                                // waiting IN URBs
   std::deque<std::pair<Urb, int>> ready;                                  // reapable (status)
   std::vector<std::vector<std::uint8_t>> bulk_out;
-  std::vector<std::vector<std::uint8_t>> control_out;
+  std::vector<std::vector<std::uint8_t>> control_outs;
   std::map<std::uint8_t, int> stall_next;  // endpoint → stall the next N URBs
   int claims = 0;
   int disconnect_claims = 0;
@@ -164,16 +212,18 @@ gboolean on_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer user
       }
       if (rec.type == USBDEVFS_URB_TYPE_CONTROL) {
         // Setup packet first; vendor request 0x01 IN returns the serial,
-        // anything OUT is captured.
+        // other IN requests stall, anything OUT is captured.
         const std::uint8_t* setup = rec.buffer->data;
         const bool in = setup[0] & 0x80;
         const int wlen = setup[6] | (setup[7] << 8);
-        if (in) {
+        if (in && setup[1] != 0x01) {
+          dev->set_result(rec, {}, -EPIPE);
+        } else if (in) {
           std::vector<std::uint8_t> reply(dev->serial.begin(), dev->serial.end());
           reply.resize(std::min<std::size_t>(reply.size(), static_cast<std::size_t>(wlen)));
           dev->set_result(rec, reply, 0, 8);
         } else {
-          dev->control_out.emplace_back(rec.buffer->data, rec.buffer->data + 8 + wlen);
+          dev->control_outs.emplace_back(rec.buffer->data, rec.buffer->data + 8 + wlen);
           dev->ready.emplace_back(rec, 0);
           urb_of(rec.urb)->actual_length = wlen;
         }
@@ -227,10 +277,10 @@ gboolean on_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer user
   }
 }
 
-class UsbTestbed {
+class UmockdevUsbTestbed : public test_support::UsbTestbed {
  public:
-  UsbTestbed() : tb_(umockdev_testbed_new()) {}
-  ~UsbTestbed() {
+  UmockdevUsbTestbed() : tb_(umockdev_testbed_new()) {}
+  ~UmockdevUsbTestbed() override {
     for (auto& d : devs_) {
       std::lock_guard lock(d->m);
       for (auto& u : d->pending) {
@@ -249,15 +299,18 @@ class UsbTestbed {
       if (d->handler) g_object_unref(d->handler);
   }
 
-  MockUsb& add(std::string name, std::string serial, int devnum) {
-    auto d = std::make_unique<MockUsb>();
-    d->name = std::move(name);
-    d->serial = std::move(serial);
-    d->devnum = devnum;
-    plug(*d);
-    devs_.push_back(std::move(d));
+  // Devices go to ports 1-2, 1-3, ... with addresses 2, 3, ...
+  MockUsb& add(const std::string& serial) override {
+    const int n = static_cast<int>(devs_.size()) + 2;
+    devs_.push_back(std::make_unique<MockUsb>(*this, "1-" + std::to_string(n), serial, n));
+    plug(*devs_.back());
     return *devs_.back();
   }
+  std::uint16_t bulk_max_packet() const override { return 64; }
+  ConnectionOptions options(std::string name, DeviceMatcher matcher) const override {
+    return test_support::quick_options(std::move(name), std::move(matcher), 100ms);
+  }
+  std::chrono::milliseconds short_watchdog() const override { return 100ms; }
 
   void plug(MockUsb& d) {
     if (!d.handler) {
@@ -316,16 +369,32 @@ class UsbTestbed {
   std::map<MockUsb*, std::string> node_;
 };
 
-using test_support::drain;
-using test_support::EventLog;
+void MockUsb::unplug() { tb.unplug(*this); }
+
+// Another port, another address: same serial, same id.
+void MockUsb::replug() {
+  devnum += 10;
+  name = "1-" + std::to_string(devnum);
+  tb.plug(*this);
+}
+
 using test_support::eventually;
+using test_support::UsbTier;
+using test_support::UsbTransport;
+
+INSTANTIATE_TEST_SUITE_P(
+    Umockdev, UsbTransport,
+    ::testing::Values(UsbTier{
+        "usbfs", test_support::make_testbed<test_support::UsbTestbed, UmockdevUsbTestbed>}),
+    test_support::tier_name<UsbTier>);
 
 TEST(UsbUmockdev, RunsUnderThePreload) { EXPECT_TRUE(test::umockdev_preloaded()); }
 
-TEST(UsbUmockdev, EnumeratesTwoIdenticalDevicesBySerialWithEndpoints) {
-  UsbTestbed tb;
-  tb.add("1-2", "00A1", 2);
-  tb.add("1-3", "00B2", 3);
+// Only the mock has two identical devices at once (the guest has one UDC).
+TEST(UsbUmockdev, TwoIdenticalDevicesAreToldApartBySerial) {
+  UmockdevUsbTestbed tb;
+  tb.add("00A1");
+  tb.add("00B2");
   auto be = UsbBackend::create();
   ASSERT_TRUE(be->ok()) << be->init_error()->message;
   auto devs = be->enumerate();
@@ -333,10 +402,9 @@ TEST(UsbUmockdev, EnumeratesTwoIdenticalDevicesBySerialWithEndpoints) {
   std::map<std::string, DeviceInfo> by;
   for (auto& d : devs) by[d.serial] = d;
   ASSERT_TRUE(by.count("00A1") && by.count("00B2"));
-  EXPECT_EQ(by["00A1"].id, "usb:2639:0017:sn=00A1:if0");
   EXPECT_EQ(by["00A1"].path, "001:002");
-  EXPECT_EQ(by["00A1"].bus_path, "1-2");
-  EXPECT_EQ(by["00A1"].manufacturer, "Xsens");
+  EXPECT_EQ(by["00B2"].path, "001:003");
+  EXPECT_NE(by["00A1"].id, by["00B2"].id);
   EXPECT_EQ(by["00B2"].product, "MTi-G-700");
   EXPECT_EQ(by["00B2"].interface_number, 0);
   auto second = pick(devs, {accept_vid_pid(0x2639, 0x0017), 1});
@@ -344,9 +412,11 @@ TEST(UsbUmockdev, EnumeratesTwoIdenticalDevicesBySerialWithEndpoints) {
   EXPECT_EQ(second->serial, "00B2");
 }
 
-TEST(UsbUmockdev, ClaimsDiscoversEndpointsAndStreamsBulkAndInterruptIn) {
-  UsbTestbed tb;
-  auto& dev = tb.add("1-2", "00A1", 2);
+// The mock's device also has an interrupt IN endpoint and counts how
+// libusb claimed it.
+TEST(UsbUmockdev, InterruptInBesideBulkAndClaimDetachesFirst) {
+  UmockdevUsbTestbed tb;
+  auto& dev = tb.add("00A1");
   auto be = UsbBackend::create();
   auto devs = be->enumerate();
   ASSERT_EQ(devs.size(), 1U);
@@ -357,6 +427,7 @@ TEST(UsbUmockdev, ClaimsDiscoversEndpointsAndStreamsBulkAndInterruptIn) {
   ASSERT_EQ(ch->in_endpoints().size(), 2U);
   EXPECT_EQ(ch->in_endpoints()[0].address, 0x81);
   EXPECT_EQ(ch->in_endpoints()[1].address, 0x83);
+  EXPECT_EQ(ch->in_endpoints()[1].type, 3);  // interrupt
   ASSERT_EQ(ch->out_endpoints().size(), 1U);
   EXPECT_EQ(ch->out_endpoints()[0].address, 0x02);
   {
@@ -364,87 +435,38 @@ TEST(UsbUmockdev, ClaimsDiscoversEndpointsAndStreamsBulkAndInterruptIn) {
     EXPECT_EQ(dev.claims, 1);
     EXPECT_EQ(dev.disconnect_claims, 1);  // detach-kernel-driver + claim
   }
-  for (std::uint8_t i = 0; i < 10; ++i) dev.push(0x81, {0xFA, 0xFF, i});
+  dev.push(0x81, {0xFA, 0xFF, 0});
   dev.push(0x83, {1, 2, 3, 4, 5, 6, 7, 8});
+  dev.push(0x81, {0xFA, 0xFF, 1});
   std::vector<Packet> got;
   const auto guard = std::chrono::steady_clock::now() + 20s;
-  while (got.size() < 11 && std::chrono::steady_clock::now() < guard) {
+  while (got.size() < 3 && std::chrono::steady_clock::now() < guard) {
     auto r = ch->read(20ms);
     if (r.status == ReadStatus::packet) got.push_back(std::move(r.packet));
     ASSERT_NE(r.status, ReadStatus::gone);
   }
-  ASSERT_EQ(got.size(), 11U);
+  ASSERT_EQ(got.size(), 3U);
   int bulk = 0;
   for (auto& p : got) {
     EXPECT_EQ(p.kind, PacketKind::usb_in);
     if (p.endpoint == 0x81) {
-      ASSERT_EQ(p.bytes.size(), 3U);
-      EXPECT_EQ(p.bytes[2], bulk++);  // bulk order kept
+      EXPECT_EQ(p.bytes.at(2), bulk++);
     } else {
       EXPECT_EQ(p.endpoint, 0x83);
       EXPECT_EQ(p.bytes, (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 8}));
     }
   }
-  EXPECT_EQ(bulk, 10);
+  EXPECT_EQ(bulk, 2);
   opened.channel.reset();  // cancels the in-flight URBs and releases
 }
 
-TEST(UsbUmockdev, BulkOutAndControlTransfers) {
-  UsbTestbed tb;
-  auto& dev = tb.add("1-2", "00A1", 2);
-  auto be = UsbBackend::create();
-  auto opened = be->open(be->enumerate().at(0));
-  ASSERT_TRUE(opened.channel) << opened.error->message;
-  OutMessage out;
-  out.request = Request::usb_out;
-  out.data = {0xFA, 0xFF, 0x30, 0x00, 0xD1};  // Xbus GoToConfig
-  auto w = opened.channel->write(out);
-  ASSERT_TRUE(w.ok()) << w.error->message;
-  EXPECT_EQ(w.transferred, 5U);
-
-  OutMessage ctl_in;
-  ctl_in.request = Request::usb_control;
-  ctl_in.bm_request_type = 0xC0;  // vendor, device-to-host
-  ctl_in.b_request = 0x01;
-  ctl_in.length = 16;
-  auto c = opened.channel->write(ctl_in);
-  ASSERT_TRUE(c.ok()) << c.error->message;
-  EXPECT_EQ(std::string(c.data.begin(), c.data.end()), "00A1");
-
-  OutMessage ctl_out;
-  ctl_out.request = Request::usb_control;
-  ctl_out.bm_request_type = 0x40;
-  ctl_out.b_request = 0x02;
-  ctl_out.w_value = 0x1234;
-  ctl_out.data = {9, 8, 7};
-  ASSERT_TRUE(opened.channel->write(ctl_out).ok());
-
-  OutMessage bad;
-  bad.request = Request::usb_out;
-  bad.endpoint = 0x05;
-  EXPECT_EQ(opened.channel->write(bad).error->kind, ErrorKind::invalid_argument);
-
-  std::lock_guard lock(dev.m);
-  ASSERT_EQ(dev.bulk_out.size(), 1U);
-  EXPECT_EQ(dev.bulk_out[0], out.data);
-  ASSERT_EQ(dev.control_out.size(), 1U);
-  EXPECT_EQ(dev.control_out[0][0], 0x40);
-  EXPECT_EQ(dev.control_out[0][2], 0x34);
-  EXPECT_EQ(dev.control_out[0][3], 0x12);
-  EXPECT_EQ(dev.control_out[0][8], 9);
-}
-
-ConnectionOptions imu_options(const std::string& serial) {
-  return test_support::quick_options("imu-" + serial, {accept_serial(serial), 0}, 100ms);
-}
-
 TEST(UsbUmockdev, OversizedShortAndStalledTransfersAreCountedNotFatal) {
-  UsbTestbed tb;
-  auto& dev = tb.add("1-2", "00A1", 2);
+  UmockdevUsbTestbed tb;
+  auto& dev = tb.add("00A1");
   UsbOptions uo;
   uo.min_transfer_bytes = 2;
   auto be = UsbBackend::create(uo);
-  Connection c(be, imu_options("00A1"));
+  Connection c(be, tb.options("imu-00A1", {accept_serial("00A1"), 0}));
   c.start();
   ASSERT_TRUE(eventually([&] { return c.stats().opens == 1; }));
   dev.push(0x81, {1, 2, 3});
@@ -465,73 +487,6 @@ TEST(UsbUmockdev, OversizedShortAndStalledTransfersAreCountedNotFatal) {
   EXPECT_EQ(s.opens, 1U);
   std::lock_guard lock(dev.m);
   EXPECT_GE(dev.clear_halts, 1);
-}
-
-TEST(UsbUmockdev, RemovalMidStreamThenReaddingReopensWithNothingDuplicated) {
-  UsbTestbed tb;
-  auto& dev = tb.add("1-2", "00A1", 2);
-  auto be = UsbBackend::create();
-  EventLog log;
-  Connection c(be, imu_options("00A1"), log.callback());
-  c.start();
-  ASSERT_TRUE(eventually([&] { return c.stats().opens == 1; }));
-  for (std::uint8_t i = 0; i < 10; ++i) dev.push(0x81, {i});
-  auto first = drain(c, 10);
-  ASSERT_EQ(first.size(), 10U);
-  tb.unplug(dev);
-  ASSERT_TRUE(eventually([&] { return log.reached(ConnectionState::gone); })) << log.dump();
-  dev.name = "1-4";  // another port, another address: same serial, same id
-  dev.devnum = 5;
-  tb.plug(dev);
-  ASSERT_TRUE(eventually([&] { return c.stats().opens == 2; }));
-  for (std::uint8_t i = 10; i < 20; ++i) dev.push(0x81, {i});
-  auto second = drain(c, 10);
-  c.stop();
-  ASSERT_EQ(second.size(), 10U);
-  for (std::size_t i = 0; i < 10; ++i) {
-    EXPECT_EQ(second[i].seq, 10 + i);
-    EXPECT_EQ(second[i].bytes.at(0), 10 + i);
-    EXPECT_EQ(second[i].device_id, "usb:2639:0017:sn=00A1:if0");
-  }
-  EXPECT_TRUE(log.saw(TransitionCause::reopened)) << log.dump();
-  EXPECT_TRUE(log.saw_removal()) << log.dump();
-}
-
-TEST(UsbUmockdev, StalledStreamTriggersWatchdogAndRecovers) {
-  UsbTestbed tb;
-  auto& dev = tb.add("1-2", "00A1", 2);
-  auto be = UsbBackend::create();
-  EventLog log;
-  Connection c(be, imu_options("00A1"), log.callback());
-  c.start();
-  ASSERT_TRUE(eventually([&] { return c.stats().opens == 1; }));
-  dev.push(0x81, {1});
-  ASSERT_EQ(drain(c, 1).size(), 1U);
-  ASSERT_TRUE(eventually([&] { return c.state() == ConnectionState::stalled; }));
-  dev.push(0x81, {2});
-  ASSERT_EQ(drain(c, 1).size(), 1U);
-  c.stop();
-  EXPECT_TRUE(log.stalled_then_recovered()) << log.dump();
-}
-
-}  // namespace
-}  // namespace demtrack::drivers
-
-namespace demtrack::drivers {
-namespace {
-
-TEST(UsbUmockdev, HotplugArrivalAndDepartureWakeSubscribers) {
-  UsbTestbed tb;
-  auto be = UsbBackend::create();
-  std::atomic<int> kicks{0};
-  const auto token = be->subscribe_hotplug([&] { ++kicks; });
-  ASSERT_NE(token, 0U) << "libusb reports no hotplug capability";
-  auto& dev = tb.add("1-2", "00A1", 2);
-  ASSERT_TRUE(eventually([&] { return be->hotplug_events() >= 1; }));
-  tb.unplug(dev);
-  ASSERT_TRUE(eventually([&] { return be->hotplug_events() >= 2; }));
-  EXPECT_GE(kicks.load(), 2);
-  be->unsubscribe_hotplug(token);
 }
 
 }  // namespace

@@ -14,3 +14,6 @@ foreach(test ${vm_tests})
   get_filename_component(name ${test} NAME_WE)
   demtrack_test(${name} SOURCES ${test} LIBS demtrack_vm_support demtrack_drivers LABELS vm)
 endforeach()
+# The behaviour cases shared with the umockdev tier (tests/drivers/*_transport_cases.cpp).
+target_link_libraries(vm_hid_transport_test PRIVATE demtrack_hid_transport_cases)
+target_link_libraries(vm_usb_transport_test PRIVATE demtrack_usb_transport_cases)

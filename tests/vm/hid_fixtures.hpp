@@ -70,19 +70,6 @@ inline const std::vector<std::uint8_t>& imu_report_descriptor() {
   return rd;
 }
 
-/// The descriptor the umockdev tier's HID cases use (tests/drivers/
-/// hid_umockdev_test.cpp), so the same cases run on the kernel: vendor page
-/// 0xFF00 usage 1; numbered: input id 1 (8 data bytes), output id 2 (4),
-/// feature id 3 (4). VID 0x5D70, PID 0x0011 (5DT DG5 Ultra, wired).
-inline constexpr std::uint16_t kTier1Pid = 0x0011;
-inline const std::vector<std::uint8_t>& tier1_report_descriptor() {
-  static const std::vector<std::uint8_t> rd = {
-      0x06, 0x00, 0xFF, 0x09, 0x01, 0xA1, 0x01, 0x85, 0x01, 0x15, 0x00, 0x26, 0xFF,
-      0x00, 0x75, 0x08, 0x95, 0x08, 0x09, 0x02, 0x81, 0x02, 0x85, 0x02, 0x95, 0x04,
-      0x09, 0x03, 0x91, 0x02, 0x85, 0x03, 0x95, 0x04, 0x09, 0x04, 0xB1, 0x02, 0xC0};
-  return rd;
-}
-
 /// Input report number `seq` of the glove: a recognisable pattern whose
 /// first four bytes are the big-endian sequence number.
 inline std::vector<std::uint8_t> glove_report(std::uint32_t seq) {

@@ -1,0 +1,215 @@
+// The USB transport (libusb) against a testbed (usb_testbed.hpp):
+// enumeration by serial, claim and endpoint discovery, bulk streaming in
+// order, bulk OUT and vendor control transfers, removal and re-adding with
+// nothing duplicated, the watchdog, hotplug. Linked into the umockdev tier
+// and the virtual-kernel tier.
+#include <algorithm>
+#include <atomic>
+#include <string>
+
+#include "drivers/acceptor.hpp"
+#include "drivers/connection.hpp"
+#include "drivers/usb_transport.hpp"
+#include "tests/drivers/connection_test_support.hpp"
+#include "tests/drivers/usb_testbed.hpp"
+
+namespace demtrack::drivers::test_support {
+namespace {
+
+constexpr const char* kMtiId = "usb:2639:0017:sn=00A1:if0";
+
+// Bulk IN transfers {0xFA, 0xFF, n} for n in [first, first + count).
+std::vector<Bytes> mti_packets(std::uint8_t first, std::uint8_t count) {
+  std::vector<Bytes> out;
+  for (std::uint8_t i = 0; i < count; ++i) out.push_back({0xFA, 0xFF, std::uint8_t(first + i)});
+  return out;
+}
+
+// The host lists the device (on the kernel: once udev told libusb).
+bool listed(UsbBackend& be) {
+  const auto devs = be.enumerate();
+  return std::any_of(devs.begin(), devs.end(), [](const auto& d) { return d.serial == "00A1"; });
+}
+
+DeviceBackend::OpenResult open_mti(UsbBackend& be) {
+  if (!eventually([&] { return listed(be); })) return {};
+  return be.open(*pick(be.enumerate(), {accept_serial("00A1"), 0}));
+}
+
+ConnectionOptions imu_options(const UsbTestbed& tb) {
+  return tb.options("imu-00A1", {accept_serial("00A1"), 0});
+}
+
+TEST_P(UsbTransport, EnumeratesBySerialWithIdPathAndStrings) {
+  EmulatedUsb& dev = tb().add("00A1");
+  auto be = UsbBackend::create();
+  ASSERT_TRUE(be->ok()) << be->init_error()->message;
+  ASSERT_TRUE(eventually([&] { return listed(*be); }));
+  auto d = pick(be->enumerate(), {accept_serial("00A1"), 0});
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->id, kMtiId);
+  EXPECT_EQ(d->vendor_id, kMtiVid);
+  EXPECT_EQ(d->product_id, kMtiPid);
+  EXPECT_EQ(d->manufacturer, "Xsens");
+  EXPECT_EQ(d->product, "MTi-G-700");
+  EXPECT_EQ(d->interface_number, 0);
+  EXPECT_EQ(d->bus_path, dev.bus_path());
+  EXPECT_EQ(d->path, dev.path());
+}
+
+TEST_P(UsbTransport, ClaimsDiscoversBulkEndpointsAndStreamsInOrder) {
+  EmulatedUsb& dev = tb().add("00A1");
+  auto be = UsbBackend::create();
+  auto opened = open_mti(*be);
+  ASSERT_TRUE(opened.channel) << (opened.error ? opened.error->message : "never listed");
+  auto* ch = dynamic_cast<UsbChannel*>(opened.channel.get());
+  ASSERT_NE(ch, nullptr);
+  const auto& ins = ch->in_endpoints();
+  const auto bulk_in =
+      std::find_if(ins.begin(), ins.end(), [](const UsbEndpoint& e) { return e.type == 2; });
+  ASSERT_NE(bulk_in, ins.end());
+  EXPECT_EQ(bulk_in->address & 0x80, 0x80);
+  EXPECT_EQ(bulk_in->max_packet, tb().bulk_max_packet());
+  ASSERT_EQ(ch->out_endpoints().size(), 1U);
+  EXPECT_EQ(ch->out_endpoints()[0].address & 0x80, 0);
+  EXPECT_EQ(ch->out_endpoints()[0].type, 2);
+
+  dev.send_bulk_in(mti_packets(0, 100));
+  std::vector<Packet> got;
+  const auto guard = std::chrono::steady_clock::now() + 20s;
+  while (got.size() < 100 && std::chrono::steady_clock::now() < guard) {
+    auto r = ch->read(20ms);
+    ASSERT_NE(r.status, ReadStatus::gone) << (r.error ? r.error->message : "");
+    if (r.status == ReadStatus::packet) got.push_back(std::move(r.packet));
+  }
+  ASSERT_EQ(got.size(), 100U);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].kind, PacketKind::usb_in);
+    EXPECT_EQ(got[i].transport, Transport::usb);
+    EXPECT_EQ(got[i].endpoint, bulk_in->address);
+    ASSERT_EQ(got[i].bytes.size(), 3U);
+    EXPECT_EQ(got[i].bytes[2], i);  // bulk order kept
+  }
+}
+
+TEST_P(UsbTransport, BulkOutAndControlTransfers) {
+  EmulatedUsb& dev = tb().add("00A1");
+  auto be = UsbBackend::create();
+  auto opened = open_mti(*be);
+  ASSERT_TRUE(opened.channel) << (opened.error ? opened.error->message : "never listed");
+
+  auto bulk_out = dev.next_bulk_out();
+  OutMessage out;
+  out.request = Request::usb_out;
+  out.data = {0xFA, 0xFF, 0x30, 0x00, 0xD1};  // Xbus GoToConfig
+  auto w = opened.channel->write(out);
+  ASSERT_TRUE(w.ok()) << w.error->message;
+  EXPECT_EQ(w.transferred, 5U);
+  EXPECT_EQ(bulk_out.get(), out.data);
+
+  OutMessage ctl_in;
+  ctl_in.request = Request::usb_control;
+  ctl_in.bm_request_type = 0xC0;  // vendor, device-to-host
+  ctl_in.b_request = 0x01;
+  ctl_in.length = 16;
+  auto c = opened.channel->write(ctl_in);
+  ASSERT_TRUE(c.ok()) << c.error->message;
+  EXPECT_EQ(std::string(c.data.begin(), c.data.end()), "00A1");
+
+  OutMessage ctl_out;
+  ctl_out.request = Request::usb_control;
+  ctl_out.bm_request_type = 0x40;
+  ctl_out.b_request = 0x02;
+  ctl_out.w_value = 0x1234;
+  ctl_out.data = {9, 8, 7};
+  auto co = opened.channel->write(ctl_out);
+  ASSERT_TRUE(co.ok()) << co.error->message;
+
+  // A request the device does not know is stalled: a specific error.
+  OutMessage unknown = ctl_in;
+  unknown.b_request = 0x7F;
+  EXPECT_FALSE(opened.channel->write(unknown).ok());
+
+  OutMessage bad;
+  bad.request = Request::usb_out;
+  bad.endpoint = 0x05;
+  EXPECT_EQ(opened.channel->write(bad).error->kind, ErrorKind::invalid_argument);
+
+  ASSERT_TRUE(eventually([&] { return !dev.control_out().empty(); }, 5s));
+  const auto rec = dev.control_out()[0];
+  ASSERT_EQ(rec.size(), 11U);
+  EXPECT_EQ(rec[0], 0x40);
+  EXPECT_EQ(rec[1], 0x02);
+  EXPECT_EQ(rec[2], 0x34);
+  EXPECT_EQ(rec[3], 0x12);
+  EXPECT_EQ(rec[8], 9);
+}
+
+TEST_P(UsbTransport, RemovalMidStreamThenReaddingReopensWithNothingDuplicated) {
+  EmulatedUsb& dev = tb().add("00A1");
+  auto be = UsbBackend::create();
+  ASSERT_TRUE(eventually([&] { return listed(*be); }));
+  EventLog log;
+  Connection c(be, imu_options(tb()), log.callback());
+  c.start();
+  ASSERT_TRUE(eventually([&] { return c.stats().opens == 1; })) << log.dump();
+  dev.send_bulk_in(mti_packets(0, 10));
+  auto first = drain(c, 10);
+  ASSERT_EQ(first.size(), 10U);
+  const std::uint64_t hotplug_before = be->hotplug_events();
+
+  dev.unplug();
+  ASSERT_TRUE(eventually([&] { return log.reached(ConnectionState::gone); })) << log.dump();
+  dev.replug();
+  ASSERT_TRUE(eventually([&] { return c.stats().opens == 2; })) << log.dump();
+  dev.send_bulk_in(mti_packets(10, 10));
+  auto second = drain(c, 10);
+  c.stop();
+  ASSERT_EQ(second.size(), 10U);
+  for (std::size_t i = 0; i < 10; ++i) {
+    EXPECT_EQ(second[i].seq, 10 + i);
+    EXPECT_EQ(second[i].bytes.at(2), 10 + i);
+    EXPECT_EQ(second[i].device_id, kMtiId);  // the serial keeps its identity
+  }
+  EXPECT_TRUE(log.saw(TransitionCause::reopened)) << log.dump();
+  EXPECT_TRUE(log.saw_removal()) << log.dump();
+  // Departure and arrival came through libusb hotplug (udev's monitor).
+  EXPECT_GE(be->hotplug_events(), hotplug_before + 2);
+}
+
+TEST_P(UsbTransport, StalledStreamTriggersWatchdogAndRecovers) {
+  EmulatedUsb& dev = tb().add("00A1");
+  auto be = UsbBackend::create();
+  ASSERT_TRUE(eventually([&] { return listed(*be); }));
+  EventLog log;
+  auto opts = imu_options(tb());
+  opts.state.stall_after = tb().short_watchdog();
+  Connection c(be, opts, log.callback());
+  c.start();
+  ASSERT_TRUE(eventually([&] { return c.stats().opens == 1; })) << log.dump();
+  dev.send_bulk_in(mti_packets(1, 1));
+  ASSERT_EQ(drain(c, 1).size(), 1U);
+  ASSERT_TRUE(eventually([&] { return c.state() == ConnectionState::stalled; })) << log.dump();
+  dev.send_bulk_in(mti_packets(2, 1));
+  ASSERT_EQ(drain(c, 1).size(), 1U);
+  c.stop();
+  EXPECT_TRUE(log.stalled_then_recovered()) << log.dump();
+}
+
+TEST_P(UsbTransport, HotplugArrivalAndDepartureWakeSubscribers) {
+  EmulatedUsb& dev = tb().add("00A1");
+  auto be = UsbBackend::create();
+  std::atomic<int> kicks{0};
+  const auto token = be->subscribe_hotplug([&] { ++kicks; });
+  ASSERT_NE(token, 0U) << "libusb reports no hotplug capability";
+  dev.unplug();
+  ASSERT_TRUE(eventually([&] { return be->hotplug_events() >= 1; }))
+      << "no departure event (is udevd running?)";
+  dev.replug();
+  ASSERT_TRUE(eventually([&] { return be->hotplug_events() >= 2; })) << "no arrival event";
+  EXPECT_GE(kicks.load(), 2);
+  be->unsubscribe_hotplug(token);
+}
+
+}  // namespace
+}  // namespace demtrack::drivers::test_support
