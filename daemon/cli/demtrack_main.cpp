@@ -2,6 +2,7 @@
 // daemon/<name>_command.{hpp,cpp} and registers itself here.
 #include <CLI/CLI.hpp>
 
+#include "daemon/cli/accuracy_command.hpp"
 #include "daemon/cli/calibrate_command.hpp"
 #include "daemon/cli/config_command.hpp"
 #include "daemon/cli/devices_command.hpp"
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
   demtrack::daemon::add_replay_command(app, exit_code);
   demtrack::daemon::add_record_command(app, exit_code);
   demtrack::daemon::add_calibrate_command(app, exit_code);
+  demtrack::daemon::add_accuracy_command(app, exit_code);
   CLI11_PARSE(app, argc, argv);
   return exit_code;
 }

@@ -54,4 +54,19 @@ TruthFrame truth_at(const Motion& m, const skel::Skeleton& s, double t) {
   return f;
 }
 
+fusion::ScoringFrame scoring_frame(const TruthFrame& truth) {
+  fusion::ScoringFrame s;
+  for (std::size_t j = 0; j < skel::kJointCount; ++j) {
+    s.rotation[j] = truth.joints[j].local;
+    s.angular_velocity[j] = truth.joints[j].omega_local;
+  }
+  const dem::DualQuat to_hips =
+      dem::inverse(truth.joints[skel::joint(skel::BodyJoint::hips)].world);
+  for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
+    s.hand_position[static_cast<std::size_t>(side)] =
+        dem::translation(to_hips * truth.joints[skel::joint(side, skel::HandJoint::wrist)].world);
+  }
+  return s;
+}
+
 }  // namespace demtrack::sim

@@ -13,6 +13,7 @@
 #include <array>
 #include <cstdint>
 
+#include "fusion/accuracy.hpp"
 #include "fusion/dem.hpp"
 #include "fusion/skeleton.hpp"
 #include "sim/motion/motion.hpp"
@@ -41,6 +42,11 @@ std::array<dem::DualQuat, skel::kJointCount> world_poses(const Motion& m, const 
 
 /// Full kinematic truth at time t.
 TruthFrame truth_at(const Motion& m, const skel::Skeleton& s, double t);
+
+/// The truth as accuracy scoring takes it (fusion/accuracy.hpp): local
+/// rotations, angular velocities relative to the parents (rad/s), the
+/// wrists' positions in the hips' frame (m).
+fusion::ScoringFrame scoring_frame(const TruthFrame& truth);
 
 /// Angular velocity ω (rad/s, in the frame the quaternions map into) with
 /// q(t+h) = exp(ω 2h) q(t−h), from two samples 2h apart.

@@ -87,6 +87,56 @@ const mcap::Attachment* find_attachment(const mcap::Reader& reader, const std::s
   return found;
 }
 
+// The value of a top-level string field of the JSON our Recorder writes
+// for /events ({"t_ns":…,"kind":"…","source":"…","message":"…"}). Handles
+// the escapes json_string() produces; nullopt when absent or malformed.
+std::optional<std::string> json_string_field(std::string_view json, std::string_view key) {
+  const std::string pattern = "\"" + std::string(key) + "\":\"";
+  const auto at = json.find(pattern);
+  if (at == std::string_view::npos) return std::nullopt;
+  std::string out;
+  for (std::size_t i = at + pattern.size(); i < json.size(); ++i) {
+    const char c = json[i];
+    if (c == '"') return out;
+    if (c != '\\') {
+      out += c;
+      continue;
+    }
+    if (++i >= json.size()) return std::nullopt;
+    switch (json[i]) {
+      case '"': out += '"'; break;
+      case '\\': out += '\\'; break;
+      case '/': out += '/'; break;
+      case 'n': out += '\n'; break;
+      case 't': out += '\t'; break;
+      case 'r': out += '\r'; break;
+      case 'b': out += '\b'; break;
+      case 'f': out += '\f'; break;
+      case 'u': {
+        if (i + 4 >= json.size()) return std::nullopt;
+        unsigned v = 0;
+        for (int k = 1; k <= 4; ++k) {
+          const char h = json[i + static_cast<std::size_t>(k)];
+          v <<= 4;
+          if (h >= '0' && h <= '9')
+            v |= static_cast<unsigned>(h - '0');
+          else if (h >= 'a' && h <= 'f')
+            v |= static_cast<unsigned>(h - 'a' + 10);
+          else if (h >= 'A' && h <= 'F')
+            v |= static_cast<unsigned>(h - 'A' + 10);
+          else
+            return std::nullopt;
+        }
+        i += 4;
+        out += v < 0x80 ? static_cast<char>(v) : '?';  // only control chars are escaped
+        break;
+      }
+      default: return std::nullopt;
+    }
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::optional<std::string> calibration_event_message(const fusion::CalibrationPlan& plan) {
@@ -104,6 +154,20 @@ std::optional<fusion::CalibrationPlan> parse_calibration_event(std::string_view 
     known += std::string(known.empty() ? "" : ", ") + "'start " + std::string(n) + "[+functional]'";
   error = "calibration event '" + std::string(message) + "': expected one of " + known;
   return std::nullopt;
+}
+
+std::optional<fusion::CalibrationPlan> calibration_event_plan(std::span<const std::uint8_t> event,
+                                                              std::string& error) {
+  error.clear();
+  const std::string_view json(reinterpret_cast<const char*>(event.data()), event.size());
+  const auto source = json_string_field(json, "source");
+  if (!source || *source != kCalibrationEventSource) return std::nullopt;
+  const auto message = json_string_field(json, "message");
+  if (!message) {
+    error = "calibration event without a message";
+    return std::nullopt;
+  }
+  return parse_calibration_event(*message, error);
 }
 
 std::string axis_map_text(const AxisMap& axes) {

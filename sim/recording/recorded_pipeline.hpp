@@ -37,6 +37,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -60,6 +61,12 @@ std::optional<std::string> calibration_event_message(const fusion::CalibrationPl
 /// for anything but "start <a known plan name>".
 std::optional<fusion::CalibrationPlan> parse_calibration_event(std::string_view message,
                                                                std::string& error);
+
+/// The plan an /events message (the Recorder's JSON) starts: nullopt with
+/// `error` empty for another source's event, nullopt with `error` set for a
+/// calibration event whose message does not name a plan.
+std::optional<fusion::CalibrationPlan> calibration_event_plan(std::span<const std::uint8_t> event,
+                                                              std::string& error);
 
 /// A pipeline as a recording holds it.
 struct RecordedPipeline {

@@ -32,56 +32,6 @@ void monotonic_sleep_until(std::int64_t t_ns) {
   }
 }
 
-// The value of a top-level string field of the JSON our Recorder writes
-// for /events ({"t_ns":…,"kind":"…","source":"…","message":"…"}). Handles
-// the escapes json_string() produces; nullopt when absent or malformed.
-std::optional<std::string> json_string_field(std::string_view json, std::string_view key) {
-  const std::string pattern = "\"" + std::string(key) + "\":\"";
-  const auto at = json.find(pattern);
-  if (at == std::string_view::npos) return std::nullopt;
-  std::string out;
-  for (std::size_t i = at + pattern.size(); i < json.size(); ++i) {
-    const char c = json[i];
-    if (c == '"') return out;
-    if (c != '\\') {
-      out += c;
-      continue;
-    }
-    if (++i >= json.size()) return std::nullopt;
-    switch (json[i]) {
-      case '"': out += '"'; break;
-      case '\\': out += '\\'; break;
-      case '/': out += '/'; break;
-      case 'n': out += '\n'; break;
-      case 't': out += '\t'; break;
-      case 'r': out += '\r'; break;
-      case 'b': out += '\b'; break;
-      case 'f': out += '\f'; break;
-      case 'u': {
-        if (i + 4 >= json.size()) return std::nullopt;
-        unsigned v = 0;
-        for (int k = 1; k <= 4; ++k) {
-          const char h = json[i + static_cast<std::size_t>(k)];
-          v <<= 4;
-          if (h >= '0' && h <= '9')
-            v |= static_cast<unsigned>(h - '0');
-          else if (h >= 'a' && h <= 'f')
-            v |= static_cast<unsigned>(h - 'a' + 10);
-          else if (h >= 'A' && h <= 'F')
-            v |= static_cast<unsigned>(h - 'A' + 10);
-          else
-            return std::nullopt;
-        }
-        i += 4;
-        out += v < 0x80 ? static_cast<char>(v) : '?';  // only control chars are escaped
-        break;
-      }
-      default: return std::nullopt;
-    }
-  }
-  return std::nullopt;
-}
-
 std::string device_id_of(const mcap::Channel& ch) {
   if (const auto it = ch.metadata.find("device_id"); it != ch.metadata.end()) return it->second;
   // "/devices/<id>/packets"
@@ -198,14 +148,10 @@ std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
       return true;
     }
     if (s->options_.calibration_events && m.channel && m.channel->topic == "/events") {
-      const std::string_view json(reinterpret_cast<const char*>(m.data.data()), m.data.size());
-      const auto source = json_string_field(json, "source");
-      if (!source || *source != kCalibrationEventSource) return true;
-      const auto message = json_string_field(json, "message");
       std::string why;
-      const auto plan = message ? parse_calibration_event(*message, why) : std::nullopt;
+      const auto plan = calibration_event_plan(m.data, why);
       if (!plan) {
-        skip(m, message ? why : "calibration event without a message");
+        if (!why.empty()) skip(m, why);
         return true;
       }
       Entry e{};

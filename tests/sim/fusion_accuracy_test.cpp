@@ -14,6 +14,7 @@
 #include <map>
 #include <vector>
 
+#include "fusion/accuracy.hpp"
 #include "fusion/calibration_procedure.hpp"
 #include "fusion/fuser.hpp"
 #include "fusion/mounting_calibration.hpp"
@@ -22,7 +23,6 @@
 #include "sim/motion/calibration_motion.hpp"
 #include "sim/motion/ground_truth.hpp"
 #include "sim/motion/motion_library.hpp"
-#include "tests/sim/arm_joint_error.hpp"
 
 namespace demtrack::sim {
 namespace {
@@ -170,8 +170,6 @@ struct Result {
   std::vector<int> mag_truth_n;
 };
 
-using test::arm_joint_error;
-
 double rms(const std::pair<double, int>& v) { return std::sqrt(v.first / v.second); }
 
 // Runs the scenario (calibrations, then the session) through the fuser
@@ -272,14 +270,18 @@ void run(Result* out, bool with_torso, Plan plan, std::uint64_t rig_seed = kRigS
       out->heading_sum[i] += std::remainder(heading, 2 * 3.14159265358979323846);
       out->sensor[i].add("tilt", tilt);
     }
-    for (const auto j : test::scored_arm_joints()) {
+    const fusion::ScoringFrame fused_scored = fusion::scoring_frame(f);
+    const fusion::ScoringFrame true_scored = scoring_frame(kin);
+    for (const auto j : fusion::scored_arm_joints()) {
       ASSERT_TRUE(f.joints[j].flags.orientation_tracked) << skel::joint_name(j) << " t=" << t;
       const std::string name(skel::joint_name(j));
-      arm.add(name, arm_joint_error(f, kin, j));
-      // Rate relative to the parent, in the parent frame, like omega_local.
-      out->arm_rate.add(name, (f.joints[j].twist.ang - kin.joints[j].omega_local).norm());
+      arm.add(name, fusion::rotation_error_angle(fused_scored, true_scored, j));
+      // The rate that goes with the scored rotation (the upper arm's
+      // relative to the chest).
+      const Eigen::Vector3d w_true = fusion::scored_angular_velocity(true_scored, j);
+      out->arm_rate.add(name, (fusion::scored_angular_velocity(fused_scored, j) - w_true).norm());
       auto& [s2, n2] = out->arm_rate_truth[name];
-      s2 += kin.joints[j].omega_local.squaredNorm();
+      s2 += w_true.squaredNorm();
       ++n2;
       if (skel::joint_name(j).ends_with("wrist")) {
         out->wrist_lin.add(name, (f.joints[j].velocity_world - kin.joints[j].velocity).norm());

@@ -12,8 +12,8 @@
 
 #include "devices/pipeline/pipeline.hpp"
 #include "devices/profiles/device_profile.hpp"
+#include "fusion/accuracy.hpp"
 #include "sim/trainee/simulated_trainee.hpp"
-#include "tests/sim/arm_joint_error.hpp"
 
 namespace demtrack::sim {
 namespace {
@@ -58,8 +58,6 @@ bool finite(const fusion::JointState& s) {
          s.velocity_world.allFinite();
 }
 
-using test::arm_joint_error;
-
 Result run_station(bool with_torso) {
   TraineeConfig tc = TraineeConfig::standard_station(21, with_torso);
   tc.start_ns = kStart;
@@ -101,9 +99,11 @@ Result run_station(bool with_torso) {
     if (f.t_ns < score_from) return;
     ++r.scored;
     const TruthFrame truth = trainee.truth(f.t_ns);
-    for (const auto j : test::scored_arm_joints()) {
+    const fusion::ScoringFrame fused_scored = fusion::scoring_frame(f);
+    const fusion::ScoringFrame true_scored = scoring_frame(truth);
+    for (const auto j : fusion::scored_arm_joints()) {
       r.untracked += !f.joints[j].flags.orientation_tracked;
-      r.arm.add(j, arm_joint_error(f, truth, j));
+      r.arm.add(j, fusion::rotation_error_angle(fused_scored, true_scored, j));
     }
     for (const Side side : {Side::left, Side::right}) {
       for (const HandJoint h :
