@@ -275,8 +275,7 @@ void print_json(std::ostream& out, const std::string& file, const Span& span, co
 
 int run_accuracy(const AccuracyOptions& o, std::ostream& out, std::ostream& err) {
   const mcap::Reader reader = mcap::Reader::open_file(o.input);
-  if (reader.error_count(mcap::ReadErrorKind::io) > 0 ||
-      (reader.error_count(mcap::ReadErrorKind::bad_magic) > 0 && reader.valid_end() == 0)) {
+  if (!reader.readable()) {
     err << o.input << ": not a readable MCAP file: " << reader.first_error() << "\n";
     return 1;
   }

@@ -49,8 +49,7 @@ skel::BodyMeasurements recorded_body(const mcap::Reader& r) {
 
 int run_export_bvh(const ExportBvhOptions& o, std::ostream& out, std::ostream& err) {
   const mcap::Reader r = mcap::Reader::open_file(o.input);
-  if (r.error_count(mcap::ReadErrorKind::io) > 0 ||
-      (r.error_count(mcap::ReadErrorKind::bad_magic) > 0 && r.valid_end() == 0)) {
+  if (!r.readable()) {
     err << o.input << ": " << r.first_error() << "\n";
     return 1;
   }

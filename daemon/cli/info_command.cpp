@@ -33,8 +33,7 @@ std::string printable(const std::vector<std::uint8_t>& data, std::size_t max) {
 int run_info(const InfoOptions& o, std::ostream& out, std::ostream& err) {
   using namespace demtrack::mcap;
   const Reader r = Reader::open_file(o.input);
-  if (r.error_count(ReadErrorKind::io) > 0 ||
-      (r.error_count(ReadErrorKind::bad_magic) > 0 && r.valid_end() == 0)) {
+  if (!r.readable()) {
     err << o.input << ": " << r.first_error() << "\n";
     return 1;
   }

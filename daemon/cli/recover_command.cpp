@@ -26,8 +26,7 @@ int run_recover(const RecoverOptions& o, std::ostream& out, std::ostream& err) {
     return 1;
   }
   const Reader in = Reader::open_file(o.input);
-  if (in.error_count(ReadErrorKind::io) > 0 ||
-      (in.error_count(ReadErrorKind::bad_magic) > 0 && in.valid_end() == 0)) {
+  if (!in.readable()) {
     err << o.input << ": " << in.first_error() << "\n";
     return 1;
   }

@@ -152,6 +152,12 @@ class Reader {
 
   /// No error of any kind.
   bool ok() const { return error_total_ == 0; }
+  /// False when nothing of the file could be used: it could not be read, or
+  /// its leading magic is wrong and no record parsed (not MCAP at all).
+  bool readable() const {
+    return error_count(ReadErrorKind::io) == 0 &&
+           !(error_count(ReadErrorKind::bad_magic) > 0 && valid_end_ == 0);
+  }
   /// Footer, trailing magic and a summary whose CRC (if any) matched.
   bool has_summary() const { return summary_.has_value(); }
   bool data_end_found() const { return data_end_found_; }
