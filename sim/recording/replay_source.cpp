@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <limits>
 #include <map>
-#include <nlohmann/json.hpp>
 
 #include "sim/recording/frame_worker.hpp"
 
@@ -31,16 +30,6 @@ void monotonic_sleep_until(std::int64_t t_ns) {
   ts.tv_nsec = static_cast<long>(t_ns % 1'000'000'000);
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
   }
-}
-
-// A top-level string field of an /events message
-// ({"t_ns":…,"kind":"…","source":"…","message":"…"}, sim/recording/recording.hpp);
-// nullopt when absent or not a string, and for a message that is not a
-// JSON object (find() on it finds nothing).
-std::optional<std::string> string_field(const nlohmann::json& event, const char* key) {
-  const auto it = event.find(key);
-  if (it == event.end() || !it->is_string()) return std::nullopt;
-  return it->get<std::string>();
 }
 
 std::string device_id_of(const mcap::Channel& ch) {
@@ -159,15 +148,10 @@ std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
       return true;
     }
     if (s->options_.calibration_events && m.channel && m.channel->topic == "/events") {
-      // Not JSON: a discarded value, which has no fields.
-      const auto event = nlohmann::json::parse(m.data.begin(), m.data.end(), nullptr, false);
-      const auto source = string_field(event, "source");
-      if (!source || *source != kCalibrationEventSource) return true;
-      const auto message = string_field(event, "message");
       std::string why;
-      const auto plan = message ? parse_calibration_event(*message, why) : std::nullopt;
+      const auto plan = calibration_event_plan(m.data, why);
       if (!plan) {
-        skip(m, message ? why : "calibration event without a message");
+        if (!why.empty()) skip(m, why);
         return true;
       }
       Entry e{};
