@@ -7,10 +7,10 @@
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <vector>
 
-#include "daemon/status/status_json.hpp"
 #include "fusion/accuracy.hpp"
 #include "sim/mcap/mcap_reader.hpp"
 #include "sim/recording/recorded_pipeline.hpp"
@@ -242,33 +242,42 @@ void print_text(std::ostream& out, const std::string& file, const Span& span, co
 void print_json(std::ostream& out, const std::string& file, const Span& span, const Recording& rec,
                 const Pairing& pairing, const fusion::AccuracyReport& r, double from_s,
                 double to_s) {
-  const auto joint_json = [&](const fusion::JointAccuracy& a) {
-    return json_string(skel::joint_name(a.joint)) + ":{\"rmse_deg\":" + json_number(a.rmse * kDeg) +
-           ",\"offset_deg\":" + json_number(a.offset * kDeg) +
-           ",\"velocity_rmse_dps\":" + json_number(a.velocity_rmse * kDeg) +
-           ",\"true_rms_speed_dps\":" + json_number(a.true_rms_speed * kDeg) +
-           ",\"moving\":" + (a.moving ? "true" : "false") + "}";
+  using Json = nlohmann::ordered_json;
+  Json joints = Json::object();
+  const auto add_joint = [&](const fusion::JointAccuracy& a) {
+    joints[std::string(skel::joint_name(a.joint))] = {
+        {"rmse_deg", a.rmse * kDeg},
+        {"offset_deg", a.offset * kDeg},
+        {"velocity_rmse_dps", a.velocity_rmse * kDeg},
+        {"true_rms_speed_dps", a.true_rms_speed * kDeg},
+        {"moving", a.moving}};
   };
-  std::string joints;
-  for (const auto& a : r.arm) joints += (joints.empty() ? "" : ",") + joint_json(a);
-  for (const auto& a : r.fingers) joints += "," + joint_json(a);
-  out << "{\"file\":" << json_string(file) << ",\"from_s\":" << json_number(from_s)
-      << ",\"to_s\":" << json_number(to_s) << ",\"from\":" << json_string(span.why)
-      << ",\"frames\":" << r.frames << ",\"paired_exact\":" << pairing.exact
-      << ",\"paired_nearest\":" << pairing.nearest
-      << ",\"max_pair_gap_ms\":" << json_number(static_cast<double>(pairing.max_gap_ns) * 1e-6)
-      << ",\"unpaired\":" << pairing.unpaired
-      << ",\"non_finite\":" << pairing.non_finite + r.non_finite
-      << ",\"incomplete\":" << rec.incomplete << ",\"undecodable\":" << rec.undecodable
-      << ",\"arm_rmse_deg\":" << json_number(r.arm_rmse * kDeg)
-      << ",\"finger_rmse_deg\":" << json_number(r.finger_rmse * kDeg)
-      << ",\"arm_velocity_rmse_dps\":" << json_number(r.arm_velocity_rmse * kDeg)
-      << ",\"finger_velocity_rmse_dps\":" << json_number(r.finger_velocity_rmse * kDeg)
-      << ",\"moving_fingers\":" << r.moving_fingers
-      << ",\"moving_threshold_dps\":" << json_number(fusion::kMovingSpeed * kDeg)
-      << ",\"hand_position_rmse_mm\":{\"left_wrist\":" << json_number(r.hand_position_rmse[0] * 1e3)
-      << ",\"right_wrist\":" << json_number(r.hand_position_rmse[1] * 1e3) << "},\"joints\":{"
-      << joints << "}}\n";
+  for (const auto& a : r.arm) add_joint(a);
+  for (const auto& a : r.fingers) add_joint(a);
+  const Json j = {{"file", file},
+                  {"from_s", from_s},
+                  {"to_s", to_s},
+                  {"from", span.why},
+                  {"frames", r.frames},
+                  {"paired_exact", pairing.exact},
+                  {"paired_nearest", pairing.nearest},
+                  {"max_pair_gap_ms", static_cast<double>(pairing.max_gap_ns) * 1e-6},
+                  {"unpaired", pairing.unpaired},
+                  {"non_finite", pairing.non_finite + r.non_finite},
+                  {"incomplete", rec.incomplete},
+                  {"undecodable", rec.undecodable},
+                  {"arm_rmse_deg", r.arm_rmse * kDeg},
+                  {"finger_rmse_deg", r.finger_rmse * kDeg},
+                  {"arm_velocity_rmse_dps", r.arm_velocity_rmse * kDeg},
+                  {"finger_velocity_rmse_dps", r.finger_velocity_rmse * kDeg},
+                  {"moving_fingers", r.moving_fingers},
+                  {"moving_threshold_dps", fusion::kMovingSpeed * kDeg},
+                  {"hand_position_rmse_mm",
+                   {{"left_wrist", r.hand_position_rmse[0] * 1e3},
+                    {"right_wrist", r.hand_position_rmse[1] * 1e3}}},
+                  {"joints", std::move(joints)}};
+  // Non-finite scores (nothing scored) print as null rather than invalid JSON.
+  out << j.dump(-1, ' ', false, Json::error_handler_t::replace) << "\n";
 }
 
 }  // namespace

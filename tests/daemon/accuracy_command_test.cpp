@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <functional>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "daemon/cli/sim_command.hpp"
@@ -51,15 +52,25 @@ void offset_joint(mcap::FrameRecord& f, std::string_view name, const Eigen::Quat
   }
 }
 
-double json_number_at(const std::string& json, const std::string& key,
+// A number of the command's JSON, read with a real parser: at the top level,
+// or inside `inside` (a top-level object such as "hand_position_rmse_mm", or
+// a joint of "joints"); NaN when absent, null or not JSON.
+double json_number_at(const std::string& text, const std::string& key,
                       const std::string& inside = "") {
-  const std::size_t from = inside.empty() ? 0 : json.find("\"" + inside + "\":{");
-  if (from == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
-  const std::size_t at = json.find("\"" + key + "\":", from);
-  if (at == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
-  const char* p = json.c_str() + at + key.size() + 3;
-  if (std::string_view(p).starts_with("null")) return std::numeric_limits<double>::quiet_NaN();
-  return std::strtod(p, nullptr);
+  constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+  const auto j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded()) return kNone;
+  const nlohmann::json* object = &j;
+  if (!inside.empty()) {
+    if (j.contains(inside))
+      object = &j[inside];
+    else if (j.contains("joints") && j["joints"].contains(inside))
+      object = &j["joints"][inside];
+    else
+      return kNone;
+  }
+  const auto it = object->find(key);
+  return it != object->end() && it->is_number() ? it->get<double>() : kNone;
 }
 
 struct AccuracyCommand : test::RecordingFiles {
