@@ -1,5 +1,5 @@
 // Little-endian encoding and bounds-checked decoding of MCAP's primitive
-// types (integers, String, length-prefixed Bytes, Map, Array). Internal to
+// types (integers, String, u32-length-prefixed blocks). Internal to
 // the MCAP writer, reader and the recording layer's message encodings.
 //
 // The cursor never reads past its span: every get_* returns false (and
@@ -7,6 +7,7 @@
 // cannot cause an out-of-bounds read or a huge allocation.
 #pragma once
 
+#include <concepts>
 #include <cstdint>
 #include <cstring>
 #include <span>
@@ -27,6 +28,11 @@ class Out {
   void u16(std::uint16_t v) { put_le(v, 2); }
   void u32(std::uint32_t v) { put_le(v, 4); }
   void u64(std::uint64_t v) { put_le(v, 8); }
+  /// Any unsigned width, by its type.
+  template <std::unsigned_integral T>
+  void uint(T v) {
+    put_le(v, static_cast<int>(sizeof(T)));
+  }
   void i64(std::int64_t v) { u64(static_cast<std::uint64_t>(v)); }
   void f64(double v) {
     std::uint64_t bits = 0;
@@ -40,14 +46,6 @@ class Out {
     u32(static_cast<std::uint32_t>(s.size()));
     raw(s);
   }
-  void string_map(const StringMap& m) {
-    const std::size_t at = begin_length32();
-    for (const auto& [k, v] : m) {
-      str(k);
-      str(v);
-    }
-    end_length32(at);
-  }
   /// Reserves a u32 byte length; end_length32 fills it with the bytes since.
   std::size_t begin_length32() {
     const std::size_t at = buf_.size();
@@ -60,6 +58,10 @@ class Out {
       buf_[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(n >> (8 * i));
   }
   std::size_t size() const { return buf_.size(); }
+  /// The bytes appended since size() was `at`.
+  std::span<const std::uint8_t> since(std::size_t at) const {
+    return std::span<const std::uint8_t>(buf_).subspan(at);
+  }
 
  private:
   void put_le(std::uint64_t v, int n) {
@@ -76,25 +78,20 @@ class In {
   std::size_t pos() const { return pos_; }
   std::size_t remaining() const { return data_.size() - pos_; }
   bool failed() const { return failed_; }
+  /// The bytes read so far.
+  std::span<const std::uint8_t> consumed() const { return data_.first(pos_); }
 
-  bool u8(std::uint8_t& v) {
+  /// Any unsigned width, by its type.
+  template <std::unsigned_integral T>
+  bool uint(T& v) {
     std::uint64_t x = 0;
-    if (!get_le(x, 1)) return false;
-    v = static_cast<std::uint8_t>(x);
+    if (!get_le(x, static_cast<int>(sizeof(T)))) return false;
+    v = static_cast<T>(x);
     return true;
   }
-  bool u16(std::uint16_t& v) {
-    std::uint64_t x = 0;
-    if (!get_le(x, 2)) return false;
-    v = static_cast<std::uint16_t>(x);
-    return true;
-  }
-  bool u32(std::uint32_t& v) {
-    std::uint64_t x = 0;
-    if (!get_le(x, 4)) return false;
-    v = static_cast<std::uint32_t>(x);
-    return true;
-  }
+  bool u8(std::uint8_t& v) { return uint(v); }
+  bool u16(std::uint16_t& v) { return uint(v); }
+  bool u32(std::uint32_t& v) { return uint(v); }
   bool u64(std::uint64_t& v) { return get_le(v, 8); }
   bool i64(std::int64_t& v) {
     std::uint64_t x = 0;
@@ -126,32 +123,12 @@ class In {
     s.assign(b.begin(), b.end());
     return true;
   }
-  /// u32-length-prefixed bytes.
-  bool bytes32(std::vector<std::uint8_t>& v) {
-    std::uint32_t n = 0;
-    std::span<const std::uint8_t> b;
-    if (!u32(n) || !view(n, b)) return false;
-    v.assign(b.begin(), b.end());
-    return true;
-  }
   /// A u32-length-prefixed block (Map, Array) as a sub-cursor.
   bool block32(In& inner) {
     std::uint32_t n = 0;
     std::span<const std::uint8_t> b;
     if (!u32(n) || !view(n, b)) return false;
     inner = In(b);
-    return true;
-  }
-  bool string_map(StringMap& m) {
-    In inner({});
-    if (!block32(inner)) return false;
-    m.clear();
-    while (inner.remaining() > 0) {
-      std::string k;
-      std::string v;
-      if (!inner.str(k) || !inner.str(v)) return fail();
-      m[std::move(k)] = std::move(v);
-    }
     return true;
   }
 

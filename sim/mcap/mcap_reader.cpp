@@ -57,42 +57,28 @@ bool is_magic(View data, std::uint64_t at) {
 // exactly one well-formed record of that opcode (no trailing bytes), which
 // random bytes after a damaged region almost never are.
 bool exact_record(std::uint8_t op, View content, bool validate_crcs) {
-  using bytes::In;
-  In in(content);
-  std::string s;
   switch (static_cast<Opcode>(op)) {
     case Opcode::chunk: {
-      ChunkHeader h;
-      View records;
-      if (!records::decode(content, h, records)) return false;
-      const bool known = h.compression.empty() || h.compression == "zstd" || h.compression == "lz4";
-      return known &&
-             content.size() == 8 + 8 + 8 + 4 + 4 + h.compression.size() + 8 + h.compressed_size;
+      records::ChunkRecord c;
+      return records::decode_exact(content, c) &&
+             (c.compression.empty() || c.compression == "zstd" || c.compression == "lz4");
     }
     case Opcode::schema: {
-      std::uint16_t id = 0;
-      std::vector<std::uint8_t> d;
-      return in.u16(id) && id != 0 && in.str(s) && in.str(s) && in.bytes32(d) &&
-             in.remaining() == 0;
+      Schema s;
+      return records::decode_exact(content, s) && s.id != 0;
     }
     case Opcode::channel: {
-      std::uint16_t id = 0;
-      StringMap m;
-      return in.u16(id) && in.u16(id) && in.str(s) && in.str(s) && in.string_map(m) &&
-             in.remaining() == 0;
+      Channel c;
+      return records::decode_exact(content, c);
     }
     case Opcode::metadata: {
-      StringMap m;
-      return in.str(s) && in.string_map(m) && in.remaining() == 0;
+      Metadata m;
+      return records::decode_exact(content, m);
     }
     case Opcode::attachment: {
-      Attachment a;
-      std::uint32_t stored = 0;
-      std::uint32_t computed = 0;
-      if (!records::decode(content, a, stored, computed)) return false;
-      return stored != 0 && (!validate_crcs || stored == computed) &&
-             content.size() ==
-                 8 + 8 + 4 + a.name.size() + 4 + a.media_type.size() + 8 + a.data.size() + 4;
+      records::AttachmentRecord a;
+      return records::decode_exact(content, a) && a.stored_crc != 0 &&
+             (!validate_crcs || a.stored_crc == a.computed_crc);
     }
     default: return false;
   }
