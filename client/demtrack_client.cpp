@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <system_error>
 
 namespace demtrack::client {
 
@@ -47,7 +48,7 @@ void put64(std::uint8_t* p, std::uint64_t v) {
   for (int i = 0; i < 8; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
 }
 void put_double(std::uint8_t* p, double d) {
-  std::uint64_t v;
+  std::uint64_t v = 0;
   std::memcpy(&v, &d, 8);
   put64(p, v);
 }
@@ -61,7 +62,7 @@ std::uint64_t get64(const std::uint8_t* p) {
 }
 double get_double(const std::uint8_t* p) {
   const std::uint64_t v = get64(p);
-  double d;
+  double d = 0;
   std::memcpy(&d, &v, 8);
   return d;
 }
@@ -250,7 +251,8 @@ std::unique_ptr<Receiver> Receiver::udp(const std::string& address, std::uint16_
   std::unique_ptr<Receiver> r(new Receiver);
   r->fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (r->fd_ < 0 || ::bind(r->fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0) {
-    error = "bind " + address + ":" + std::to_string(port) + ": " + std::strerror(errno);
+    error = "bind " + address + ":" + std::to_string(port) + ": " +
+            std::generic_category().message(errno);
     return nullptr;
   }
   socklen_t len = sizeof(a);
@@ -275,7 +277,7 @@ std::unique_ptr<Receiver> Receiver::unix_path(const std::string& path, std::stri
   std::unique_ptr<Receiver> r(new Receiver);
   r->fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (r->fd_ < 0 || ::bind(r->fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0) {
-    error = "bind " + path + ": " + std::strerror(errno);
+    error = "bind " + path + ": " + std::generic_category().message(errno);
     return nullptr;
   }
   r->unix_path_ = path;

@@ -124,6 +124,8 @@ class DeviceBackend {
   /// hotplug return 0 and never call back (Connection then polls at its
   /// back-off rate).
   using HotplugCallback = std::function<void()>;
+  // By value: a backend keeps the callback (moves it into its list).
+  // NOLINTNEXTLINE(performance-unnecessary-value-param)
   virtual std::uint64_t subscribe_hotplug(HotplugCallback cb) {
     (void)cb;
     return 0;

@@ -67,7 +67,7 @@ inline Eigen::Quaterniond exp_rot_and_theta(const Eigen::Vector3d& e, double& th
 
 /// q(e) = (f e, c); see exp_rot_and_theta. e: rotation vector (rad).
 inline Eigen::Quaterniond exp_rot(const Eigen::Vector3d& e) {
-  double theta;
+  double theta = 0;
   return exp_rot_and_theta(e, theta);
 }
 
@@ -117,7 +117,7 @@ inline Eigen::Vector3d log_rot_and_theta(const Eigen::Quaterniond& q, double& th
 
 /// log(q); see log_rot_and_theta.
 inline Eigen::Vector3d log_rot(const Eigen::Quaterniond& q) {
-  double theta;
+  double theta = 0;
   return log_rot_and_theta(q, theta);
 }
 
@@ -188,7 +188,7 @@ inline DualQuat exp_and_theta(const Dem& e, double& theta) {
 
 /// exp(½ ê); see exp_and_theta.
 inline DualQuat exp(const Dem& e) {
-  double theta;
+  double theta = 0;
   return exp_and_theta(e, theta);
 }
 
@@ -236,7 +236,7 @@ inline Dem log_and_theta(const DualQuat& sigma, double& theta) {
 
 /// log(σ); see log_and_theta.
 inline Dem log(const DualQuat& sigma) {
-  double theta;
+  double theta = 0;
   return log_and_theta(sigma, theta);
 }
 

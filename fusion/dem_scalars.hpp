@@ -119,7 +119,7 @@ inline void closed_form_gh(double theta2, double c, double f, double& g, double&
 /// where callers dividing by f (J_l⁻¹, log) must have re-charted first.
 inline Scalars scalars(double theta2) {
   assert(std::isfinite(theta2) && theta2 >= 0.0);
-  Scalars s;
+  Scalars s{};
   s.theta = std::sqrt(theta2);
   if (theta2 < detail::kSeriesTheta2) {
     s.c = detail::poly8(detail::kC, theta2);
@@ -140,7 +140,7 @@ inline Scalars scalars(double theta2) {
 /// all. Preconditions: theta ≥ 0 finite, c = cos(θ/2), s = sin(θ/2).
 inline Scalars scalars_from_half_angle(double theta, double c, double s) {
   assert(std::isfinite(theta) && theta >= 0.0);
-  Scalars r;
+  Scalars r{};
   r.theta = theta;
   const double theta2 = theta * theta;
   if (theta2 < detail::kSeriesTheta2) {

@@ -39,7 +39,7 @@ add_test(NAME layering_rejects_violations
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering/check-layering
           ${CMAKE_CURRENT_SOURCE_DIR}/layering/violation)
 set_tests_properties(layering_rejects_violations PROPERTIES
-  PASS_REGULAR_EXPRESSION "fusion/bad.hpp:3: fusion/ may not include drivers/usb_transport.hpp.*fusion/bad.hpp:4: fusion/ depends on Eigen only.*drivers/bad.cpp:2: drivers/ may not include fusion/samples.hpp.*sim/loose.hpp: not in a room of sim/.*sim/mcap/bad.hpp:2: sim/mcap/ may not include sim/motion/motion.hpp.*daemon/outputs/bad.hpp:2: daemon/outputs/ may not include daemon/station/station.hpp.*daemon/outputs/bad.hpp:3: includes daemon/outputs/missing.hpp, which is not a file")
+  PASS_REGULAR_EXPRESSION "fusion/bad.hpp:3: fusion/ may not include drivers/usb_transport.hpp.*fusion/bad.hpp:4: fusion/ depends on Eigen only.*drivers/bad.cpp:2: drivers/ may not include fusion/samples.hpp.*sim/loose.hpp: not in a room of sim/.*sim/mcap/bad.hpp:2: sim/mcap/ may not include sim/motion/motion.hpp.*daemon/outputs/bad.hpp:3: daemon/outputs/ may not include daemon/station/station.hpp.*daemon/outputs/bad.hpp:4: includes daemon/outputs/missing.hpp, which is not a file")
 
 # Every subfolder with a CMakeLists.txt is an area of its own.
 file(GLOB areas LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}

@@ -28,7 +28,7 @@ enum class Precision : std::uint8_t {
 /// Bytes per element of a precision (4 / 4 / 6 / 8).
 constexpr std::size_t element_size(Precision p) {
   switch (p) {
-    case Precision::float32: return 4;
+    case Precision::float32:
     case Precision::fp1220: return 4;
     case Precision::fp1632: return 6;
     case Precision::float64: return 8;

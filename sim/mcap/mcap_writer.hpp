@@ -109,7 +109,7 @@ struct WriterOptions {
   std::string library = "demtrack-mcap 0.1";
   Compression compression = Compression::zstd;
   int compression_level = 0;                    ///< 0 = library default (zstd 3, lz4 fast)
-  std::uint64_t chunk_size = 512 * 1024;        ///< close a chunk at this many uncompressed bytes
+  std::uint64_t chunk_size = 512ULL * 1024;     ///< close a chunk at this many uncompressed bytes
   std::int64_t max_chunk_age_ns = 100'000'000;  ///< close a chunk open this long (caller time), ns
   SyncPolicy sync = SyncPolicy::none;
 };

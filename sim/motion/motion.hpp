@@ -71,7 +71,7 @@ struct Sway {
 class KeyframeMotion final : public Motion {
  public:
   struct Key {
-    double t;  ///< s, strictly increasing, first at 0
+    double t = 0;  ///< s, strictly increasing, first at 0
     BodyAngles angles;
   };
   KeyframeMotion(std::string name, std::vector<Key> keys, Sway sway = {});

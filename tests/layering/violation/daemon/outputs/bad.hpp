@@ -1,3 +1,5 @@
 // Deliberate violation: an output knows no station.
-#include "daemon/outputs/missing.hpp"
+// clang-format off
 #include "daemon/station/station.hpp"
+#include "daemon/outputs/missing.hpp"
+// clang-format on
