@@ -1,8 +1,11 @@
 #include "daemon/cli/sim_command.hpp"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -13,6 +16,9 @@
 #include "daemon/station/recording_sink.hpp"
 #include "daemon/station/sim_source.hpp"
 #include "devices/pipeline/pipeline.hpp"
+#include "sim/bvh/bvh_import.hpp"
+#include "sim/bvh/bvh_joint_names.hpp"
+#include "sim/motion/clip_motion.hpp"
 #include "sim/recording/recorded_pipeline.hpp"
 #include "sim/trainee/simulated_trainee.hpp"
 
@@ -25,6 +31,103 @@ constexpr std::int64_t kStepNs = 5'000'000;       // trainee advance step
 
 std::int64_t period_for(double rate_hz) {
   return static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
+}
+
+constexpr std::uintmax_t kMaxTextBytes = 1ULL << 30;  // BVH or joint map
+
+std::optional<std::string> read_text(const std::string& path, std::string& error) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) {
+    error = ec.message();
+    return std::nullopt;
+  }
+  if (size > kMaxTextBytes) {
+    error = "larger than 1 GiB";
+    return std::nullopt;
+  }
+  std::ifstream in(path, std::ios::binary);
+  std::string text(static_cast<std::size_t>(size), '\0');
+  if (!in || !in.read(text.data(), static_cast<std::streamsize>(size))) {
+    error = "cannot be read";
+    return std::nullopt;
+  }
+  return text;
+}
+
+std::string join(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+// The clip of --motion on skeleton `s`, its mapping reported to `out`;
+// nullptr with the message (file, line, reason) in `err`.
+std::shared_ptr<const sim::BvhMotion> load_clip(const SimCommandOptions& o, const skel::Skeleton& s,
+                                                std::ostream& out, std::ostream& err) {
+  std::string error;
+  const auto text = read_text(o.motion, error);
+  if (!text) {
+    err << "demtrack sim: " << o.motion << ": " << error << '\n';
+    return nullptr;
+  }
+  sim::BvhError be;
+  const auto file = sim::parse_bvh(*text, be);
+  if (!file) {
+    err << "demtrack sim: " << o.motion << ": " << be.to_string() << '\n';
+    return nullptr;
+  }
+  sim::BvhAutoMap mapping;
+  if (o.joint_map.empty()) {
+    mapping = sim::auto_joint_map(*file);
+  } else {
+    const auto map_text = read_text(o.joint_map, error);
+    if (!map_text) {
+      err << "demtrack sim: " << o.joint_map << ": " << error << '\n';
+      return nullptr;
+    }
+    auto map = sim::parse_joint_map(*map_text, be);
+    if (!map) {
+      err << "demtrack sim: " << o.joint_map << ": " << be.to_string() << '\n';
+      return nullptr;
+    }
+    mapping.map = std::move(*map);
+    for (const sim::BvhJoint& j : file->joints) {
+      if (!mapping.map.contains(j.name)) mapping.unmapped.push_back(j.name);
+    }
+  }
+  sim::BvhImportOptions io;
+  io.metres_per_unit = o.bvh_scale;
+  io.start_at_origin = true;
+  io.name = std::filesystem::path(o.motion).stem().string();
+  std::shared_ptr<const sim::BvhMotion> clip =
+      sim::BvhMotion::create(*file, mapping.map, s, io, error);
+  if (!clip) {
+    err << "demtrack sim: " << o.motion << ": " << error << '\n';
+    return nullptr;
+  }
+  // Our joints in skeleton order, each with the BVH joint driving it.
+  std::vector<std::string> mapped;
+  for (std::size_t j = 0; j < skel::kJointCount; ++j) {
+    for (const auto& [name, ours] : mapping.map) {
+      if (ours == j) mapped.push_back(std::string(skel::joint_name(ours)) + "=" + name);
+    }
+  }
+  out << "demtrack sim: " << o.motion << ": " << file->frames << " frames at "
+      << std::lround(1.0 / file->frame_time) << " fps (" << clip->duration()
+      << " s), 1 unit = " << clip->metres_per_unit() << " m"
+      << (o.bvh_scale ? "" : " (from the hips height)") << '\n'
+      << "  mapped " << mapped.size() << ": " << join(mapped) << '\n';
+  if (!mapping.unmapped.empty())
+    out << "  unmapped " << mapping.unmapped.size() << ": " << join(mapping.unmapped) << '\n';
+  const auto& f = clip->drives_fingers();
+  out << "  fingers: "
+      << (f[0] && f[1]   ? "from the clip"
+          : f[0] || f[1] ? std::string("from the clip on the ") + (f[0] ? "left" : "right") +
+                               ", the glove's scripted motion on the other hand"
+                         : "the glove's scripted motion (the clip has none)")
+      << '\n';
+  return clip;
 }
 
 }  // namespace
@@ -58,8 +161,17 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
     err << "demtrack sim: -o OUT.mcap is required\n";
     return 1;
   }
-  if (!(o.duration_s > 0) || !std::isfinite(o.duration_s) || o.duration_s > 24 * 3600) {
+  if (o.duration_s &&
+      (!(*o.duration_s > 0) || !std::isfinite(*o.duration_s) || *o.duration_s > 24 * 3600)) {
     err << "demtrack sim: --duration must be in (0, 86400] s\n";
+    return 1;
+  }
+  if (o.bvh_scale && (!(*o.bvh_scale > 0) || !std::isfinite(*o.bvh_scale))) {
+    err << "demtrack sim: --bvh-scale must be a positive number of metres per unit\n";
+    return 1;
+  }
+  if (o.motion.empty() && (o.bvh_scale || !o.joint_map.empty())) {
+    err << "demtrack sim: --bvh-scale and --joint-map need --motion\n";
     return 1;
   }
   if (!(o.rate_hz >= 1 && o.rate_hz <= 1000)) {
@@ -68,10 +180,22 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
   }
   DaemonConfig config;  // the documented defaults: the standard station
   config.simulation.trainee.seed = o.seed;
-  config.simulation.trainee.session_s = std::max(1.0, o.duration_s);
+  config.simulation.trainee.session_s = std::max(1.0, o.duration_s.value_or(10));
   config.simulation.auto_calibrate = o.calibration;
   config.fusion.output_rate_hz = o.rate_hz;
   sim::TraineeConfig tc = resolve_trainee(config, kStartNs);
+  std::shared_ptr<const sim::BvhMotion> clip;
+  if (!o.motion.empty()) {
+    if (auto e = skel::validate(tc.body)) {
+      err << "demtrack sim: body: " << *e << '\n';
+      return 1;
+    }
+    clip = load_clip(o, skel::Skeleton::from_measurements(tc.body), out, err);
+    if (!clip) return 1;
+    tc.clip = clip;
+    tc.clip_drives_fingers = clip->drives_fingers();
+    tc.session_s = std::max(1.0, clip->duration());
+  }
   std::unique_ptr<sim::SimulatedTrainee> trainee;
   try {
     trainee = std::make_unique<sim::SimulatedTrainee>(tc);
@@ -107,7 +231,18 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
     return 1;
   }
   pipeline->set_sample_observer(recording.get());
-  double end_s = o.duration_s;
+  double end_s = o.duration_s.value_or(10);
+  if (clip && !o.duration_s) {
+    // To the end of the clip's first performance: it starts clip_blend_s
+    // before the prelude ends (Session::add's overlap) and lasts the clip
+    // and half its ease-in.
+    const double piece =
+        sim::ClipPlayback(clip, tc.clip_blend_s, Eigen::Vector3d::Zero()).duration();
+    const double prelude = tc.calibration ? tc.calibration->duration_s() : 0.0;
+    const double start =
+        tc.calibration ? prelude - std::min({tc.clip_blend_s, prelude, piece}) : 0.0;
+    end_s = std::max(0.1, start + piece - prelude);
+  }
   if (tc.calibration) {
     pipeline->start_calibration(*tc.calibration, kStartNs);
     if (const auto message = sim::calibration_event_message(*tc.calibration))
@@ -158,10 +293,22 @@ void add_sim_command(CLI::App& app, int& exit_code) {
       "Record a simulated trainee (standard station) with ground truth, as fast as possible");
   cmd->add_option("-o,--output", opts->output, "the .mcap file to write")->required();
   cmd->add_option("--seed", opts->seed, "simulation seed (same seed, same bytes)");
-  cmd->add_option("--duration", opts->duration_s, "seconds of session after the calibration");
+  cmd->add_option_function<double>(
+      "--duration", [opts](double v) { opts->duration_s = v; },
+      "seconds of session after the calibration (default 10, with --motion the clip's length; "
+      "longer loops the clip)");
   cmd->add_option("--rate", opts->rate_hz, "output frames per second (1 … 1000)");
   cmd->add_flag("!--no-calibration", opts->calibration, "skip the calibration plan");
-  cmd->footer("Exit codes: 0 written; 1 bad arguments or the file could not be written.");
+  cmd->add_option("--motion", opts->motion,
+                  "perform this BVH clip after the calibration instead of the scripted motions");
+  cmd->add_option_function<double>(
+      "--bvh-scale", [opts](double v) { opts->bvh_scale = v; },
+      "metres per BVH unit (default: the clip's hips height scaled to the body's)");
+  cmd->add_option("--joint-map", opts->joint_map,
+                  "'bvh_joint = our_joint' lines replacing the automatic joint mapping");
+  cmd->footer(
+      "Exit codes: 0 written; 1 bad arguments, an unreadable or malformed BVH or joint map (the "
+      "message names the line), or the file could not be written.");
   cmd->callback([opts, &exit_code] { exit_code = run_sim_command(*opts, std::cout, std::cerr); });
 }
 

@@ -1,16 +1,29 @@
 // `demtrack sim -o OUT.mcap [--seed N] [--duration S] [--rate HZ]
-// [--no-calibration]`: a simulated trainee (the standard station: two
+// [--no-calibration] [--motion FILE.bvh [--bvh-scale M] [--joint-map
+// FILE]]`: a simulated trainee (the standard station: two
 // 14-sensor 5DT gloves, six Xsens USB trackers) recorded as fast as
 // possible — raw packets, decoded samples, the fused frames (/frames, /tf)
 // and the simulator's ground truth (/ground_truth) — with the pipeline
 // configuration, so `demtrack replay`, `info` and `export-bvh` work on it
 // and replaying it gives exactly its /frames.
 //
-// Exit codes: 0 written; 1 bad arguments or the file could not be written.
+// --motion: after the calibration plan the trainee performs a BVH clip
+// instead of the scripted sessions (sim/bvh/bvh_import.hpp: rest-pose
+// retargeting, C² spline; bvh_joint_names.hpp: the joint mapping, which
+// --joint-map's "bvh_joint = our_joint" lines replace), for the clip's
+// length or --duration s, looping with a cross-fade. The ground truth is
+// the retargeted clip. Clips without finger joints leave the hands to the
+// scripted sessions (the glove's own motion). What the mapping leaves out
+// is printed once.
+//
+// Exit codes: 0 written; 1 bad arguments, an unreadable or malformed BVH
+// or joint map (the message names the line), or the file could not be
+// written.
 #pragma once
 
 #include <cstdint>
 #include <iosfwd>
+#include <optional>
 #include <string>
 
 #include "fusion/frame.hpp"
@@ -25,9 +38,15 @@ namespace demtrack::daemon {
 struct SimCommandOptions {
   std::string output;
   std::uint64_t seed = 1;
-  double duration_s = 10;   ///< of the session after the calibration
+  /// s of session after the calibration; nullopt: 10, or the clip's
+  /// length with `motion`.
+  std::optional<double> duration_s;
   double rate_hz = 100;     ///< output frames per second
   bool calibration = true;  ///< perform and run the standard calibration plan first
+  std::string motion;       ///< a BVH clip to perform; empty: the scripted sessions
+  /// Metres per BVH unit; nullopt: the clip's hips height onto the body's.
+  std::optional<double> bvh_scale;
+  std::string joint_map;  ///< a joint map file replacing the automatic mapping
 };
 
 /// The truth as a frame: per joint the local pose (rest offset, true

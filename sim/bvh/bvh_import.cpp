@@ -1,5 +1,6 @@
 #include "sim/bvh/bvh_import.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <numbers>
@@ -8,6 +9,7 @@
 
 #include "fusion/anatomy.hpp"
 #include "fusion/dem.hpp"
+#include "sim/bvh/bvh_joint_names.hpp"
 #include "sim/bvh/bvh_skeleton.hpp"
 
 namespace demtrack::sim {
@@ -324,6 +326,225 @@ BvhJointMap identity_joint_map(const BvhFile& file) {
   return map;
 }
 
+namespace {
+
+// Joints of ours whose rest position, seen from joint j, orients j's
+// segment, nearest first; a pair means their midpoint (the chest's
+// segment ends between the shoulders).
+std::vector<std::vector<skel::JointIndex>> segment_ends(skel::JointIndex j) {
+  using BJ = skel::BodyJoint;
+  using skel::joint;
+  const auto b = [](BJ x) { return joint(x); };
+  if (j == b(BJ::hips)) return {{b(BJ::spine)}, {b(BJ::chest)}};
+  if (j == b(BJ::spine)) return {{b(BJ::chest)}};
+  if (j == b(BJ::chest))
+    return {{b(BJ::left_shoulder), b(BJ::right_shoulder)},
+            {b(BJ::left_upper_arm), b(BJ::right_upper_arm)}};
+  for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
+    const bool l = side == skel::Side::left;
+    const skel::JointIndex wrist = joint(side, skel::HandJoint::wrist);
+    if (j == b(l ? BJ::left_shoulder : BJ::right_shoulder))
+      return {{b(l ? BJ::left_upper_arm : BJ::right_upper_arm)},
+              {b(l ? BJ::left_forearm : BJ::right_forearm)}};
+    if (j == b(l ? BJ::left_upper_arm : BJ::right_upper_arm))
+      return {{b(l ? BJ::left_forearm : BJ::right_forearm)}, {wrist}};
+    if (j == b(l ? BJ::left_forearm : BJ::right_forearm)) return {{wrist}};
+    if (j == wrist)
+      return {{joint(side, skel::HandJoint::middle_proximal)},
+              {joint(side, skel::HandJoint::middle_metacarpal)}};
+    const int first = static_cast<int>(wrist) - static_cast<int>(skel::HandJoint::wrist);
+    const int h = static_cast<int>(j) - first;
+    // Finger joints (thumb_metacarpal … little_distal): the next ones of
+    // the same finger, up to its tip (every fifth from thumb_tip).
+    constexpr int kFirstFinger = static_cast<int>(skel::HandJoint::thumb_metacarpal);
+    constexpr int kFirstTip = static_cast<int>(skel::HandJoint::thumb_tip);
+    if (h >= kFirstFinger && h < static_cast<int>(skel::kHandJointCount) &&
+        (h - kFirstTip) % 5 != 0) {
+      std::vector<std::vector<skel::JointIndex>> out;
+      for (int n = h + 1; n < static_cast<int>(skel::kHandJointCount); ++n) {
+        out.push_back({static_cast<skel::JointIndex>(first + n)});
+        if ((n - kFirstTip) % 5 == 0) break;
+      }
+      return out;
+    }
+  }
+  return {};
+}
+
+// C: our rest direction `ours` onto the actor's `actor` (both our frame).
+// The roll about them: the lateral directions (left − right, zero where
+// there are none) when both are well off their segments, else the body's
+// forward (+y), else the shortest arc.
+Eigen::Quaterniond align_rest(Eigen::Vector3d ours, Eigen::Vector3d actor,
+                              const Eigen::Vector3d& ours_lateral,
+                              const Eigen::Vector3d& actor_lateral) {
+  ours.normalize();
+  actor.normalize();
+  const auto off = [](const Eigen::Vector3d& a, const Eigen::Vector3d& v) {
+    return v.norm() > 0 && a.cross(v).norm() > 0.5 * v.norm();
+  };
+  const auto frame = [](const Eigen::Vector3d& a, const Eigen::Vector3d& v) {
+    Eigen::Matrix3d m;
+    m.col(0) = a;
+    m.col(1) = (v - v.dot(a) * a).normalized();
+    m.col(2) = a.cross(m.col(1));
+    return m;
+  };
+  if (off(ours, ours_lateral) && off(actor, actor_lateral))
+    return Eigen::Quaterniond(frame(actor, actor_lateral) * frame(ours, ours_lateral).transpose())
+        .normalized();
+  const Eigen::Vector3d fwd = Eigen::Vector3d::UnitY();
+  if (off(ours, fwd) && off(actor, fwd))
+    return Eigen::Quaterniond(frame(actor, fwd) * frame(ours, fwd).transpose()).normalized();
+  return Eigen::Quaterniond::FromTwoVectors(ours, actor).normalized();
+}
+
+// The rest geometry of a BVH (every channel zero: offsets only, BVH
+// frame, file units).
+struct RestGeometry {
+  std::vector<Eigen::Vector3d> position;
+  std::vector<std::vector<std::size_t>> children;
+  double tiny = 0;  // lengths below this are no direction
+
+  explicit RestGeometry(const BvhFile& f) : position(f.joints.size()), children(f.joints.size()) {
+    double extent = 0;
+    for (std::size_t b = 0; b < f.joints.size(); ++b) {
+      const BvhJoint& j = f.joints[b];
+      position[b] = j.offset;
+      if (j.parent >= 0) {
+        const auto p = static_cast<std::size_t>(j.parent);
+        position[b] += position[p];
+        children[p].push_back(b);
+      }
+      extent = std::max(extent, position[b].cwiseAbs().maxCoeff());
+    }
+    tiny = 1e-9 * (1.0 + (std::isfinite(extent) ? extent : 0.0));
+  }
+
+  // The first point at or below joint b that is away from its parent
+  // (through zero-length joints such as CMU's LHipJoint).
+  Eigen::Vector3d point_below(const BvhFile& f, std::size_t b) const {
+    while (f.joints[b].offset.norm() <= tiny && !children[b].empty()) b = children[b].front();
+    return position[b];
+  }
+
+  // The joint's own bone: the mean of its children's offsets (through
+  // zero-length children to theirs), else its End Site.
+  Eigen::Vector3d bone(const BvhFile& f, std::size_t b) const {
+    const BvhJoint& j = f.joints[b];
+    if (children[b].empty()) return j.has_end_site ? j.end_offset : Eigen::Vector3d::Zero();
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const std::size_t c : children[b]) {
+      const Eigen::Vector3d& o = f.joints[c].offset;
+      sum += o.norm() > tiny ? o : bone(f, c);
+    }
+    return sum / static_cast<double>(children[b].size());
+  }
+};
+
+constexpr double kHipsHeightPerStature = 0.95 / 1.75;  // the standing trainee's
+
+// What the rest geometry leaves open, the motion settles: an arm's roll
+// about its own axis where an exporter's frames differ between the sides
+// (Bandai: the right arm's bones along −X, its frames half a turn about
+// the vertical from the left's) or its hinge is oblique, and the lumbar
+// segment's roll (it has no side branches). Exporters' axis conventions
+// differ by quarter turns, so rest_rolls gives, per mapped joint of ours,
+// a multiple of a quarter turn about its rest axis applied after C_j (a
+// clip in our own rest gets none):
+//   arm (shoulder down to the fingertips, one rigid roll per side): the
+//     forearm's swing off the upper arm's axis (summed over the clip,
+//     weighted by the sine of the flexion) turned onto our flexion side,
+//     +y (anat::set_arm flexes the elbow forward); kept when the elbow
+//     never bends more than 20°;
+//   spine: the mean twist relative to the hips (about the vertical)
+//     removed — a lumbar spine turns both ways about its neutral.
+constexpr double kMinElbowSine = 0.34;  // sin 20°
+constexpr double kSameRestRad = 1e-3;   // ≈ 0.06°
+
+double quarter_turns(double angle) {
+  constexpr double kQuarter = std::numbers::pi / 2;
+  return kQuarter * std::round(angle / kQuarter);
+}
+
+std::array<Eigen::Quaterniond, skel::kJointCount> rest_rolls(
+    const skel::Skeleton& s, const std::array<int, skel::kJointCount>& bvh_of,
+    const std::vector<skel::JointIndex>& moving,
+    const std::vector<std::vector<Eigen::Quaterniond>>& locals) {
+  std::array<Eigen::Quaterniond, skel::kJointCount> roll;
+  roll.fill(Eigen::Quaterniond::Identity());
+  const auto samples = [&](skel::JointIndex j) -> const std::vector<Eigen::Quaterniond>* {
+    const auto it = std::find(moving.begin(), moving.end(), j);
+    return it == moving.end() ? nullptr : &locals[static_cast<std::size_t>(it - moving.begin())];
+  };
+  using BJ = skel::BodyJoint;
+  for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
+    const bool l = side == skel::Side::left;
+    const skel::JointIndex upper = skel::joint(l ? BJ::left_upper_arm : BJ::right_upper_arm);
+    const skel::JointIndex fore = skel::joint(l ? BJ::left_forearm : BJ::right_forearm);
+    const auto* f = samples(fore);
+    if (bvh_of[upper] < 0 || !f) continue;
+    const Eigen::Vector3d u = s.info(upper).bone_axis;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double largest = 0;
+    for (const Eigen::Quaterniond& q : *f) {
+      const Eigen::Vector3d d = q * s.info(fore).bone_axis;
+      const Eigen::Vector3d off = d - d.dot(u) * u;
+      sum += off;
+      largest = std::max(largest, off.norm());
+    }
+    if (!(largest > kMinElbowSine) || !sum.allFinite()) continue;
+    const Eigen::Vector3d fwd = (Eigen::Vector3d::UnitY() - u.y() * u).normalized();
+    const Eigen::Quaterniond r(
+        Eigen::AngleAxisd(quarter_turns(std::atan2(u.dot(fwd.cross(sum)), fwd.dot(sum))), u));
+    for (std::size_t j = 0; j < skel::kJointCount; ++j) {
+      const auto ji = static_cast<skel::JointIndex>(j);
+      if (s.info(ji).side == side && bvh_of[j] >= 0) roll[j] = r;
+    }
+  }
+  const skel::JointIndex spine = skel::joint(BJ::spine);
+  if (const auto* sp = samples(spine)) {
+    const Eigen::Vector3d u = s.info(spine).bone_axis;
+    double sn = 0, cs = 0;
+    for (const Eigen::Quaterniond& q : *sp) {
+      // q = swing · twist, twist about u on the right.
+      const double twist = 2 * std::atan2(q.vec().dot(u), q.w());
+      sn += std::sin(twist);
+      cs += std::cos(twist);
+    }
+    if (std::hypot(sn, cs) > 1e-9)
+      roll[spine] = Eigen::Quaterniond(Eigen::AngleAxisd(quarter_turns(-std::atan2(sn, cs)), u));
+  }
+  return roll;
+}
+
+// W_j ← W_j · roll_j for the mapped joints; unmapped ones follow their
+// parent, so local_j ← roll_parent⁻¹ · local_j · roll_j (roll_parent: the
+// nearest mapped ancestor's).
+void apply_rolls(const skel::Skeleton& s, const std::array<int, skel::kJointCount>& bvh_of,
+                 const std::array<Eigen::Quaterniond, skel::kJointCount>& roll,
+                 std::array<Eigen::Quaterniond, skel::kJointCount>& align,
+                 const std::vector<skel::JointIndex>& moving,
+                 std::vector<std::vector<Eigen::Quaterniond>>& locals) {
+  std::array<Eigen::Quaterniond, skel::kJointCount> eff;
+  for (const skel::JointIndex j : s.kinematic_order()) {
+    const skel::JointIndex p = s.info(j).parent;
+    if (bvh_of[j] >= 0) {
+      eff[j] = roll[j];
+      align[j] = (align[j] * roll[j]).normalized();
+    } else {
+      eff[j] = p == skel::kNoParent ? Eigen::Quaterniond::Identity() : eff[p];
+    }
+  }
+  for (std::size_t i = 0; i < moving.size(); ++i) {
+    const skel::JointIndex j = moving[i];
+    const Eigen::Quaterniond before = eff[s.info(j).parent].conjugate();
+    for (auto& q : locals[i]) q = (before * q * eff[j]).normalized();
+  }
+}
+
+}  // namespace
+
 std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJointMap& map,
                                              const skel::Skeleton& s,
                                              const BvhImportOptions& options, std::string& error) {
@@ -331,7 +552,8 @@ std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJoint
     error = "the BVH has no frames";
     return nullptr;
   }
-  if (!(options.metres_per_unit > 0) || !std::isfinite(options.metres_per_unit)) {
+  if (options.metres_per_unit &&
+      (!(*options.metres_per_unit > 0) || !std::isfinite(*options.metres_per_unit))) {
     error = "metres_per_unit must be positive";
     return nullptr;
   }
@@ -359,14 +581,99 @@ std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJoint
   std::unique_ptr<BvhMotion> m(new BvhMotion());
   m->name_ = options.name;
   m->frame_time_ = file.frame_time;
+  m->frames_ = file.frames;
   m->skeleton_ = s;
-  m->hips_.reserve(file.frames);
-  m->local_.reserve(file.frames);
+
+  // Rest-pose alignment (see the header).
+  const RestGeometry rest(file);
+  std::array<Eigen::Vector3d, skel::kJointCount> ours_rest;
+  for (const skel::JointIndex j : s.kinematic_order()) {
+    const skel::JointIndex p = s.info(j).parent;
+    ours_rest[j] =
+        (p == skel::kNoParent ? Eigen::Vector3d::Zero() : ours_rest[p]) + s.info(j).rest_offset;
+  }
+  m->align_.fill(Eigen::Quaterniond::Identity());
+  for (std::size_t jj = 0; jj < skel::kJointCount; ++jj) {
+    const auto j = static_cast<skel::JointIndex>(jj);
+    const int b = bvh_of[j];
+    if (b < 0) continue;
+    const auto bi = static_cast<std::size_t>(b);
+    Eigen::Vector3d ours = s.info(j).bone_axis;
+    Eigen::Vector3d actor = bvh::from_bvh(rest.bone(file, bi));
+    for (const auto& ends : segment_ends(j)) {
+      Eigen::Vector3d o = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::Zero();
+      bool all = true;
+      for (const skel::JointIndex e : ends) {
+        all = all && bvh_of[e] >= 0;
+        if (!all) break;
+        o += ours_rest[e];
+        a += rest.position[static_cast<std::size_t>(bvh_of[e])];
+      }
+      if (!all) continue;
+      const double n = static_cast<double>(ends.size());
+      o = o / n - ours_rest[j];
+      a = bvh::from_bvh(a / n - rest.position[bi]);
+      if (a.norm() > rest.tiny && o.norm() > 1e-9) {
+        ours = o;
+        actor = a;
+        break;
+      }
+    }
+    Eigen::Vector3d ours_lateral = Eigen::Vector3d::Zero(), actor_lateral = ours_lateral;
+    if (j == hips) {
+      // The legs (sided children of the hips) give the pelvis's width.
+      std::array<std::optional<Eigen::Vector3d>, 2> leg;
+      for (const std::size_t c : rest.children[bi]) {
+        if (const auto side = bvh_joint_side(file.joints[c].name))
+          leg[static_cast<std::size_t>(*side)] = rest.point_below(file, c);
+      }
+      if (leg[0] && leg[1]) {
+        ours_lateral = -Eigen::Vector3d::UnitX();
+        actor_lateral = bvh::from_bvh(*leg[0] - *leg[1]);
+      }
+    } else if (j == skel::joint(skel::BodyJoint::chest)) {
+      // The arms' tops give the shoulders' width.
+      using BJ = skel::BodyJoint;
+      for (const auto& [l, r] : {std::pair{BJ::left_shoulder, BJ::right_shoulder},
+                                 std::pair{BJ::left_upper_arm, BJ::right_upper_arm}}) {
+        const int bl = bvh_of[skel::joint(l)], br = bvh_of[skel::joint(r)];
+        if (bl < 0 || br < 0) continue;
+        ours_lateral = ours_rest[skel::joint(l)] - ours_rest[skel::joint(r)];
+        actor_lateral = bvh::from_bvh(rest.position[static_cast<std::size_t>(bl)] -
+                                      rest.position[static_cast<std::size_t>(br)]);
+        break;
+      }
+    }
+    if (actor.allFinite() && actor.norm() > rest.tiny && actor_lateral.allFinite()) {
+      const Eigen::Quaterniond c = align_rest(ours, actor, ours_lateral, actor_lateral);
+      // Rests that agree to the printed digits (our own exports: offsets
+      // in µm, a short thumb bone's direction good to ~1e-5 rad) are ours.
+      if (c.angularDistance(Eigen::Quaterniond::Identity()) > kSameRestRad) m->align_[j] = c;
+    }
+  }
+  for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
+    for (std::size_t h = 0; h < skel::kHandJointCount; ++h) {
+      const auto hj = static_cast<skel::HandJoint>(h);
+      if (hj != skel::HandJoint::wrist && bvh_of[skel::joint(side, hj)] >= 0)
+        m->fingers_[static_cast<std::size_t>(side)] = true;
+    }
+  }
+  for (std::size_t j = 0; j < skel::kJointCount; ++j) {
+    if (bvh_of[j] >= 0 && j != hips) m->moving_.push_back(static_cast<skel::JointIndex>(j));
+  }
+
+  // Every frame: the BVH globals, then our world and local rotations.
+  std::vector<Eigen::Vector3d> hips_bvh;  // hips position, BVH frame, file units
+  std::vector<Eigen::Quaterniond> hips_rot;
+  std::vector<std::vector<Eigen::Quaterniond>> locals(m->moving_.size());
+  hips_bvh.reserve(file.frames);
+  hips_rot.reserve(file.frames);
+  for (auto& l : locals) l.reserve(file.frames);
   std::vector<Eigen::Quaterniond> g_rot(file.joints.size());
   std::vector<Eigen::Vector3d> g_pos(file.joints.size());
   std::array<Eigen::Quaterniond, skel::kJointCount> world;
+  std::array<Eigen::Quaterniond, skel::kJointCount> local;
   for (std::size_t k = 0; k < file.frames; ++k) {
-    // Global transforms of every BVH joint (BVH frame, file units).
     for (std::size_t b = 0; b < file.joints.size(); ++b) {
       const BvhJoint& bj = file.joints[b];
       Eigen::Quaterniond r = Eigen::Quaterniond::Identity();
@@ -390,65 +697,121 @@ std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJoint
       } else {
         const auto pi = static_cast<std::size_t>(bj.parent);
         g_pos[b] = g_pos[pi] + g_rot[pi] * pos;
-        g_rot[b] = g_rot[pi] * r;
+        g_rot[b] = (g_rot[pi] * r).normalized();
       }
     }
-    // Our joints' world rotations, then local ones.
-    std::array<Eigen::Quaterniond, skel::kJointCount> local;
     for (const skel::JointIndex j : s.kinematic_order()) {
       const skel::JointIndex parent = s.info(j).parent;
       const Eigen::Quaterniond parent_world =
           parent == skel::kNoParent ? Eigen::Quaterniond::Identity() : world[parent];
       if (bvh_of[j] >= 0) {
-        world[j] = bvh::from_bvh(g_rot[static_cast<std::size_t>(bvh_of[j])]).normalized();
+        world[j] =
+            (bvh::from_bvh(g_rot[static_cast<std::size_t>(bvh_of[j])]) * m->align_[j]).normalized();
         local[j] = (parent_world.conjugate() * world[j]).normalized();
       } else {
         world[j] = parent_world;
-        local[j] = Eigen::Quaterniond::Identity();
       }
     }
-    local[hips] = Eigen::Quaterniond::Identity();
     const Eigen::Vector3d& hp = g_pos[static_cast<std::size_t>(bvh_of[hips])];
-    if (!hp.allFinite() || !(hp * options.metres_per_unit).allFinite()) {
+    if (!hp.allFinite() || hp.cwiseAbs().maxCoeff() > 1e12) {
       error = "frame " + std::to_string(k) + ": the hips position overflows";
       return nullptr;
     }
-    m->hips_.push_back({world[hips], bvh::from_bvh(g_pos[static_cast<std::size_t>(bvh_of[hips])]) *
-                                         options.metres_per_unit});
-    m->local_.push_back(local);
+    hips_bvh.push_back(hp);
+    hips_rot.push_back(world[hips]);
+    for (std::size_t i = 0; i < m->moving_.size(); ++i) locals[i].push_back(local[m->moving_[i]]);
   }
+  apply_rolls(s, bvh_of, rest_rolls(s, bvh_of, m->moving_, locals), m->align_, m->moving_, locals);
+
+  // Scale: given, or the median hips height onto ours (else the rest
+  // skeleton's extent onto the body's height).
+  if (options.metres_per_unit) {
+    m->metres_per_unit_ = *options.metres_per_unit;
+  } else {
+    std::vector<double> heights;
+    heights.reserve(hips_bvh.size());
+    for (const auto& p : hips_bvh) heights.push_back(p.y());
+    std::nth_element(heights.begin(),
+                     heights.begin() + static_cast<std::ptrdiff_t>(heights.size() / 2),
+                     heights.end());
+    const double median = heights[heights.size() / 2];
+    Eigen::Vector3d lo = rest.position.front(), hi = lo;
+    for (const auto& p : rest.position) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    const double extent = (hi - lo).maxCoeff();
+    const double height = s.measurements().height;
+    m->metres_per_unit_ = median > rest.tiny   ? kHipsHeightPerStature * height / median
+                          : extent > rest.tiny ? height / extent
+                                               : 1.0;
+    if (!std::isfinite(m->metres_per_unit_) || !(m->metres_per_unit_ > 0)) m->metres_per_unit_ = 1;
+  }
+
+  // The spline's samples.
+  const std::size_t dims = 6 + 3 * m->moving_.size();
+  std::vector<double> samples(dims * file.frames);
+  const Eigen::Vector3d start = bvh::from_bvh(hips_bvh.front()) * m->metres_per_unit_;
+  const Eigen::Vector3d shift =
+      options.start_at_origin ? Eigen::Vector3d(start.x(), start.y(), 0) : Eigen::Vector3d::Zero();
+  m->hips_ref_ = hips_rot.front();
+  const std::vector<Eigen::Vector3d> hips_v = rotation_coordinates(hips_rot, m->hips_ref_);
+  m->ref_.fill(Eigen::Quaterniond::Identity());
+  for (std::size_t k = 0; k < file.frames; ++k) {
+    double* row = &samples[k * dims];
+    const Eigen::Vector3d p = bvh::from_bvh(hips_bvh[k]) * m->metres_per_unit_ - shift;
+    if (!p.allFinite()) {
+      error = "frame " + std::to_string(k) + ": the hips position overflows";
+      return nullptr;
+    }
+    for (int i = 0; i < 3; ++i) {
+      row[i] = p[i];
+      row[3 + i] = hips_v[k][i];
+    }
+  }
+  for (std::size_t i = 0; i < m->moving_.size(); ++i) {
+    const skel::JointIndex j = m->moving_[i];
+    m->ref_[j] = locals[i].front();
+    const std::vector<Eigen::Vector3d> v = rotation_coordinates(locals[i], m->ref_[j]);
+    for (std::size_t k = 0; k < file.frames; ++k) {
+      for (std::size_t c = 0; c < 3; ++c)
+        samples[k * dims + 6 + 3 * i + c] = v[k][static_cast<int>(c)];
+    }
+  }
+  m->spline_ = CubicSpline(dims, std::move(samples), file.frame_time);
   return m;
 }
 
-double BvhMotion::duration() const { return static_cast<double>(hips_.size() - 1) * frame_time_; }
+double BvhMotion::duration() const { return static_cast<double>(frames_ - 1) * frame_time_; }
 
-void BvhMotion::at(double t, std::size_t& k, double& w) const {
-  const double x = std::isfinite(t) ? t / frame_time_ : 0.0;
-  if (!(x > 0)) {
-    k = 0;
-    w = 0;
-    return;
+void BvhMotion::evaluate(double t, Eigen::Vector3d& hips_position,
+                         Eigen::Quaterniond& hips_rotation,
+                         std::array<Eigen::Quaterniond, skel::kJointCount>& local) const {
+  std::array<double, 6 + 3 * skel::kJointCount> v{};
+  spline_.eval(t, std::span<double>(v.data(), spline_.dims()));
+  hips_position = Eigen::Vector3d(v[0], v[1], v[2]);
+  hips_rotation = (hips_ref_ * dem::exp_rot(Eigen::Vector3d(v[3], v[4], v[5]))).normalized();
+  local = ref_;
+  for (std::size_t i = 0; i < moving_.size(); ++i) {
+    const Eigen::Vector3d e(v[6 + 3 * i], v[7 + 3 * i], v[8 + 3 * i]);
+    local[moving_[i]] = (ref_[moving_[i]] * dem::exp_rot(e)).normalized();
   }
-  const double last = static_cast<double>(hips_.size() - 1);
-  if (x >= last) {
-    k = hips_.size() - 1;
-    w = 0;
-    return;
-  }
-  k = static_cast<std::size_t>(std::floor(x));
-  w = x - static_cast<double>(k);
+  local[skel::joint(skel::BodyJoint::hips)] = Eigen::Quaterniond::Identity();
+}
+
+Eigen::Quaterniond BvhMotion::local(std::size_t k, skel::JointIndex j) const {
+  Eigen::Vector3d hp;
+  Eigen::Quaterniond hr;
+  std::array<Eigen::Quaterniond, skel::kJointCount> l;
+  evaluate(static_cast<double>(std::min(k, frames_ - 1)) * frame_time_, hp, hr, l);
+  return l[j];
 }
 
 BodyPose BvhMotion::pose(const skel::Skeleton& s, double t) const {
-  std::size_t k = 0;
-  double w = 0;
-  at(t, k, w);
-  const std::size_t k1 = std::min(k + 1, hips_.size() - 1);
   BodyPose p;
-  for (std::size_t j = 0; j < skel::kJointCount; ++j)
-    p.local[j] = local_[k][j].slerp(w, local_[k1][j]);
-  const Eigen::Quaterniond hr = hips_[k].rotation.slerp(w, hips_[k1].rotation);
-  const Eigen::Vector3d hp = hips_[k].position + w * (hips_[k1].position - hips_[k].position);
+  Eigen::Vector3d hp;
+  Eigen::Quaterniond hr;
+  evaluate(t, hp, hr, p.local);
   // forward_kinematics puts the hips at root · σ(rest offset, local[hips]);
   // local[hips] is identity, so the root undoes the rest offset.
   const skel::JointIndex hips = skel::joint(skel::BodyJoint::hips);

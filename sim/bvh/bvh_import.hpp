@@ -8,17 +8,44 @@
 // allocated, nesting depth is bounded, and each error names the line.
 //
 // Mapping (BvhMotion): a joint map (BVH joint name → skeleton joint name;
-// parse_joint_map reads "bvh_name = skeleton_joint" lines, '#' comments)
-// says which BVH joint drives which of our joints. Our joint's world
-// rotation is its BVH joint's global rotation (the product along the BVH
-// chain, so unmapped BVH joints in between still count), converted from
-// BVH's Y-up frame (sim/bvh/bvh_skeleton.hpp); unmapped joints of ours keep
-// their rest pose relative to their parent. The BVH's rest pose must be a
-// T-pose like ours (arms out sideways, palms down, fingers straight) —
-// what our exporter writes; rest-pose retargeting is not done. The hips'
-// world position comes from its BVH joint's global position.
+// parse_joint_map reads "bvh_name = skeleton_joint" lines, '#' comments,
+// auto_joint_map in bvh_joint_names.hpp finds one from the names) says
+// which BVH joint drives which of our joints. BVH's Y-up frame is
+// converted to ours (sim/bvh/bvh_skeleton.hpp).
+//
+// Retargeting by rest-pose alignment. A BVH's rest pose has every channel
+// zero, so every joint's global rotation is identity there and its bones
+// lie along the OFFSETs — a T-pose, arms down, or bones laid along each
+// joint's local X (Bandai), whatever the exporter chose. Joint j's motion
+// is its BVH joint's global rotation G_j(t) (the product along the BVH
+// chain, so unmapped BVH joints in between still count): the actor's
+// rotation away from its rest. Our joint's world rotation is
+//   W_j(t) = G_j(t) · C_j,
+// where C_j is the constant rotation taking our rest segment onto the
+// actor's: the rest direction from the joint to the next mapped joint of
+// our chain (hips → spine → chest → shoulders' midpoint, shoulder → upper
+// arm → forearm → wrist → middle finger, finger joint → next), the same
+// pair of joints in both skeletons, or our bone axis against the BVH
+// joint's own bone (its children's offsets, End Site) where that next
+// joint is not mapped. The twist about the segment keeps the body's
+// forward (BVH +Z, our +y) where the segments are well away from it,
+// else C_j is the shortest arc. So W_j(t) points our segment where the
+// actor's points at t, the clip's rest pose gives the actor's rest
+// posture, and a clip with our rest (our own exports) gets C_j = I.
+// Unmapped joints of ours keep their rest pose relative to their parent.
+//
+// Position: the hips' world position is its BVH joint's global position
+// times metres_per_unit; when that is not given, the clip's median hips
+// height is scaled to ours (the configured body's height × 0.95/1.75,
+// the standing trainee's), which also sizes the motion to the body.
+//
+// Time: a C² natural cubic spline through the frames (sim/motion/
+// spline.hpp) of every joint's local rotation (rotation-vector
+// coordinates relative to frame 0), the hips' rotation and position, so
+// simulated IMUs see no spikes at the clip's frame boundaries.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -29,6 +56,7 @@
 
 #include "fusion/skeleton.hpp"
 #include "sim/motion/motion.hpp"
+#include "sim/motion/spline.hpp"
 
 namespace demtrack::sim {
 
@@ -91,45 +119,65 @@ std::optional<BvhJointMap> parse_joint_map(std::string_view text, BvhError& erro
 BvhJointMap identity_joint_map(const BvhFile& file);
 
 struct BvhImportOptions {
-  double metres_per_unit = 1;  ///< 0.01 for files in cm
+  /// Metres per file unit (0.01 for files in cm); nullopt: the clip's
+  /// median hips height becomes the configured body's.
+  std::optional<double> metres_per_unit = 1.0;
+  /// Moves the clip on the floor so its hips start above the origin
+  /// (where the simulated trainee stands); the height is kept.
+  bool start_at_origin = false;
   std::string name = "bvh";
 };
 
 class BvhMotion final : public Motion {
  public:
-  /// nullopt-like: nullptr with `error` when the map names a BVH joint the
-  /// file lacks, no joint maps to the hips, or the file has no frames.
+  /// nullptr with `error` when the map names a BVH joint the file lacks,
+  /// two BVH joints drive one of ours, no joint maps to the hips, the file
+  /// has no frames, or a position or rotation is out of range.
   static std::unique_ptr<BvhMotion> create(const BvhFile& file, const BvhJointMap& map,
                                            const skel::Skeleton& s, const BvhImportOptions& options,
                                            std::string& error);
 
   std::string_view name() const override { return name_; }
   double duration() const override;
-  /// Interpolated between the two surrounding frames (slerp / lerp).
+  /// The spline at t (s), clamped to the clip.
   BodyPose pose(const skel::Skeleton& s, double t) const override;
   /// Root position, heading and the finger flexions (anat::flexion_of of
   /// each finger joint's rotation); spread, thumb abduction, arm and spine
   /// angles are left 0 (glove models need the hands only).
   BodyAngles angles(double t) const override;
 
-  std::size_t frames() const { return hips_.size(); }
-  double frame_time() const { return frame_time_; }
-  /// Frame k's local rotation of joint j (identity for unmapped joints).
-  const Eigen::Quaterniond& local(std::size_t k, skel::JointIndex j) const { return local_[k][j]; }
+  std::size_t frames() const { return frames_; }
+  double frame_time() const { return frame_time_; }  ///< s
+  /// Frame k's local rotation of joint j (joint frame → parent frame;
+  /// identity for unmapped joints).
+  Eigen::Quaterniond local(std::size_t k, skel::JointIndex j) const;
+  /// The scale used (given, or from the hips height), m per file unit.
+  double metres_per_unit() const { return metres_per_unit_; }
+  /// Whether any finger joint of that side ([left, right]) is mapped.
+  const std::array<bool, 2>& drives_fingers() const { return fingers_; }
+  /// C_j of the rest-pose alignment (our rest frame → the actor's rest
+  /// frame, both our world axes); identity for unmapped joints.
+  const Eigen::Quaterniond& rest_alignment(skel::JointIndex j) const { return align_[j]; }
 
  private:
   BvhMotion() = default;
-  struct Hips {
-    Eigen::Quaterniond rotation;
-    Eigen::Vector3d position;
-  };
-  void at(double t, std::size_t& k, double& w) const;
+  // The spline at t: dims 0–2 hips position (world, m), 3–5 the hips'
+  // world rotation, then 3 per moving joint (local rotation), each
+  // rotation relative to its frame-0 value.
+  void evaluate(double t, Eigen::Vector3d& hips_position, Eigen::Quaterniond& hips_rotation,
+                std::array<Eigen::Quaterniond, skel::kJointCount>& local) const;
 
   std::string name_;
   double frame_time_ = 0;
+  std::size_t frames_ = 0;
+  double metres_per_unit_ = 1;
   skel::Skeleton skeleton_;
-  std::vector<Hips> hips_;
-  std::vector<std::array<Eigen::Quaterniond, skel::kJointCount>> local_;
+  std::array<bool, 2> fingers_{};
+  std::array<Eigen::Quaterniond, skel::kJointCount> align_;
+  Eigen::Quaterniond hips_ref_;
+  std::vector<skel::JointIndex> moving_;                   // joints with a spline, in order
+  std::array<Eigen::Quaterniond, skel::kJointCount> ref_;  // frame-0 local rotations
+  CubicSpline spline_;
 };
 
 }  // namespace demtrack::sim

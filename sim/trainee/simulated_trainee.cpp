@@ -21,6 +21,7 @@
 #include "sim/devices/sim_device_xbus.hpp"
 #include "sim/devices/sim_device_xsens_can.hpp"
 #include "sim/motion/calibration_motion.hpp"
+#include "sim/motion/clip_motion.hpp"
 #include "sim/motion/motion_library.hpp"
 
 namespace demtrack::sim {
@@ -218,10 +219,36 @@ struct SimulatedTrainee::Impl {
       prelude = true;
     }
     while (sessions == 0 || motion->duration() < t) {
-      const double blend = sessions > 0 ? kSessionBlendS : (prelude ? kPreludeBlendS : 0.0);
-      motion->add(make_session(config.seed + sessions, config.session_s), blend);
+      if (config.clip) {
+        add_clip(prelude);
+      } else {
+        const double blend = sessions > 0 ? kSessionBlendS : (prelude ? kPreludeBlendS : 0.0);
+        motion->add(make_session(config.seed + sessions, config.session_s), blend);
+      }
       ++sessions;
     }
+  }
+
+  // One performance of the clip (see TraineeConfig::clip): the first eases
+  // in from a held first pose, each next one starts where the last ended.
+  mutable Eigen::Vector3d clip_offset = Eigen::Vector3d::Zero();
+  void add_clip(bool after_prelude) const {
+    const bool first = sessions == 0;
+    const double blend = std::max(0.0, config.clip_blend_s);
+    auto play = std::make_unique<ClipPlayback>(config.clip, first ? blend : 0.0, clip_offset);
+    const double length = play->duration();
+    const bool scripted_hands = !config.clip_drives_fingers[0] || !config.clip_drives_fingers[1];
+    std::unique_ptr<Motion> piece = std::move(play);
+    if (scripted_hands) {
+      piece = std::make_unique<WithHands>(
+          std::move(piece), make_session(config.seed + sessions, std::max(1.0, length)),
+          std::array<bool, 2>{!config.clip_drives_fingers[0], !config.clip_drives_fingers[1]});
+    }
+    motion->add(std::move(piece), first && !after_prelude ? 0.0 : blend);
+    Eigen::Vector3d moved = config.clip->angles(config.clip->duration()).root_position -
+                            config.clip->angles(0).root_position;
+    moved.z() = 0;
+    clip_offset += moved;
   }
 
   void build_devices();

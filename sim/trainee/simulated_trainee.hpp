@@ -22,12 +22,13 @@
 // time (the sample time plus a small, seeded transport latency); device
 // clocks (counters, sample time fine) run with the model's offset and
 // drift. After the motion ends, new sessions follow (seeds seed+1, …)
-// so a daemon can run indefinitely.
+// so a daemon can run indefinitely (with a clip: the clip again).
 //
 // Determinism: the same TraineeConfig (seed included) and the same
 // sequence of advance() and fault calls give bit-identical packets.
 #pragma once
 
+#include <array>
 #include <bitset>
 #include <cstdint>
 #include <memory>
@@ -82,6 +83,17 @@ struct TraineeConfig {
   /// with the session directly.
   std::optional<fusion::CalibrationPlan> calibration;
   double session_s = 60;  ///< length of each generated session
+  /// A clip performed instead of the scripted sessions (e.g. a BVH
+  /// import, sim/bvh): after the calibration plan the trainee eases into
+  /// the clip's first pose (ClipPlayback, cross-faded from the prelude
+  /// over clip_blend_s), performs it, and performs it again (cross-faded
+  /// over clip_blend_s from its end into its start, moved on the floor to
+  /// where the last one ended) for as long as it runs. The hands of the
+  /// sides where clip_drives_fingers is false ([left, right]) follow the
+  /// scripted sessions (the glove's own motion).
+  std::shared_ptr<const Motion> clip;
+  std::array<bool, 2> clip_drives_fingers{};
+  double clip_blend_s = 1.0;  ///< s
   ImuErrors imu_errors;
   GloveErrors glove_errors;
   std::vector<SimDeviceSpec> devices;
