@@ -4,3 +4,9 @@ foreach(source ${benches})
   get_filename_component(name ${source} NAME_WE)
   demtrack_bench(${name} SOURCES ${source} LIBS demtrack_sim)
 endforeach()
+
+# `demtrack sim --motion` as a whole (daemon/cli) on a dev clip from
+# <root>/../shared, never copied into the project.
+target_link_libraries(sim_motion_bench PRIVATE demtrack_daemon)
+target_compile_definitions(sim_motion_bench PRIVATE
+                           DEMTRACK_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

@@ -264,6 +264,38 @@ std::optional<BvhFile> parse_bvh(std::string_view text, BvhError& error, const B
   return std::move(p.file);
 }
 
+void bvh_globals(const BvhFile& file, std::size_t k, std::vector<Eigen::Quaterniond>& rotation,
+                 std::vector<Eigen::Vector3d>& position) {
+  rotation.resize(file.joints.size());
+  position.resize(file.joints.size());
+  for (std::size_t b = 0; b < file.joints.size(); ++b) {
+    const BvhJoint& bj = file.joints[b];
+    Eigen::Quaterniond r = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d pos = bj.offset;
+    bool has_pos = false;
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    for (std::size_t c = 0; c < bj.channels.size(); ++c) {
+      const double v = file.value(k, bj.first_channel + c);
+      const auto ch = static_cast<int>(bj.channels[c]);
+      if (ch < 3) {
+        p[ch] = v;
+        has_pos = true;
+      } else {
+        r = r * Eigen::Quaterniond(Eigen::AngleAxisd(v * kRad, Eigen::Vector3d::Unit(ch - 3)));
+      }
+    }
+    if (has_pos) pos = p;  // position channels replace the offset
+    if (bj.parent < 0) {
+      rotation[b] = r;
+      position[b] = pos;
+    } else {
+      const auto pi = static_cast<std::size_t>(bj.parent);
+      position[b] = position[pi] + rotation[pi] * pos;
+      rotation[b] = (rotation[pi] * r).normalized();
+    }
+  }
+}
+
 std::optional<BvhJointMap> parse_joint_map(std::string_view text, BvhError& error) {
   BvhJointMap map;
   std::map<std::string, int> first_line;
@@ -674,32 +706,7 @@ std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJoint
   std::array<Eigen::Quaterniond, skel::kJointCount> world;
   std::array<Eigen::Quaterniond, skel::kJointCount> local;
   for (std::size_t k = 0; k < file.frames; ++k) {
-    for (std::size_t b = 0; b < file.joints.size(); ++b) {
-      const BvhJoint& bj = file.joints[b];
-      Eigen::Quaterniond r = Eigen::Quaterniond::Identity();
-      Eigen::Vector3d pos = bj.offset;
-      bool has_pos = false;
-      Eigen::Vector3d p = Eigen::Vector3d::Zero();
-      for (std::size_t c = 0; c < bj.channels.size(); ++c) {
-        const double v = file.value(k, bj.first_channel + c);
-        const auto ch = static_cast<int>(bj.channels[c]);
-        if (ch < 3) {
-          p[ch] = v;
-          has_pos = true;
-        } else {
-          r = r * Eigen::Quaterniond(Eigen::AngleAxisd(v * kRad, Eigen::Vector3d::Unit(ch - 3)));
-        }
-      }
-      if (has_pos) pos = p;  // position channels replace the offset
-      if (bj.parent < 0) {
-        g_rot[b] = r;
-        g_pos[b] = pos;
-      } else {
-        const auto pi = static_cast<std::size_t>(bj.parent);
-        g_pos[b] = g_pos[pi] + g_rot[pi] * pos;
-        g_rot[b] = (g_rot[pi] * r).normalized();
-      }
-    }
+    bvh_globals(file, k, g_rot, g_pos);
     for (const skel::JointIndex j : s.kinematic_order()) {
       const skel::JointIndex parent = s.info(j).parent;
       const Eigen::Quaterniond parent_world =

@@ -108,6 +108,12 @@ struct BvhError {
 std::optional<BvhFile> parse_bvh(std::string_view text, BvhError& error,
                                  const BvhLimits& limits = {});
 
+/// Frame k's global rotation (joint frame → BVH world) and position
+/// (BVH frame, file units) of every joint: the product of the rotation
+/// channels along the chain; position channels replace a joint's OFFSET.
+void bvh_globals(const BvhFile& file, std::size_t k, std::vector<Eigen::Quaterniond>& rotation,
+                 std::vector<Eigen::Vector3d>& position);
+
 /// BVH joint name → skeleton joint.
 using BvhJointMap = std::map<std::string, skel::JointIndex>;
 

@@ -185,77 +185,94 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
-TEST(BvhJointNames, Cmu) {
-  const BvhFile f = parse(test::make_clip(cmu_names(), Rest::t_pose, 1, 1 / 120.0, zero).text);
-  const BvhAutoMap m = auto_joint_map(f);
-  EXPECT_EQ(describe(m.map),
-            "hips=Hips spine=LowerBack chest=Spine1 left_shoulder=LeftShoulder "
-            "left_upper_arm=LeftArm left_forearm=LeftForeArm right_shoulder=RightShoulder "
-            "right_upper_arm=RightArm right_forearm=RightForeArm left_wrist=LeftHand "
-            "left_index_proximal=LeftHandIndex1 right_wrist=RightHand "
-            "right_index_proximal=RightHandIndex1 ");
-  EXPECT_EQ(join(m.unmapped), "LHipJoint RHipJoint Spine Neck LThumb RThumb ");
-}
+struct NamedFamily {
+  std::string name;
+  Naming names;
+  Rest rest;
+  std::string mapped;    // describe() of the map
+  std::string unmapped;  // join() of what is left
+  std::array<bool, 2> fingers;
+};
 
-TEST(BvhJointNames, CmuWithCollars) {
-  const BvhFile f =
-      parse(test::make_clip(cmu_collar_names(), Rest::arms_down, 1, 1 / 120.0, zero).text);
-  const BvhAutoMap m = auto_joint_map(f);
-  // "Shoulder" is the upper arm where a Collar exists; of LeftWrist and
-  // lhand (one segment), the deeper drives the wrist.
-  EXPECT_EQ(describe(m.map),
-            "hips=Hips spine=lowerback chest=Chest2 left_shoulder=LeftCollar "
-            "left_upper_arm=LeftShoulder left_forearm=LeftElbow right_shoulder=RightCollar "
-            "right_upper_arm=RightShoulder right_forearm=RightElbow left_wrist=lhand "
-            "right_wrist=rhand ");
-  EXPECT_EQ(join(m.unmapped), "LHipJoint RHipJoint Chest Neck LeftWrist RightWrist ");
-}
+class JointNames : public ::testing::TestWithParam<NamedFamily> {};
 
-TEST(BvhJointNames, SideSuffixes) {
-  const BvhFile f = parse(test::make_clip(suffixed_names(), Rest::along_x, 1, 1 / 30.0, zero).text);
+TEST_P(JointNames, MapEachFamily) {
+  const NamedFamily& fam = GetParam();
+  const BvhFile f = parse(test::make_clip(fam.names, fam.rest, 1, 1 / 30.0, zero).text);
   const BvhAutoMap m = auto_joint_map(f);
-  EXPECT_EQ(describe(m.map),
-            "hips=Hips spine=Spine chest=Chest left_shoulder=Shoulder_L left_upper_arm=UpperArm_L "
-            "left_forearm=LowerArm_L right_shoulder=Shoulder_R right_upper_arm=UpperArm_R "
-            "right_forearm=LowerArm_R left_wrist=Hand_L right_wrist=Hand_R ");
-  EXPECT_EQ(join(m.unmapped), "UpperLeg_L UpperLeg_R Neck ");
-}
-
-TEST(BvhJointNames, MixamoWithFingers) {
-  const BvhFile f = parse(test::make_clip(mixamo_names(), Rest::t_pose, 1, 1 / 30.0, zero).text);
-  const BvhAutoMap m = auto_joint_map(f);
-  EXPECT_EQ(describe(m.map),
-            "hips=mixamorig:Hips spine=mixamorig:Spine chest=mixamorig:Spine2 "
-            "left_shoulder=mixamorig:LeftShoulder left_upper_arm=mixamorig:LeftArm "
-            "left_forearm=mixamorig:LeftForeArm right_shoulder=mixamorig:RightShoulder "
-            "right_upper_arm=mixamorig:RightArm right_forearm=mixamorig:RightForeArm "
-            "left_wrist=mixamorig:LeftHand left_thumb_metacarpal=mixamorig:LeftHandThumb1 "
-            "left_thumb_proximal=mixamorig:LeftHandThumb2 "
-            "left_thumb_distal=mixamorig:LeftHandThumb3 "
-            "left_index_proximal=mixamorig:LeftHandIndex1 "
-            "left_index_intermediate=mixamorig:LeftHandIndex2 "
-            "left_index_distal=mixamorig:LeftHandIndex3 right_wrist=mixamorig:RightHand ");
+  EXPECT_EQ(describe(m.map), fam.mapped);
+  EXPECT_EQ(join(m.unmapped), fam.unmapped);
   std::string error;
   const auto motion = BvhMotion::create(f, m.map, skeleton(), {}, error);
   ASSERT_TRUE(motion) << error;
-  EXPECT_TRUE(motion->drives_fingers()[0]);
-  EXPECT_FALSE(motion->drives_fingers()[1]);
+  EXPECT_EQ(motion->drives_fingers(), fam.fingers);
 }
 
-TEST(BvhJointNames, UnityHumanBodyBones) {
-  const BvhFile f = parse(test::make_clip(unity_names(), Rest::t_pose, 1, 1 / 60.0, zero).text);
-  const BvhAutoMap m = auto_joint_map(f);
-  EXPECT_EQ(describe(m.map),
-            "hips=Hips spine=Spine chest=UpperChest left_shoulder=LeftShoulder "
-            "left_upper_arm=LeftUpperArm left_forearm=LeftLowerArm right_shoulder=RightShoulder "
-            "right_upper_arm=RightUpperArm right_forearm=RightLowerArm left_wrist=LeftHand "
-            "left_thumb_metacarpal=LeftThumbProximal left_thumb_proximal=LeftThumbIntermediate "
-            "left_thumb_distal=LeftThumbDistal left_index_proximal=LeftIndexProximal "
-            "left_index_intermediate=LeftIndexIntermediate left_index_distal=LeftIndexDistal "
-            "right_wrist=RightHand right_thumb_metacarpal=RightThumbProximal "
-            "right_index_proximal=RightIndexProximal ");
-  EXPECT_EQ(join(m.unmapped), "LeftUpperLeg RightUpperLeg Chest Neck ");
-}
+INSTANTIATE_TEST_SUITE_P(
+    Families, JointNames,
+    ::testing::Values(
+        NamedFamily{"cmu",
+                    cmu_names(),
+                    Rest::t_pose,
+                    "hips=Hips spine=LowerBack chest=Spine1 left_shoulder=LeftShoulder "
+                    "left_upper_arm=LeftArm left_forearm=LeftForeArm right_shoulder=RightShoulder "
+                    "right_upper_arm=RightArm right_forearm=RightForeArm left_wrist=LeftHand "
+                    "left_index_proximal=LeftHandIndex1 right_wrist=RightHand "
+                    "right_index_proximal=RightHandIndex1 ",
+                    "LHipJoint RHipJoint Spine Neck LThumb RThumb ",
+                    {true, true}},
+        // "Shoulder" is the upper arm where a Collar exists; of LeftWrist
+        // and lhand (one segment), the deeper drives the wrist.
+        NamedFamily{"cmu_collars",
+                    cmu_collar_names(),
+                    Rest::arms_down,
+                    "hips=Hips spine=lowerback chest=Chest2 left_shoulder=LeftCollar "
+                    "left_upper_arm=LeftShoulder left_forearm=LeftElbow "
+                    "right_shoulder=RightCollar right_upper_arm=RightShoulder "
+                    "right_forearm=RightElbow left_wrist=lhand right_wrist=rhand ",
+                    "LHipJoint RHipJoint Chest Neck LeftWrist RightWrist ",
+                    {false, false}},
+        NamedFamily{"side_suffixes",
+                    suffixed_names(),
+                    Rest::along_x,
+                    "hips=Hips spine=Spine chest=Chest left_shoulder=Shoulder_L "
+                    "left_upper_arm=UpperArm_L left_forearm=LowerArm_L right_shoulder=Shoulder_R "
+                    "right_upper_arm=UpperArm_R right_forearm=LowerArm_R left_wrist=Hand_L "
+                    "right_wrist=Hand_R ",
+                    "UpperLeg_L UpperLeg_R Neck ",
+                    {false, false}},
+        NamedFamily{"mixamo",
+                    mixamo_names(),
+                    Rest::t_pose,
+                    "hips=mixamorig:Hips spine=mixamorig:Spine chest=mixamorig:Spine2 "
+                    "left_shoulder=mixamorig:LeftShoulder left_upper_arm=mixamorig:LeftArm "
+                    "left_forearm=mixamorig:LeftForeArm right_shoulder=mixamorig:RightShoulder "
+                    "right_upper_arm=mixamorig:RightArm right_forearm=mixamorig:RightForeArm "
+                    "left_wrist=mixamorig:LeftHand left_thumb_metacarpal=mixamorig:LeftHandThumb1 "
+                    "left_thumb_proximal=mixamorig:LeftHandThumb2 "
+                    "left_thumb_distal=mixamorig:LeftHandThumb3 "
+                    "left_index_proximal=mixamorig:LeftHandIndex1 "
+                    "left_index_intermediate=mixamorig:LeftHandIndex2 "
+                    "left_index_distal=mixamorig:LeftHandIndex3 right_wrist=mixamorig:RightHand ",
+                    "mixamorig:LeftUpLeg mixamorig:RightUpLeg mixamorig:Spine1 mixamorig:Neck ",
+                    {true, false}},
+        NamedFamily{"unity",
+                    unity_names(),
+                    Rest::t_pose,
+                    "hips=Hips spine=Spine chest=UpperChest left_shoulder=LeftShoulder "
+                    "left_upper_arm=LeftUpperArm left_forearm=LeftLowerArm "
+                    "right_shoulder=RightShoulder right_upper_arm=RightUpperArm "
+                    "right_forearm=RightLowerArm left_wrist=LeftHand "
+                    "left_thumb_metacarpal=LeftThumbProximal "
+                    "left_thumb_proximal=LeftThumbIntermediate left_thumb_distal=LeftThumbDistal "
+                    "left_index_proximal=LeftIndexProximal "
+                    "left_index_intermediate=LeftIndexIntermediate "
+                    "left_index_distal=LeftIndexDistal right_wrist=RightHand "
+                    "right_thumb_metacarpal=RightThumbProximal "
+                    "right_index_proximal=RightIndexProximal ",
+                    "LeftUpperLeg RightUpperLeg Chest Neck ",
+                    {true, true}}),
+    [](const auto& param_info) { return param_info.param.name; });
 
 TEST(BvhJointNames, OurOwnNames) {
   const BvhFile f = parse(test::make_clip(our_names(), Rest::t_pose, 1, 0.01, zero).text);
@@ -448,28 +465,6 @@ TEST(Retarget, ScaleFromTheHipsHeight) {
   EXPECT_NEAR(t->angles(0).root_position.z(), 0.95 * 2.1 / 1.75, 1e-12);
 }
 
-// Finite differences at 1 kHz of a joint's world rotation: the largest
-// change of angular acceleration from one millisecond to the next, over
-// the largest angular acceleration.
-template <typename Rotation>
-double acceleration_jump_ratio(const Rotation& at, double t0, double t1) {
-  constexpr double h = 1e-3;
-  std::vector<Eigen::Vector3d> w;
-  for (double t = t0; t < t1; t += h) {
-    const Eigen::Quaterniond d = at(t + h) * at(t).conjugate();
-    w.push_back(dem::log_rot(d) / h);
-  }
-  double largest = 0, jump = 0;
-  Eigen::Vector3d prev_a = Eigen::Vector3d::Zero();
-  for (std::size_t i = 1; i < w.size(); ++i) {
-    const Eigen::Vector3d a = (w[i] - w[i - 1]) / h;
-    largest = std::max(largest, a.norm());
-    if (i > 1) jump = std::max(jump, (a - prev_a).norm());
-    prev_a = a;
-  }
-  return jump / largest;
-}
-
 TEST(BvhInterpolation, AccelerationIsContinuousAcrossFrames) {
   // A 30 fps clip of smooth motion (sinusoids of the elbow and shoulder):
   // angular acceleration at 1 kHz changes by at most a few % per ms, where
@@ -497,7 +492,7 @@ TEST(BvhInterpolation, AccelerationIsContinuousAcrossFrames) {
   ASSERT_TRUE(m) << error;
   const skel::JointIndex j = skel::joint(BJ::left_forearm);
   const auto spline = [&](double t) { return our_world(*m, t)[j].real; };
-  const double ratio = acceleration_jump_ratio(spline, 0.5, 2.5);
+  const double ratio = test::acceleration_jump_ratio(spline, 0.5, 2.5);
   EXPECT_LT(ratio, 0.05);
   // The same frames slerped: the test does see frame boundaries.
   const auto slerped = [&](double t) {
@@ -507,7 +502,7 @@ TEST(BvhInterpolation, AccelerationIsContinuousAcrossFrames) {
     const Eigen::Quaterniond b = our_world(*m, static_cast<double>(k + 1) / kFps)[j].real;
     return a.slerp(x - static_cast<double>(k), b);
   };
-  EXPECT_GT(acceleration_jump_ratio(slerped, 0.5, 2.5), 0.5);
+  EXPECT_GT(test::acceleration_jump_ratio(slerped, 0.5, 2.5), 0.5);
 }
 
 TEST(Spline, NaturalCubicThroughTheSamples) {

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "fusion/dem.hpp"
 #include "sim/bvh/bvh_import.hpp"
 
 namespace demtrack::sim::test {
@@ -207,35 +208,30 @@ inline Clip make_clip(const Naming& names, Rest rest, std::size_t frames, double
 
 /// Global positions (BVH frame, file units) of every joint in frame k.
 inline std::vector<Eigen::Vector3d> global_positions(const BvhFile& f, std::size_t k) {
-  std::vector<Eigen::Quaterniond> r(f.joints.size());
-  std::vector<Eigen::Vector3d> p(f.joints.size());
-  for (std::size_t b = 0; b < f.joints.size(); ++b) {
-    const BvhJoint& j = f.joints[b];
-    Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-    Eigen::Vector3d pos = j.offset, chp = Eigen::Vector3d::Zero();
-    bool has = false;
-    for (std::size_t c = 0; c < j.channels.size(); ++c) {
-      const double v = f.value(k, j.first_channel + c);
-      const int ch = static_cast<int>(j.channels[c]);
-      if (ch < 3) {
-        chp[ch] = v;
-        has = true;
-      } else {
-        q = q * Eigen::Quaterniond(
-                    Eigen::AngleAxisd(v * std::numbers::pi / 180, Eigen::Vector3d::Unit(ch - 3)));
-      }
-    }
-    if (has) pos = chp;
-    if (j.parent < 0) {
-      r[b] = q;
-      p[b] = pos;
-    } else {
-      const auto pi = static_cast<std::size_t>(j.parent);
-      p[b] = p[pi] + r[pi] * pos;
-      r[b] = r[pi] * q;
-    }
-  }
+  std::vector<Eigen::Quaterniond> r;
+  std::vector<Eigen::Vector3d> p;
+  bvh_globals(f, k, r, p);
   return p;
+}
+
+/// Finite differences at 1 kHz of a rotation over [t0, t1) (s): the
+/// largest change of angular acceleration from one millisecond to the
+/// next over the largest angular acceleration — small for a C² motion,
+/// above 1 where the velocity jumps.
+template <typename Rotation>
+double acceleration_jump_ratio(const Rotation& at, double t0, double t1) {
+  constexpr double h = 1e-3;
+  std::vector<Eigen::Vector3d> w;
+  for (double t = t0; t < t1; t += h) w.push_back(dem::log_rot(at(t + h) * at(t).conjugate()) / h);
+  double largest = 0, jump = 0;
+  Eigen::Vector3d prev_a = Eigen::Vector3d::Zero();
+  for (std::size_t i = 1; i < w.size(); ++i) {
+    const Eigen::Vector3d a = (w[i] - w[i - 1]) / h;
+    largest = std::max(largest, a.norm());
+    if (i > 1) jump = std::max(jump, (a - prev_a).norm());
+    prev_a = a;
+  }
+  return jump / largest;
 }
 
 }  // namespace demtrack::sim::test
