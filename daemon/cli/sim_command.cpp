@@ -6,9 +6,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -113,8 +115,10 @@ std::shared_ptr<const sim::BvhMotion> load_clip(const SimCommandOptions& o, cons
       if (ours == j) mapped.push_back(std::string(skel::joint_name(ours)) + "=" + name);
     }
   }
+  std::ostringstream seconds;
+  seconds << std::fixed << std::setprecision(2) << clip->duration();
   out << "demtrack sim: " << o.motion << ": " << file->frames << " frames at "
-      << std::lround(1.0 / file->frame_time) << " fps (" << clip->duration()
+      << std::lround(1.0 / file->frame_time) << " fps (" << seconds.str()
       << " s), 1 unit = " << clip->metres_per_unit() << " m"
       << (o.bvh_scale ? "" : " (from the hips height)") << '\n'
       << "  mapped " << mapped.size() << ": " << join(mapped) << '\n';

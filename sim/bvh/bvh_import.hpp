@@ -27,11 +27,17 @@
 // arm → forearm → wrist → middle finger, finger joint → next), the same
 // pair of joints in both skeletons, or our bone axis against the BVH
 // joint's own bone (its children's offsets, End Site) where that next
-// joint is not mapped. The twist about the segment keeps the body's
-// forward (BVH +Z, our +y) where the segments are well away from it,
-// else C_j is the shortest arc. So W_j(t) points our segment where the
-// actor's points at t, the clip's rest pose gives the actor's rest
-// posture, and a clip with our rest (our own exports) gets C_j = I.
+// joint is not mapped. The roll about the segment: for the hips and the
+// chest the rest spread of the legs / the shoulders (left − right, the
+// neighbouring bones), elsewhere the body's forward (BVH +Z, our +y)
+// where the segments are well away from it, else the shortest arc. What
+// the rest geometry cannot tell (an exporter's right-side frames turned
+// half a turn from the left's, a lumbar segment without side branches) the
+// motion settles in quarter turns: each arm rolls so the elbow flexes
+// towards our flexion side, the spine so its mean twist against the hips
+// is nearest zero. So W_j(t) points our segment where the actor's points
+// at t, the clip's rest pose gives the actor's rest posture, and a clip
+// with our rest (our own exports, to their printed digits) gets C_j = I.
 // Unmapped joints of ours keep their rest pose relative to their parent.
 //
 // Position: the hips' world position is its BVH joint's global position
