@@ -7,4 +7,6 @@ const std::string& source_root() {
   return root;
 }
 
+std::string shared_dir() { return source_root() + "/../shared"; }
+
 }  // namespace demtrack::test

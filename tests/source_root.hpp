@@ -16,4 +16,9 @@ namespace demtrack::test {
 /// The project root this build was configured from, e.g. "/work/main".
 const std::string& source_root();
 
+/// The shared development material beside the project root
+/// (<root>/../shared: benchmark trials, motion-capture clips), read by path
+/// and never copied into the project; it may be missing.
+std::string shared_dir();
+
 }  // namespace demtrack::test

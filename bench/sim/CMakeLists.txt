@@ -8,5 +8,3 @@ endforeach()
 # `demtrack sim --motion` as a whole (daemon/cli) on a dev clip from
 # <root>/../shared, never copied into the project.
 target_link_libraries(sim_motion_bench PRIVATE demtrack_daemon)
-target_compile_definitions(sim_motion_bench PRIVATE
-                           DEMTRACK_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

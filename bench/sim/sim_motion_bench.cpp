@@ -9,13 +9,14 @@
 #include <sstream>
 
 #include "daemon/cli/sim_command.hpp"
+#include "tests/source_root.hpp"
 
 namespace demtrack::daemon {
 namespace {
 
 void BM_SimMotionCommand(benchmark::State& state) {
   const std::filesystem::path clip =
-      std::filesystem::path(DEMTRACK_SHARED_DIR) / "data/mocap/cmu_131_01.bvh";
+      std::filesystem::path(demtrack::test::shared_dir()) / "data/mocap/cmu_131_01.bvh";
   if (!std::filesystem::exists(clip)) {
     state.SkipWithError("no dev clip (shared/data/mocap beside the project)");
     return;

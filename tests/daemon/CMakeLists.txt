@@ -26,10 +26,3 @@ foreach(t sigkill_recording_test demtrackd_config_errors_test)
     add_dependencies(${t} demtrack demtrackd)
   endif()
 endforeach()
-
-# The dev motion-capture clips live beside the project (<root>/../shared,
-# never copied in); the suite skips when the folder is missing.
-if(TARGET sim_motion_command_test)
-  target_compile_definitions(sim_motion_command_test PRIVATE
-                             DEMTRACK_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
-endif()

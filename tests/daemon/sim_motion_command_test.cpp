@@ -13,6 +13,7 @@
 #include "sim/mcap/mcap_reader.hpp"
 #include "sim/recording/recording.hpp"
 #include "tests/daemon/replay_commands_fixture.hpp"
+#include "tests/source_root.hpp"
 
 namespace demtrack::daemon {
 namespace {
@@ -26,7 +27,7 @@ struct SimMotion : test::RecordingFiles {
   }
 };
 
-fs::path mocap_dir() { return fs::path(DEMTRACK_SHARED_DIR) / "data" / "mocap"; }
+fs::path mocap_dir() { return fs::path(demtrack::test::shared_dir()) / "data" / "mocap"; }
 
 std::vector<fs::path> dev_clips() {
   std::vector<fs::path> clips;
