@@ -15,6 +15,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <system_error>
 
 namespace demtrack::drivers {
 namespace {
@@ -115,7 +116,8 @@ DeviceBackend::OpenResult CanChannel::open_interface(const std::string& ifname,
     const int e = errno;
     if (e == EAFNOSUPPORT || e == EPROTONOSUPPORT) {
       r.error = err(ErrorKind::unsupported, e,
-                    "this kernel has no SocketCAN raw sockets (" + std::string(std::strerror(e)) +
+                    "this kernel has no SocketCAN raw sockets (" +
+                        std::string(std::generic_category().message(e)) +
                         "); load the modules: modprobe can can_raw");
     } else {
       r.error = error_from_errno(e, "socket(PF_CAN, SOCK_RAW, CAN_RAW)");

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <system_error>
 
 namespace demtrack::drivers {
 
@@ -34,7 +35,7 @@ TransportError error_from_errno(int err, std::string_view what, std::string_view
   e.sys_errno = err;
   e.message.assign(what);
   e.message += ": ";
-  e.message += std::strerror(err);
+  e.message += std::generic_category().message(err);
   switch (e.kind) {
     case ErrorKind::permission_denied:
       if (!udev_hint.empty()) {

@@ -1,6 +1,8 @@
 // `demtrack`: the command-line tool. Each subcommand lives in its own
 // daemon/<name>_command.{hpp,cpp} and registers itself here.
 #include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
 
 #include "daemon/cli/accuracy_command.hpp"
 #include "daemon/cli/calibrate_command.hpp"
@@ -31,6 +33,15 @@ int main(int argc, char** argv) {
   demtrack::daemon::add_record_command(app, exit_code);
   demtrack::daemon::add_calibrate_command(app, exit_code);
   demtrack::daemon::add_accuracy_command(app, exit_code);
-  CLI11_PARSE(app, argc, argv);
+  // Subcommands run inside parse(); an error none of them expected (out of
+  // memory, a filesystem failure) ends the tool with its text, not abort().
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::cerr << "demtrack: unexpected error: " << e.what() << '\n';
+    return 2;
+  }
   return exit_code;
 }

@@ -4,6 +4,7 @@
 // Exit codes: 0 clean shutdown, 1 configuration error, 2 runtime error
 // (daemon/cli/run_command.hpp).
 #include <CLI/CLI.hpp>
+#include <exception>
 #include <iostream>
 
 #include "daemon/cli/run_command.hpp"
@@ -27,5 +28,12 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : demtrack::daemon::kExitConfigError;
   }
-  return demtrack::daemon::run_daemon(o, std::cerr);
+  try {
+    return demtrack::daemon::run_daemon(o, std::cerr);
+  } catch (const std::exception& e) {
+    // What run_daemon did not expect (out of memory, a filesystem failure)
+    // is a runtime error with its text, not abort().
+    std::cerr << "demtrackd: unexpected error: " << e.what() << '\n';
+    return 2;
+  }
 }

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <iostream>
 #include <memory>
+#include <system_error>
 #include <tuple>
 
 #include "daemon/station/permission_hint.hpp"
@@ -33,7 +34,7 @@ std::string_view transport_name(Transport t) {
 // The same fix text as the daemon's live source gives (permission_hint.hpp).
 std::string problem_text(const drivers::DeviceInfo& d, const std::string& node, int e) {
   if (e == EACCES || e == EPERM) return permission_hint(d);
-  return "cannot open " + node + ": " + std::strerror(e);
+  return "cannot open " + node + ": " + std::generic_category().message(e);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include <memory>
 #include <ostream>
 #include <sstream>
+#include <system_error>
 
 #include "daemon/cli/csv_reader.hpp"
 #include "fusion/orientation_filter.hpp"
@@ -130,7 +131,8 @@ std::optional<double> derive_rate_hz(const std::vector<ImuCsvRow>& rows) {
 int run_imu_filter(const ImuFilterOptions& options, std::ostream& err) {
   std::ifstream in(options.input, std::ios::binary);
   if (!in) {
-    err << "imu-filter: cannot open " << options.input << ": " << std::strerror(errno) << "\n";
+    err << "imu-filter: cannot open " << options.input << ": "
+        << std::generic_category().message(errno) << "\n";
     return 1;
   }
   ImuCsv csv;
@@ -185,7 +187,8 @@ int run_imu_filter(const ImuFilterOptions& options, std::ostream& err) {
 
   std::ofstream of(options.output, std::ios::binary | std::ios::trunc);
   if (!of) {
-    err << "imu-filter: cannot write " << options.output << ": " << std::strerror(errno) << "\n";
+    err << "imu-filter: cannot write " << options.output << ": "
+        << std::generic_category().message(errno) << "\n";
     return 1;
   }
   of << out;

@@ -18,6 +18,7 @@
 #include "daemon/station/recording_sink.hpp"
 #include "daemon/station/sim_source.hpp"
 #include "devices/pipeline/pipeline.hpp"
+#include "fusion/calibration_procedure.hpp"
 #include "sim/bvh/bvh_import.hpp"
 #include "sim/bvh/bvh_joint_names.hpp"
 #include "sim/motion/clip_motion.hpp"
@@ -182,7 +183,13 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
     err << "demtrack sim: --rate must be 1 … 1000 Hz\n";
     return 1;
   }
+  const auto plan = fusion::CalibrationPlan::named(o.plan);
+  if (!plan || o.plan.find('+') != std::string::npos) {
+    err << "demtrack sim: --plan '" << o.plan << "': expected standard, two-pose or full\n";
+    return 1;
+  }
   DaemonConfig config;  // the documented defaults: the standard station
+  if (o.calibration) config.simulation.trainee.calibration = *plan;
   config.simulation.trainee.seed = o.seed;
   config.simulation.trainee.session_s = std::max(1.0, o.duration_s.value_or(10));
   config.simulation.auto_calibrate = o.calibration;
@@ -303,6 +310,8 @@ void add_sim_command(CLI::App& app, int& exit_code) {
       "longer loops the clip)");
   cmd->add_option("--rate", opts->rate_hz, "output frames per second (1 … 1000)");
   cmd->add_flag("!--no-calibration", opts->calibration, "skip the calibration plan");
+  cmd->add_option("--plan", opts->plan,
+                  "the calibration plan performed first: standard (default), two-pose or full");
   cmd->add_option("--motion", opts->motion,
                   "perform this BVH clip after the calibration instead of the scripted motions");
   cmd->add_option_function<double>(

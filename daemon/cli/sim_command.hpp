@@ -1,6 +1,6 @@
 // `demtrack sim -o OUT.mcap [--seed N] [--duration S] [--rate HZ]
-// [--no-calibration] [--motion FILE.bvh [--bvh-scale M] [--joint-map
-// FILE]]`: a simulated trainee (the standard station: two
+// [--no-calibration | --plan standard|two-pose|full] [--motion FILE.bvh
+// [--bvh-scale M] [--joint-map FILE]]`: a simulated trainee (the standard station: two
 // 14-sensor 5DT gloves, six Xsens USB trackers) recorded as fast as
 // possible — raw packets, decoded samples, the fused frames (/frames, /tf)
 // and the simulator's ground truth (/ground_truth) — with the pipeline
@@ -42,8 +42,11 @@ struct SimCommandOptions {
   /// length with `motion`.
   std::optional<double> duration_s;
   double rate_hz = 100;     ///< output frames per second
-  bool calibration = true;  ///< perform and run the standard calibration plan first
-  std::string motion;       ///< a BVH clip to perform; empty: the scripted sessions
+  bool calibration = true;  ///< perform and run the calibration plan first
+  /// The plan performed and run first (fusion::CalibrationPlan::named:
+  /// standard, two-pose or full); the daemon's default is standard.
+  std::string plan = "standard";
+  std::string motion;  ///< a BVH clip to perform; empty: the scripted sessions
   /// Metres per BVH unit; nullopt: the clip's hips height onto the body's.
   std::optional<double> bvh_scale;
   std::string joint_map;  ///< a joint map file replacing the automatic mapping

@@ -8,6 +8,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <system_error>
 #include <vector>
 
 namespace demtrack::daemon {
@@ -31,13 +32,13 @@ std::unique_ptr<DatagramSocket> DatagramSocket::udp(const std::string& address, 
   for (addrinfo* a = found; a != nullptr; a = a->ai_next) {
     const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
     if (fd < 0) {
-      error = std::string("socket: ") + std::strerror(errno);
+      error = std::string("socket: ") + std::generic_category().message(errno);
       continue;
     }
     // connect() on UDP only fixes the peer: sends go there, and ICMP
     // "port unreachable" comes back as a counted ECONNREFUSED.
     if (::connect(fd, a->ai_addr, a->ai_addrlen) != 0) {
-      error = "connect " + s->peer_ + ": " + std::strerror(errno);
+      error = "connect " + s->peer_ + ": " + std::generic_category().message(errno);
       ::close(fd);
       continue;
     }
@@ -61,7 +62,7 @@ std::unique_ptr<DatagramSocket> DatagramSocket::unix_path(const std::string& pat
   }
   const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd < 0) {
-    error = std::string("socket: ") + std::strerror(errno);
+    error = std::string("socket: ") + std::generic_category().message(errno);
     return nullptr;
   }
   std::unique_ptr<DatagramSocket> s(new DatagramSocket);
@@ -114,7 +115,7 @@ DatagramSocket::BatchResult DatagramSocket::send_batch(
         ::sendmmsg(fd_, &b.headers[i], static_cast<unsigned>(n - i), MSG_DONTWAIT | MSG_NOSIGNAL);
     if (done < 0) {
       // Datagram i failed: count it, go on with the next.
-      error = "send to " + peer_ + ": " + std::strerror(errno);
+      error = "send to " + peer_ + ": " + std::generic_category().message(errno);
       ++r.failed;
       ++i;
       continue;

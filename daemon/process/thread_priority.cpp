@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <system_error>
 
 namespace demtrack::daemon {
 
@@ -26,7 +27,8 @@ std::optional<std::string> make_this_thread_realtime(int priority) {
            "; grant it with LimitRTPRIO= in the systemd unit, an rtprio line in "
            "/etc/security/limits.d, or CAP_SYS_NICE)";
   }
-  return "SCHED_FIFO priority " + std::to_string(priority) + ": " + std::strerror(rc);
+  return "SCHED_FIFO priority " + std::to_string(priority) + ": " +
+         std::generic_category().message(rc);
 }
 
 }  // namespace demtrack::daemon

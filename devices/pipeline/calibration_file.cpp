@@ -12,6 +12,7 @@
 #include <ctime>
 #include <filesystem>
 #include <sstream>
+#include <system_error>
 
 #include "devices/toml/toml_checker.hpp"
 
@@ -398,12 +399,13 @@ std::optional<std::string> save_calibration(const UserCalibration& c, const std:
   // one file system (atomic there).
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
   auto fail = [&](const char* step) -> std::optional<std::string> {
-    const std::string why = path + ": " + step + ": " + std::strerror(errno);
+    const std::string why = path + ": " + step + ": " + std::generic_category().message(errno);
     ::unlink(tmp.c_str());
     return why;
   };
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) return path + ": cannot create " + tmp + ": " + std::strerror(errno);
+  if (fd < 0)
+    return path + ": cannot create " + tmp + ": " + std::generic_category().message(errno);
   std::size_t done = 0;
   while (done < text.size()) {
     const ssize_t n = ::write(fd, text.data() + done, text.size() - done);

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <system_error>
 #include <thread>
 
 #include "sim/mcap/mcap_bytes.hpp"
@@ -101,7 +102,7 @@ Reader Reader::open_file(const std::string& path, ReaderOptions options) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   std::string failure;
   if (fd < 0) {
-    failure = "cannot open " + path + ": " + std::strerror(errno);
+    failure = "cannot open " + path + ": " + std::generic_category().message(errno);
   } else {
     struct stat st {};
     if (::fstat(fd, &st) == 0 && st.st_size > 0) buf->reserve(static_cast<std::size_t>(st.st_size));
@@ -110,7 +111,7 @@ Reader Reader::open_file(const std::string& path, ReaderOptions options) {
       const ssize_t n = ::read(fd, block, sizeof block);
       if (n < 0) {
         if (errno == EINTR) continue;
-        failure = "cannot read " + path + ": " + std::strerror(errno);
+        failure = "cannot read " + path + ": " + std::generic_category().message(errno);
         break;
       }
       if (n == 0) break;

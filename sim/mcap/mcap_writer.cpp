@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstring>
 #include <limits>
+#include <system_error>
 
 #include "sim/mcap/mcap_records.hpp"
 
@@ -15,7 +16,7 @@ namespace demtrack::mcap {
 namespace {
 
 std::string errno_text(int e) {
-  return std::string(std::strerror(e)) + " (errno " + std::to_string(e) + ")";
+  return std::string(std::generic_category().message(e)) + " (errno " + std::to_string(e) + ")";
 }
 
 }  // namespace

@@ -5,10 +5,13 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "daemon/station/recording_sink.hpp"
+#include "fusion/calibration_procedure.hpp"
 #include "sim/mcap/mcap_reader.hpp"
+#include "sim/recording/recorded_pipeline.hpp"
 #include "sim/recording/recording.hpp"
 #include "sim/recording/replay_source.hpp"
 #include "tests/daemon/replay_commands_fixture.hpp"
@@ -122,6 +125,47 @@ TEST_F(SimCommand, RejectsBadArguments) {
   std::ostringstream e4;
   EXPECT_EQ(run_sim_command(o, out, e4), 1);
   EXPECT_NE(e4.str().find("no/such/dir/x.mcap"), std::string::npos) << e4.str();
+  o.output = path("x.mcap");
+  o.plan = "fast";
+  std::ostringstream e5;
+  EXPECT_EQ(run_sim_command(o, out, e5), 1);
+  EXPECT_NE(e5.str().find("--plan 'fast': expected standard, two-pose or full"), std::string::npos)
+      << e5.str();
+}
+
+// --plan: the trainee performs the named plan, and the recording's /events
+// says which, so replay and `demtrack accuracy` find where it ends.
+TEST_F(SimCommand, PerformsTheNamedCalibrationPlan) {
+  for (const std::string name : {"standard", "full"}) {
+    SimCommandOptions o;
+    o.output = path("plan-" + name + ".mcap");
+    o.duration_s = 1;
+    o.plan = name;
+    std::ostringstream out, err;
+    ASSERT_EQ(run_sim_command(o, out, err), 0) << err.str();
+    const auto reader = mcap::Reader::open_file(o.output);
+    ASSERT_TRUE(reader.ok()) << reader.first_error();
+    std::vector<std::string> plans;
+    std::optional<std::uint64_t> first_frame_ns;
+    std::uint64_t last_frame_ns = 0;
+    for (const auto& m : reader.read_all()) {
+      const std::string& topic = reader.channels().at(m.channel_id).topic;
+      std::string why;
+      if (topic == "/events") {
+        if (const auto plan = sim::calibration_event_plan(m.data, why)) plans.push_back(plan->name);
+      } else if (topic == "/frames") {
+        if (!first_frame_ns) first_frame_ns = m.log_time;
+        last_frame_ns = m.log_time;
+      }
+    }
+    ASSERT_EQ(plans.size(), 1U) << name;
+    EXPECT_EQ(plans[0], name);
+    // The session (1 s) follows the whole plan.
+    const auto plan = fusion::CalibrationPlan::named(name);
+    ASSERT_TRUE(plan && first_frame_ns);
+    EXPECT_GT(static_cast<double>(last_frame_ns - *first_frame_ns) * 1e-9, plan->duration_s())
+        << name;
+  }
 }
 
 }  // namespace
