@@ -357,7 +357,7 @@ bool decode_mtdata2(std::span<const std::uint8_t> payload, ImuSample& out, Decod
       }
       frame = f;
     }
-    double v[9];
+    double v[9] = {};
     const std::size_t es = element_size(prec);
     for (std::size_t i = 0; i < t->elements; ++i) {
       if (!read_element(d + i * es, prec, v[i])) {

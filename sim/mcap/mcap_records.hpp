@@ -79,7 +79,7 @@ using bytes::Out;
 /// (for fields computed over the preceding content, i.e. CRCs).
 struct Sink {
   Out out;
-  std::size_t content_start;
+  std::size_t content_start = 0;
 };
 
 // A kind is a value type with put/get; `size` is its wire size when fixed,

@@ -131,7 +131,7 @@ std::pair<const Session::Piece*, const Session::Piece*> Session::at(double t) co
 
 BodyPose Session::pose(const skel::Skeleton& s, double t) const {
   const auto [cur, prev] = at(t);
-  const BodyPose now = cur->motion->pose(s, t - cur->start);
+  BodyPose now = cur->motion->pose(s, t - cur->start);  // moved out when alone
   if (!prev) return now;
   const BodyPose before = prev->motion->pose(s, t - prev->start);
   return blend(before, now, minimum_jerk((t - cur->start) / cur->blend));
@@ -139,7 +139,7 @@ BodyPose Session::pose(const skel::Skeleton& s, double t) const {
 
 BodyAngles Session::angles(double t) const {
   const auto [cur, prev] = at(t);
-  const BodyAngles now = cur->motion->angles(t - cur->start);
+  BodyAngles now = cur->motion->angles(t - cur->start);
   if (!prev) return now;
   return lerp(prev->motion->angles(t - prev->start), now,
               minimum_jerk((t - cur->start) / cur->blend));

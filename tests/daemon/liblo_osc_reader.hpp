@@ -10,6 +10,7 @@
 #include <lo/lo.h>
 
 #include <cstdint>
+#include <cstring>
 #include <optional>
 #include <span>
 #include <string>
@@ -108,6 +109,12 @@ class LibloReader {
     --static_cast<LibloReader*>(self_ptr)->depth_;
     return 0;
   }
+  template <typename T>
+  static T read(const unsigned char* p) {
+    T v{};
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  }
   static int on_message(const char* path, const char* types, lo_arg** argv, int argc, lo_message,
                         void* self_ptr) {
     auto* self = static_cast<LibloReader*>(self_ptr);
@@ -115,22 +122,27 @@ class LibloReader {
     m.address = path;
     m.type_tags = types;
     for (int i = 0; i < argc; ++i) {
-      const lo_arg* a = argv[i];
+      // liblo points into its packet buffer, which OSC aligns to 4 bytes
+      // only: read the values bytewise rather than through lo_arg (whose
+      // 64-bit members want 8), which UBSan rightly calls misaligned.
+      const auto* raw = reinterpret_cast<const unsigned char*>(argv[i]);
       switch (types[i]) {
-        case 'i': m.args.emplace_back(std::int32_t{a->i}); break;
-        case 'f': m.args.emplace_back(a->f); break;
-        case 's': m.args.emplace_back(std::string(&a->s)); break;
+        case 'i': m.args.emplace_back(read<std::int32_t>(raw)); break;
+        case 'f': m.args.emplace_back(read<float>(raw)); break;
+        case 's': m.args.emplace_back(std::string(reinterpret_cast<const char*>(raw))); break;
         case 'b': {
-          auto* blob = reinterpret_cast<lo_blob>(const_cast<lo_arg*>(a));
+          auto* blob = reinterpret_cast<lo_blob>(argv[i]);
           const auto* data = static_cast<const std::uint8_t*>(lo_blob_dataptr(blob));
           m.args.emplace_back(std::vector<std::uint8_t>(data, data + lo_blob_datasize(blob)));
           break;
         }
-        case 'h': m.args.emplace_back(std::int64_t{a->h}); break;
-        case 'd': m.args.emplace_back(a->d); break;
-        case 't':
-          m.args.emplace_back(LoTimeTag{(std::uint64_t{a->t.sec} << 32) | a->t.frac});
+        case 'h': m.args.emplace_back(read<std::int64_t>(raw)); break;
+        case 'd': m.args.emplace_back(read<double>(raw)); break;
+        case 't': {
+          const auto t = read<lo_timetag>(raw);
+          m.args.emplace_back(LoTimeTag{(std::uint64_t{t.sec} << 32) | t.frac});
           break;
+        }
         case 'T': m.args.emplace_back(true); break;
         case 'F': m.args.emplace_back(false); break;
         default: m.args.emplace_back(std::string("unhandled type ") + types[i]); break;

@@ -46,6 +46,8 @@ ScoringFrame moving(int k) {
   return f;
 }
 
+// Deleted for temporaries: the reference points into the report.
+const JointAccuracy& find(const AccuracyReport&&, skel::JointIndex) = delete;
 const JointAccuracy& find(const AccuracyReport& r, skel::JointIndex j) {
   for (const auto* list : {&r.arm, &r.fingers}) {
     for (const JointAccuracy& a : *list) {
@@ -113,7 +115,8 @@ TEST(Accuracy, ZeroMeanErrorHasNoOffset) {
     if (k % 3 == 0) fused.rotation[wrist].coeffs() *= -1;
     s.add(fused, truth);
   }
-  const JointAccuracy& a = find(s.report(), wrist);
+  const AccuracyReport r = s.report();
+  const JointAccuracy& a = find(r, wrist);
   EXPECT_NEAR(a.rmse, 5 * kDeg, 1e-9);
   EXPECT_LT(a.offset, 1e-9);
 }
