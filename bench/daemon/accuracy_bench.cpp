@@ -7,11 +7,11 @@
 //                        seconds per wall second (× real time)
 #include <benchmark/benchmark.h>
 
+#include <unistd.h>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
 #include <string>
-#include <unistd.h>
 
 #include "daemon/cli/accuracy_command.hpp"
 #include "daemon/cli/sim_command.hpp"
