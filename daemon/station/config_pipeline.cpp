@@ -13,12 +13,7 @@ namespace {
 
 std::optional<PipelineConfig> live_pipeline(const DaemonConfig& config, std::string& error) {
   const ProfileCatalog catalog = load_profile_catalog(profile_search_dirs(config.profile_dirs));
-  PipelineConfig pc;
-  pc.body = config.user.body;
-  pc.degrade = config.fusion.degrade;
-  pc.joint_limits = config.fusion.joint_limits;
-  pc.joint_heading = config.fusion.joint_heading;
-  pc.output_period_ns = output_period_ns(config.fusion.output_rate_hz);
+  PipelineConfig pc = pipeline_settings(config);
   for (const auto& dev : config.devices) {
     const DeviceProfile* profile = catalog.find(dev.profile);
     if (profile == nullptr) {
@@ -55,6 +50,16 @@ std::optional<PipelineConfig> live_pipeline(const DaemonConfig& config, std::str
 std::int64_t output_period_ns(double rate_hz) {
   if (!std::isfinite(rate_hz) || rate_hz <= 0) return 0;  // rejected by build_fuser_config
   return std::llround(1e9 / rate_hz);
+}
+
+PipelineConfig pipeline_settings(const DaemonConfig& config) {
+  PipelineConfig pc;
+  pc.body = config.user.body;
+  pc.degrade = config.fusion.degrade;
+  pc.joint_limits = config.fusion.joint_limits;
+  pc.joint_heading = config.fusion.joint_heading;
+  pc.output_period_ns = output_period_ns(config.fusion.output_rate_hz);
+  return pc;
 }
 
 std::optional<PipelineConfig> to_pipeline_config(const DaemonConfig& config, std::string& error) {

@@ -22,4 +22,10 @@ std::optional<PipelineConfig> to_pipeline_config(const DaemonConfig& config, std
 /// The output period for a rate in Hz (1 … 1000), ns, rounded.
 std::int64_t output_period_ns(double rate_hz);
 
+/// What every station's pipeline takes from the configuration whatever its
+/// devices: the body, the degraded-tracking policy, joint limits and
+/// heading constraints, and the output period (output_period_ns; 0 for a
+/// rate that is not a positive number). No devices.
+PipelineConfig pipeline_settings(const DaemonConfig& config);
+
 }  // namespace demtrack::daemon

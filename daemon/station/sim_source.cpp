@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "daemon/config/config_profiles.hpp"
+#include "daemon/station/config_pipeline.hpp"
 #include "drivers/transport.hpp"
 
 namespace demtrack::daemon {
@@ -29,16 +30,11 @@ sim::TraineeConfig resolve_trainee(const DaemonConfig& config, std::int64_t star
 std::optional<PipelineConfig> pipeline_config_for(const sim::SimulatedTrainee& trainee,
                                                   const DaemonConfig& config, std::string& error) {
   const ProfileCatalog catalog = load_profile_catalog(profile_search_dirs(config.profile_dirs));
-  PipelineConfig pc;
-  pc.body = config.user.body;
-  pc.degrade = config.fusion.degrade;
-  pc.joint_limits = config.fusion.joint_limits;
-  pc.joint_heading = config.fusion.joint_heading;
   if (!(config.fusion.output_rate_hz > 0) || !std::isfinite(config.fusion.output_rate_hz)) {
     error = "fusion.output_rate_hz must be a positive number";
     return std::nullopt;
   }
-  pc.output_period_ns = std::llround(1e9 / config.fusion.output_rate_hz);
+  PipelineConfig pc = pipeline_settings(config);
   const auto& specs = trainee.devices();
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const sim::SimDeviceSpec& spec = specs[i];
