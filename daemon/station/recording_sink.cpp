@@ -1,9 +1,11 @@
 #include "daemon/station/recording_sink.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <type_traits>
 #include <utility>
 
 #include "drivers/transport.hpp"
@@ -194,10 +196,31 @@ void RecordingSink::write(Item& item, std::int64_t now) {
   }
 }
 
+std::int64_t RecordingSink::chunk_clock(const Item* item) {
+  if (!options_.chunk_age_on_record_time) return drivers::monotonic_ns();
+  if (item) {
+    const std::int64_t t = std::visit(
+        [](const auto& v) -> std::int64_t {
+          using T = std::decay_t<decltype(v)>;
+          if constexpr (std::is_same_v<T, Packet> || std::is_same_v<T, EventItem>)
+            return v.t_ns;
+          else if constexpr (std::is_same_v<T, ImuSample> || std::is_same_v<T, GloveSample>)
+            return v.host_ns;
+          else if constexpr (std::is_same_v<T, TruthItem>)
+            return v.record.t_ns;
+          else
+            return v->t_ns;
+        },
+        *item);
+    latest_record_ns_ = std::max(latest_record_ns_, t);
+  }
+  return latest_record_ns_;
+}
+
 void RecordingSink::run() {
   for (;;) {
     auto item = queue_.pop_for(kPollWait);
-    const std::int64_t now = drivers::monotonic_ns();
+    const std::int64_t now = chunk_clock(item ? &*item : nullptr);
     if (item) write(*item, now);
     recorder_->poll(now);
     {

@@ -44,6 +44,11 @@ struct RecordingOptions {
   std::size_t queue_capacity = 65536;
   /// Chunks close after this age (ns), bounding what a crash can lose.
   std::int64_t max_chunk_age_ns = 50'000'000;
+  /// Chunk age on the records' own times instead of the wall clock: an
+  /// offline producer (`demtrack sim`) then writes the same bytes however
+  /// fast the machine runs it (same seed, same file). Live sessions keep
+  /// the wall clock, so a quiet device still has its chunk closed on time.
+  bool chunk_age_on_record_time = false;
 };
 
 /// The frame as recorded (sim/recording/recording.hpp's frame.v1): joint names from
@@ -109,6 +114,8 @@ class RecordingSink : public SampleSink {
                 std::unique_ptr<mcap::Recorder> recorder);
   void run();
   void write(Item& item, std::int64_t now_ns);
+  /// The `now` a chunk's age is measured on for `item` (nullptr: no record).
+  std::int64_t chunk_clock(const Item* item);
   void push(Item item);
 
   RecordingOptions options_;
@@ -118,6 +125,7 @@ class RecordingSink : public SampleSink {
   std::atomic<bool> stopping_{false};
   std::atomic<bool> closed_{false};
   std::int64_t last_tf_ns_ = -1;
+  std::int64_t latest_record_ns_ = 0;  ///< chunk_age_on_record_time: latest record time
   std::int64_t tf_period_ns_ = 0;
   mutable std::mutex status_mutex_;
   RecordingStatus status_;

@@ -36,7 +36,7 @@ class RecordingFiles : public ::testing::Test {
 
   /// Writes the recording; returns its path.
   std::string write_recording(const std::string& name, double seconds = 1.0) const {
-    const std::string p = path(name);
+    std::string p = path(name);
     mcap::WriterOptions wo;
     wo.chunk_size = 4096;
     auto rec = mcap::Recorder::open_file(p, wo);
@@ -79,7 +79,7 @@ class RecordingFiles : public ::testing::Test {
     std::ifstream in(src, std::ios::binary);
     std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
     bytes.resize(static_cast<std::size_t>(static_cast<double>(bytes.size()) * fraction));
-    const std::string p = path(name);
+    std::string p = path(name);
     std::ofstream(p, std::ios::binary)
         .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     return p;
