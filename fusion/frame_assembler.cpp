@@ -7,6 +7,7 @@
 #include "fusion/dem.hpp"
 #include "fusion/fuser.hpp"
 #include "fusion/glove_calibration.hpp"
+#include "fusion/torso_share.hpp"
 #include "fusion/yaw.hpp"
 
 namespace demtrack::fusion {
@@ -75,6 +76,16 @@ FrameAssembler::FrameAssembler(const FuserConfig& config, const skel::Skeleton& 
     imu_of_segment_[config.imus[i].segment] = static_cast<int>(i);
   }
   for (const GloveBinding& g : config.gloves) glove_bound_[static_cast<std::size_t>(g.side)] = true;
+  const JointIndex hips = skel::joint(skel::BodyJoint::hips);
+  const JointIndex spine = skel::joint(skel::BodyJoint::spine);
+  const JointIndex chest = skel::joint(skel::BodyJoint::chest);
+  if (imu_of_segment_[hips] < 0) {
+    if (imu_of_segment_[spine] >= 0) {
+      torso_source_ = spine;
+    } else if (imu_of_segment_[chest] >= 0) {
+      torso_source_ = chest;
+    }
+  }
 
   neutral_.fill(Quaterniond::Identity());
   const anat::PostureAngles n = anat::n_pose();
@@ -143,6 +154,15 @@ const Frame& FrameAssembler::assemble(const FrameInputs& in) {
     last_now_valid_[k] = has_now[k];
   }
 
+  // The untracked trunk below a tracked spine or chest (torso_share.hpp).
+  const JointIndex hips = skel::joint(skel::BodyJoint::hips);
+  const JointIndex spine = skel::joint(skel::BodyJoint::spine);
+  std::optional<TorsoShare> torso;
+  if (torso_source_ != skel::kNoParent && seg[torso_source_]) {
+    const FrameInputs::Segment& t = *seg[torso_source_];
+    torso = share_torso(t.q, t.omega, torso_source_ != spine);
+  }
+
   // Walk the skeleton parents first.
   std::array<Quaterniond, skel::kJointCount> world_q;
   std::array<Vector3d, skel::kJointCount> world_omega;
@@ -160,7 +180,16 @@ const Frame& FrameAssembler::assemble(const FrameInputs& in) {
     bool tracked_by_design = false;
     bool rate_valid = true;
 
-    if (imu_of_segment_[j] >= 0) {
+    const bool shared =
+        torso_source_ != skel::kNoParent && (j == hips || (j == spine && torso_source_ != spine));
+    if (shared) {
+      tracked_by_design = true;
+      if (torso) {
+        local = j == hips ? torso->hips_local : torso->spine_local;
+        omega_rel = j == hips ? torso->hips_omega : torso->spine_omega;
+        source = seg[torso_source_]->source;
+      }
+    } else if (imu_of_segment_[j] >= 0) {
       tracked_by_design = true;
       if (seg[j]) {
         Quaterniond q = seg[j]->q;

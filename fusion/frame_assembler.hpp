@@ -89,6 +89,10 @@ class FrameAssembler {
   std::vector<skel::JointIndex> imu_segment_;            ///< per binding
   std::array<int, skel::kJointCount> imu_of_segment_{};  ///< binding index or −1
   std::array<bool, 2> glove_bound_{false, false};
+  /// With no IMU on the hips: the lowest tracked trunk segment (spine or
+  /// chest) whose rotation the hips and an untracked spine share
+  /// (torso_share.hpp); kNoParent when there is none (hips stay at rest).
+  skel::JointIndex torso_source_ = skel::kNoParent;
   std::int64_t hold_ns_ = 0;
   std::int64_t decay_ns_ = 0;
   bool joint_limits_ = true;

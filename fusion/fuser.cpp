@@ -40,6 +40,7 @@ Fuser::Fuser(FuserConfig config)
     imus_.push_back(std::make_unique<ImuTrack>(config_.imus[i].track));
   }
   calibration_.imus.resize(config_.imus.size());
+  for (GloveTrack& g : gloves_) g.filter = GloveRateFilter(config_.glove_filter);
   for (const GloveBinding& g : config_.gloves)
     gloves_[static_cast<std::size_t>(g.side)].bound = true;
 }
@@ -81,12 +82,12 @@ void Fuser::push(const GloveSample& s) {
       return;
     }
   }
-  if (!g.history.empty() && s.host_ns <= g.history.back().first) {
+  if (!g.history.empty() && s.host_ns <= g.history.back().t_ns) {
     ++counters_.rejected_samples;
     return;
   }
   g.latest = s;
-  g.history.emplace_back(s.host_ns, g.calibration.angles(s));
+  g.history.push_back(g.filter.update(s.host_ns, g.calibration.angles(s)));
   while (g.history.size() > 8) g.history.pop_front();
 }
 
@@ -94,38 +95,23 @@ std::optional<GloveSample> Fuser::latest_glove(skel::Side side) const {
   return gloves_[static_cast<std::size_t>(side)].latest;
 }
 
-std::optional<anat::HandAngles> Fuser::glove_at(const GloveTrack& g, std::int64_t t,
-                                                PoseSource* source) const {
+std::optional<GloveState> Fuser::glove_at(const GloveTrack& g, std::int64_t t,
+                                          PoseSource* source) const {
   if (g.history.empty()) return std::nullopt;
-  const auto& newest = g.history.back();
-  if (t >= newest.first) {
-    const std::int64_t age = t - newest.first;
-    if (age > config_.glove_max_prediction_ns) return std::nullopt;
-    if (age == 0 || g.history.size() < 2) {
-      *source = age == 0 ? PoseSource::exact : PoseSource::predicted;
-      return newest.second;
-    }
-    // Linear extrapolation along the last two reports.
-    const auto& prev = g.history[g.history.size() - 2];
-    const double w =
-        static_cast<double>(t - prev.first) / static_cast<double>(newest.first - prev.first);
-    *source = PoseSource::predicted;
-    return anat::lerp(prev.second, newest.second, w);
-  }
-  if (t <= g.history.front().first) {
+  const GloveState& newest = g.history.back();
+  if (t >= newest.t_ns) {
+    if (t - newest.t_ns > config_.glove_max_prediction_ns) return std::nullopt;
+    *source = t == newest.t_ns ? PoseSource::exact : PoseSource::predicted;
+  } else if (t < g.history.front().t_ns) {
     *source = PoseSource::held;
-    return g.history.front().second;
-  }
-  for (std::size_t i = 1; i < g.history.size(); ++i) {
-    const auto& a = g.history[i - 1];
-    const auto& b = g.history[i];
-    if (t <= b.first) {
-      *source = t == b.first ? PoseSource::exact : PoseSource::interpolated;
-      return anat::lerp(a.second, b.second,
-                        static_cast<double>(t - a.first) / static_cast<double>(b.first - a.first));
+    return g.history.front();
+  } else {
+    *source = PoseSource::interpolated;
+    for (const GloveState& s : g.history) {
+      if (s.t_ns == t) *source = PoseSource::exact;
     }
   }
-  return std::nullopt;
+  return g.filter.at(g.history, t);
 }
 
 std::optional<std::string> Fuser::calibrate(const anat::PostureAngles& posture, std::int64_t t_ns) {
@@ -202,10 +188,16 @@ void Fuser::sample(std::int64_t t_ns, FrameInputs& out) {
   for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
     const auto k = static_cast<std::size_t>(side);
     FrameInputs::Hand& h = out.hands[k];
-    PoseSource src = PoseSource::invalid, src_before = PoseSource::invalid;
-    h.now = glove_at(gloves_[k], t_ns, &src);
-    h.before = h.now ? glove_at(gloves_[k], t_ns - FrameAssembler::kFingerRateStep, &src_before)
-                     : std::nullopt;
+    PoseSource src = PoseSource::invalid;
+    const auto now = glove_at(gloves_[k], t_ns, &src);
+    h.now.reset();
+    h.before.reset();
+    if (now) {
+      // The assembler differences now and before over kFingerRateStep into
+      // the joints' angular velocities: before from the filtered rate.
+      h.now = now->angle;
+      h.before = advance(*now, -static_cast<double>(FrameAssembler::kFingerRateStep) * 1e-9);
+    }
     h.source = src;
   }
 }

@@ -12,9 +12,9 @@
 //     (GloveCalibration), rest pose for joints no device tracks;
 //  4. soft joint limits (cones and twist ranges on the exponential map);
 //  5. angular velocities from the gyros (relative rate of child and parent,
-//     in the parent frame), finger rates as the derivative of the glove
-//     interpolant; linear velocities by forward kinematics with dual
-//     quaternions; DEM poses and parameter rates (ė₁ = J_l⁻¹ ω, ...).
+//     in the parent frame), finger angles and rates from each glove's
+//     reports through a model of its dynamics (glove_rate_filter.hpp); linear velocities by forward
+//     kinematics with dual quaternions; DEM poses and parameter rates (ė₁ = J_l⁻¹ ω, ...).
 //
 // Degraded tracking, per joint (DegradePolicy): a joint whose device has
 // no data for the frame time holds its last good local rotation for
@@ -36,6 +36,7 @@
 #include "fusion/frame.hpp"
 #include "fusion/frame_assembler.hpp"
 #include "fusion/glove_calibration.hpp"
+#include "fusion/glove_rate_filter.hpp"
 #include "fusion/imu_track.hpp"
 #include "fusion/joint_limits.hpp"
 #include "fusion/samples.hpp"
@@ -78,6 +79,8 @@ struct FuserConfig {
   bool joint_heading_constraints = true;
   TwoAxisHeadingParams joint_heading;
   std::int64_t glove_max_prediction_ns = 50'000'000;
+  /// The gloves' angle and rate filter (glove_rate_filter.hpp).
+  GloveRateFilterParams glove_filter;
 };
 
 /// The result of a static-pose calibration, per IMU binding.
@@ -144,13 +147,14 @@ class Fuser {
  private:
   struct GloveTrack {
     GloveCalibration calibration;
-    std::deque<std::pair<std::int64_t, anat::HandAngles>> history;  // host ns, angles
+    GloveRateFilter filter;
+    std::deque<GloveState> history;  // filtered, host ns
     std::optional<GloveSample> latest;
     bool bound = false;
   };
   std::optional<std::size_t> imu_binding(const std::string& device, std::uint8_t sensor) const;
-  std::optional<anat::HandAngles> glove_at(const GloveTrack& g, std::int64_t t_ns,
-                                           PoseSource* source) const;
+  std::optional<GloveState> glove_at(const GloveTrack& g, std::int64_t t_ns,
+                                     PoseSource* source) const;
 
   FuserConfig config_;
   skel::Skeleton skeleton_;

@@ -104,9 +104,26 @@ std::optional<ImuQuery> ImuTrack::at(std::int64_t t_ns) const {
     if (q.age_ns == 0) {
       q.source = PoseSource::exact;
     } else {
-      // Body-frame rate held constant: q(t + Δ) = q(t) ⊗ exp(ω Δ).
+      // The body-frame rate runs on with the angular acceleration α of the
+      // last two samples, for at most one sample interval (a frame falls
+      // due up to an interval after the newest sample of a tracker, so a
+      // rate held constant would lag the motion by that age; beyond it, a
+      // dropout, α is no longer known): ω(s) = ω + α·min(s, Δα), and
+      // q(t + Δ) = q(t) ⊗ exp(∫₀^Δ ω(s) ds).
       const double dt = static_cast<double>(q.age_ns) * 1e-9;
-      q.state.orientation = (newest.orientation * dem::exp_rot(newest.omega * dt)).normalized();
+      Eigen::Vector3d alpha = Eigen::Vector3d::Zero();
+      double dt_alpha = 0;
+      if (history_.size() >= 2) {
+        const ImuState& prev = history_[history_.size() - 2];
+        const double interval = static_cast<double>(newest.t_ns - prev.t_ns) * 1e-9;
+        if (interval > 0 && interval <= 2 * options_.sample_period_s) {
+          alpha = (newest.omega - prev.omega) / interval;
+          dt_alpha = std::min(dt, interval);
+        }
+      }
+      const Eigen::Vector3d turned = newest.omega * dt + alpha * (dt_alpha * (dt - 0.5 * dt_alpha));
+      q.state.omega = newest.omega + alpha * dt_alpha;
+      q.state.orientation = (newest.orientation * dem::exp_rot(turned)).normalized();
       q.source = PoseSource::predicted;
     }
     return q;

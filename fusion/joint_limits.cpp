@@ -18,10 +18,10 @@ std::array<JointLimit, skel::kJointCount> default_joint_limits() {
   l[joint(BodyJoint::chest)] = {0.8, -0.6, 0.6, 0.1};
   for (const Side side : {Side::left, Side::right}) {
     const bool left = side == Side::left;
-    l[joint(left ? BodyJoint::left_shoulder : BodyJoint::right_shoulder)] = {0.6, -0.4, 0.4, 0.1};
-    l[joint(left ? BodyJoint::left_upper_arm : BodyJoint::right_upper_arm)] = {2.7, -1.8, 1.8,
+    l[joint(left ? BodyJoint::left_shoulder : BodyJoint::right_shoulder)] = {0.9, -0.4, 0.4, 0.1};
+    l[joint(left ? BodyJoint::left_upper_arm : BodyJoint::right_upper_arm)] = {2.7, -2.1, 2.1,
                                                                                0.15};
-    l[joint(left ? BodyJoint::left_forearm : BodyJoint::right_forearm)] = {2.6, -1.7, 1.7, 0.15};
+    l[joint(left ? BodyJoint::left_forearm : BodyJoint::right_forearm)] = {2.6, -2.0, 2.0, 0.15};
     l[joint(side, HandJoint::wrist)] = {1.5, -0.4, 0.4, 0.1};
     for (std::size_t h = static_cast<std::size_t>(HandJoint::thumb_metacarpal);
          h < skel::kHandJointCount; ++h) {

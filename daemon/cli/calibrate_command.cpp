@@ -212,9 +212,9 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
                   "configuration file (default: $DEMTRACK_CONFIG or daemon/config/demtrackd.toml)");
   cmd->add_option(
       "--plan", opts->plan,
-      "standard (N-pose, hand poses; default), two-pose (T-pose first: arm mountings "
-      "about the vertical) or full (stand still, then magnetometer rotations: gyro bias, "
-      "hard iron)");
+      "full (default, 25.8 s: stand still, magnetometer rotations for gyro bias and hard "
+      "iron, T-pose, N-pose, hand poses), two-pose (T-pose, N-pose, hand poses: arm mountings "
+      "about the vertical) or standard (N-pose, hand poses)");
   cmd->add_flag("--functional", opts->functional,
                 "also the functional step: flex and extend both elbows (refines the forearm IMUs)");
   cmd->add_option("--output", opts->output,

@@ -36,10 +36,10 @@ namespace demtrack::daemon {
 class Station;
 
 struct CalibrateCommandOptions {
-  std::string config_file;        ///< "" = default_config_path()
-  std::string output;             ///< "" = the configuration's user.calibration_file
-  std::string plan = "standard";  ///< fusion::CalibrationPlan::base_names()
-  bool functional = false;        ///< add the elbow-flexion step
+  std::string config_file;    ///< "" = default_config_path()
+  std::string output;         ///< "" = the configuration's user.calibration_file
+  std::string plan = "full";  ///< fusion::CalibrationPlan::base_names()
+  bool functional = false;    ///< add the elbow-flexion step
   std::string log_level = "warn";
   bool terminal = false;  ///< countdown redrawn in place (set when stdout is a terminal)
   /// Live source: seconds of "get ready" before the first step.

@@ -311,8 +311,9 @@ void add_sim_command(CLI::App& app, int& exit_code) {
       "longer loops the clip)");
   cmd->add_option("--rate", opts->rate_hz, "output frames per second (1 … 1000)");
   cmd->add_flag("!--no-calibration", opts->calibration, "skip the calibration plan");
-  cmd->add_option("--plan", opts->plan,
-                  "the calibration plan performed first: standard (default), two-pose or full");
+  cmd->add_option(
+      "--plan", opts->plan,
+      "the calibration plan performed first: full (default, 25.8 s), two-pose or standard");
   cmd->add_option("--motion", opts->motion,
                   "perform this BVH clip after the calibration instead of the scripted motions");
   cmd->add_option_function<double>(

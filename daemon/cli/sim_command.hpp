@@ -1,7 +1,9 @@
 // `demtrack sim -o OUT.mcap [--seed N] [--duration S] [--rate HZ]
-// [--no-calibration | --plan standard|two-pose|full] [--motion FILE.bvh
-// [--bvh-scale M] [--joint-map FILE]]`: a simulated trainee (the standard station: two
-// 14-sensor 5DT gloves, six Xsens USB trackers) recorded as fast as
+// [--no-calibration | --plan full|two-pose|standard] [--motion FILE.bvh
+// [--bvh-scale M] [--joint-map FILE]]`: a simulated trainee (the daemon's
+// default station: two 14-sensor 5DT gloves, seven Xsens USB trackers —
+// three per arm and the chest) calibrated by the daemon's default plan
+// (full) and recorded as fast as
 // possible — raw packets, decoded samples, the fused frames (/frames, /tf)
 // and the simulator's ground truth (/ground_truth) — with the pipeline
 // configuration, so `demtrack replay`, `info` and `export-bvh` work on it
@@ -44,8 +46,8 @@ struct SimCommandOptions {
   double rate_hz = 100;     ///< output frames per second
   bool calibration = true;  ///< perform and run the calibration plan first
   /// The plan performed and run first (fusion::CalibrationPlan::named:
-  /// standard, two-pose or full); the daemon's default is standard.
-  std::string plan = "standard";
+  /// standard, two-pose or full); full is the daemon's default.
+  std::string plan = "full";
   std::string motion;  ///< a BVH clip to perform; empty: the scripted sessions
   /// Metres per BVH unit; nullopt: the clip's hips height onto the body's.
   std::optional<double> bvh_scale;

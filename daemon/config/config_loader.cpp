@@ -64,10 +64,13 @@ void parse_user(Context& c, const toml::table& t, DaemonConfig& out) {
 
 void parse_fusion(Context& c, const toml::table& t, DaemonConfig& out) {
   c.check.allow_keys(t, "fusion",
-                     {"output_rate_hz", "hold_ms", "decay_ms", "joint_limits", "joint_heading"});
+                     {"output_rate_hz", "output_delay_ms", "hold_ms", "decay_ms", "joint_limits",
+                      "joint_heading"});
   auto& f = out.fusion;
   if (const auto r = c.check.number(t, "fusion", "output_rate_hz", false, 1, 1000))
     f.output_rate_hz = *r;
+  if (const auto d = c.check.number(t, "fusion", "output_delay_ms", false, 0, 1000))
+    f.output_delay_ns = static_cast<std::int64_t>(std::llround(*d * 1e6));
   if (const auto h = c.check.number(t, "fusion", "hold_ms", false, 0, 60000))
     f.degrade.hold_ns = static_cast<std::int64_t>(*h * 1e6);
   if (const auto d = c.check.number(t, "fusion", "decay_ms", false, 0, 60000))

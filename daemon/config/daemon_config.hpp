@@ -47,6 +47,11 @@ struct UserConfig {
 
 struct FusionConfig {
   double output_rate_hz = 100;  ///< frames per second, 1 … 1000
+  /// A frame for time t goes out once packets later than t + this (ns)
+  /// arrive (PipelineConfig::output_delay_ns): 12 ms lets every tracker's
+  /// next sample (100 Hz) arrive, so frames interpolate between samples
+  /// instead of predicting past the newest one.
+  std::int64_t output_delay_ns = 12'000'000;
   fusion::DegradePolicy degrade;
   bool joint_limits = true;
   bool joint_heading = true;  ///< elbows and wrists correct their IMUs' relative heading

@@ -59,6 +59,7 @@ PipelineConfig pipeline_settings(const DaemonConfig& config) {
   pc.joint_limits = config.fusion.joint_limits;
   pc.joint_heading = config.fusion.joint_heading;
   pc.output_period_ns = output_period_ns(config.fusion.output_rate_hz);
+  pc.output_delay_ns = config.fusion.output_delay_ns;
   return pc;
 }
 

@@ -14,14 +14,17 @@ namespace demtrack::daemon {
 sim::TraineeConfig resolve_trainee(const DaemonConfig& config, std::int64_t start_ns) {
   sim::TraineeConfig t = config.simulation.trainee;
   if (t.devices.empty()) {
-    sim::TraineeConfig standard = sim::TraineeConfig::standard_station(t.seed);
+    // The station a training PC has: the gloves, three trackers per arm
+    // and one on the chest (the arms hang off the chest; without it the
+    // upper arms have nothing to be measured against).
+    sim::TraineeConfig standard = sim::TraineeConfig::standard_station(t.seed, true);
     t.devices = std::move(standard.devices);
   }
   t.body = config.user.body;
   t.start_ns = start_ns;
   if (t.profile_dirs.empty()) t.profile_dirs = config.profile_dirs;
   if (config.simulation.auto_calibrate && !t.calibration) {
-    t.calibration = fusion::CalibrationPlan::standard();
+    t.calibration = fusion::CalibrationPlan::full();
   }
   if (!config.simulation.auto_calibrate) t.calibration.reset();
   return t;

@@ -262,7 +262,7 @@ bool Station::start(std::string& error) {
     // in the same clock (fusion/calibration_procedure.hpp).
     // The plan the trainee performs (daemon/station/sim_source.cpp sets it).
     const fusion::CalibrationPlan plan =
-        config_.simulation.trainee.calibration.value_or(fusion::CalibrationPlan::standard());
+        config_.simulation.trainee.calibration.value_or(fusion::CalibrationPlan::full());
     pipeline_->start_calibration(plan, start_ns_);
     record_calibration_start(start_ns_, plan);
     spdlog::info("calibration started ({} plan, {:.1f} s)", plan.name, plan.duration_s());

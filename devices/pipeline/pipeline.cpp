@@ -100,6 +100,12 @@ struct Pipeline::Impl : SampleSink {
     status[i].device_id.clear();
   }
 
+  // The first tick is the first multiple at or after the first time seen,
+  // not that time less the output delay: no frame before any data.
+  void start_clock(std::int64_t t_ns) {
+    if (!clock.pending_tick() && !clock.last_tick()) (void)clock.next_before(t_ns);
+  }
+
   void emit(std::int64_t t, const FrameCallback& on_frame) {
     if (calibration && calibration->status() == fusion::CalibrationStatus::running &&
         t >= calibration->start_ns()) {
@@ -182,7 +188,9 @@ void Pipeline::detach(const std::string& device_id) {
 void Pipeline::push(const Packet& p, const FrameCallback& on_frame) {
   Impl& m = *impl_;
   ++m.counters.packets;
-  while (const auto t = m.clock.next_before(p.t_ns)) m.emit(*t, on_frame);
+  m.start_clock(p.t_ns);
+  while (const auto t = m.clock.next_before(p.t_ns - m.config.output_delay_ns))
+    m.emit(*t, on_frame);
   m.counters.clock_jumps = m.clock.jumps();
 
   const auto it = m.attached.find(p.device_id);
@@ -202,7 +210,8 @@ void Pipeline::push(const Packet& p, const FrameCallback& on_frame) {
 
 void Pipeline::advance_to(std::int64_t t_ns, const FrameCallback& on_frame) {
   Impl& m = *impl_;
-  while (const auto t = m.clock.next_through(t_ns)) m.emit(*t, on_frame);
+  m.start_clock(t_ns);
+  while (const auto t = m.clock.next_through(t_ns - m.config.output_delay_ns)) m.emit(*t, on_frame);
   m.counters.clock_jumps = m.clock.jumps();
 }
 

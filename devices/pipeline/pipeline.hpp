@@ -56,6 +56,14 @@ struct PipelineConfig {
   bool joint_limits = true;
   bool joint_heading = true;                  ///< fusion::FuserConfig::joint_heading_constraints
   std::int64_t output_period_ns = 1'000'000;  ///< 1 kHz; 1 ms … 1 s
+  /// How long after its time a frame falls due, ns (0 … 1 s): a packet at
+  /// t makes the ticks before t − output_delay_ns due, advance_to(t) those
+  /// at or before it. 0 gives the lowest latency, each tracker's value
+  /// predicted past its newest sample; a delay of one sample period (plus
+  /// transport jitter) lets every tracker's sample after the tick arrive
+  /// first, so the frame interpolates, and its rates lag the motion by
+  /// none of a sample's age.
+  std::int64_t output_delay_ns = 0;
   /// Calibration in force at start (e.g. loaded from the user's file);
   /// its imus must match the IMU bindings derived from `devices`.
   std::optional<fusion::BodyCalibration> body_calibration;

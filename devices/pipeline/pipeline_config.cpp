@@ -85,6 +85,11 @@ std::optional<fusion::FuserConfig> build_fuser_config(const PipelineConfig& conf
             " is outside 1000000 .. 1000000000 (1 ms .. 1 s)";
     return std::nullopt;
   }
+  if (config.output_delay_ns < 0 || config.output_delay_ns > kMaxOutputPeriodNs) {
+    error = "output_delay_ns " + std::to_string(config.output_delay_ns) +
+            " is outside 0 .. 1000000000 (0 .. 1 s)";
+    return std::nullopt;
+  }
   if (const auto why = skel::validate(config.body)) {
     error = "body measurements: " + *why;
     return std::nullopt;

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <set>
 #include <system_error>
 
@@ -575,6 +576,44 @@ void apply_rolls(const skel::Skeleton& s, const std::array<int, skel::kJointCoun
   }
 }
 
+// Pronation belongs to the forearm. Many skeletons (Bandai's, CMU's) give
+// the elbow one hinge and let the hand joint carry the forearm's axial
+// rotation; ours turns the forearm about its bone (anat: forearm_twist)
+// and bends the wrist in flexion and deviation only. So each frame the
+// wrist's twist T about the forearm's bone axis moves up the chain:
+// forearm ← forearm · T, wrist ← T⁻¹ · wrist. The hand's world rotation
+// (and every finger's) is unchanged; the forearm's segment turns as the
+// actor's radius did, where a forearm tracker sees it.
+void pronation_to_forearms(const skel::Skeleton& s, const std::vector<skel::JointIndex>& moving,
+                           std::vector<std::vector<Eigen::Quaterniond>>& locals) {
+  const auto index = [&](skel::JointIndex j) -> std::optional<std::size_t> {
+    const auto it = std::find(moving.begin(), moving.end(), j);
+    if (it == moving.end()) return std::nullopt;
+    return static_cast<std::size_t>(it - moving.begin());
+  };
+  using BJ = skel::BodyJoint;
+  for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
+    const skel::JointIndex fore =
+        skel::joint(side == skel::Side::left ? BJ::left_forearm : BJ::right_forearm);
+    const skel::JointIndex wrist = skel::joint(side, skel::HandJoint::wrist);
+    const auto f = index(fore);
+    const auto w = index(wrist);
+    if (!f || !w) continue;
+    const Eigen::Vector3d axis = s.info(fore).bone_axis;
+    for (std::size_t k = 0; k < locals[*w].size(); ++k) {
+      Eigen::Quaterniond& q = locals[*w][k];
+      // The twist part of q about `axis` (the same for q = T·S and S·T).
+      const double a = q.vec().dot(axis);
+      const double n = std::hypot(q.w(), a);
+      if (!(n > 1e-12)) continue;  // a half turn of pure swing: no twist to move
+      const Eigen::Quaterniond twist(q.w() / n, axis.x() * a / n, axis.y() * a / n,
+                                     axis.z() * a / n);
+      locals[*f][k] = (locals[*f][k] * twist).normalized();
+      q = (twist.conjugate() * q).normalized();
+    }
+  }
+}
+
 }  // namespace
 
 std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJointMap& map,
@@ -729,6 +768,7 @@ std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJoint
     for (std::size_t i = 0; i < m->moving_.size(); ++i) locals[i].push_back(local[m->moving_[i]]);
   }
   apply_rolls(s, bvh_of, rest_rolls(s, bvh_of, m->moving_, locals), m->align_, m->moving_, locals);
+  pronation_to_forearms(s, m->moving_, locals);
 
   // Scale: given, or the median hips height onto ours (else the rest
   // skeleton's extent onto the body's height).

@@ -39,6 +39,11 @@
 // at t, the clip's rest pose gives the actor's rest posture, and a clip
 // with our rest (our own exports, to their printed digits) gets C_j = I.
 // Unmapped joints of ours keep their rest pose relative to their parent.
+// Pronation is the forearm's: where a skeleton's elbow is a hinge and its
+// hand joint carries the forearm's axial turn (Bandai, CMU), each frame
+// moves the wrist's twist about the forearm's bone onto the forearm, so
+// our wrist only flexes and deviates (anat::set_arm's joint model) and
+// the hands' world rotations stay the actor's.
 //
 // Position: the hips' world position is its BVH joint's global position
 // times metres_per_unit; when that is not given, the clip's median hips

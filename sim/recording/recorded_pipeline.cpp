@@ -152,6 +152,7 @@ bool record_pipeline(mcap::Recorder& recorder, const PipelineConfig& config,
   mcap::StringMap m;
   m["version"] = "1";
   m["output_period_ns"] = std::to_string(config.output_period_ns);
+  m["output_delay_ns"] = std::to_string(config.output_delay_ns);
   m["joint_limits"] = config.joint_limits ? "true" : "false";
   m["joint_heading"] = config.joint_heading ? "true" : "false";
   m["degrade.hold_ns"] = std::to_string(config.degrade.hold_ns);
@@ -260,6 +261,9 @@ std::optional<RecordedPipeline> read_pipeline(const mcap::Reader& reader, std::s
     f.fail("version '" + *v + "' not supported (expected 1)");
   }
   if (auto v = f.integer<std::int64_t>("output_period_ns")) c.output_period_ns = *v;
+  if (f.get("output_delay_ns")) {
+    if (auto v = f.integer<std::int64_t>("output_delay_ns")) c.output_delay_ns = *v;
+  }
   if (const std::string* v = f.get("joint_limits")) {
     if (*v == "true" || *v == "false") {
       c.joint_limits = *v == "true";

@@ -8,6 +8,9 @@
 //                                  bit-identical):
 //     version                      "1"
 //     output_period_ns             integer ns
+//     output_delay_ns              integer ns; absent in recordings made
+//                                  before it existed, which replay as
+//                                  made: 0
 //     joint_limits                 "true" / "false"
 //     joint_heading                "true" / "false"; absent in recordings
 //                                  made before it existed, which replay

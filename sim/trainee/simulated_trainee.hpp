@@ -104,11 +104,11 @@ struct TraineeConfig {
   /// configuration, MTi CAN group and DBC, nominal IMU axes and segment.
   std::vector<std::string> profile_dirs;
   /// Two 14-sensor gloves and six Xsens USB IMUs (upper arm, forearm, hand
-  /// per side) — the default simulated station. with_torso adds a seventh
-  /// Xsens USB IMU on the chest (slot and segment "chest", last in the
-  /// list, so the other devices keep their ids and mountings): without it
-  /// the fuser holds the torso fixed and the trainee's spine motion shows
-  /// up in the shoulder joints.
+  /// per side). with_torso adds a seventh Xsens USB IMU on the chest (slot
+  /// and segment "chest", last in the list, so the other devices keep their
+  /// ids and mountings) — the daemon's default simulated station
+  /// (daemon/station/sim_source.cpp): without it the fuser holds the torso
+  /// fixed and the trainee's spine motion shows up in the shoulder joints.
   static TraineeConfig standard_station(std::uint64_t seed = 1, bool with_torso = false);
 };
 

@@ -29,6 +29,8 @@ constexpr std::int64_t kPeriod = 20'000'000;    // 50 Hz frames
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 // The standard plan's length: the calibration event at kStart ends here.
 const double kCalibrationS = fusion::CalibrationPlan::standard().duration_s();
+// What `demtrack sim` performs by default (the daemon's plan).
+const double kDefaultPlanS = fusion::CalibrationPlan::full().duration_s();
 
 struct Session {
   double seconds = 12;
@@ -299,9 +301,10 @@ TEST_F(AccuracyCommand, ASimulatedSessionScoresPlausibly) {
       EXPECT_TRUE(std::isfinite(json_number_at(j, key, joint))) << joint << " " << key;
   }
   // Scored from the recorded calibration's end, every frame paired exactly.
-  EXPECT_NEAR(json_number_at(j, "from_s"), kCalibrationS, 1e-9);
+  EXPECT_NEAR(json_number_at(j, "from_s"), kDefaultPlanS, 1e-9);
   EXPECT_EQ(json_number_at(j, "paired_nearest"), 0);
-  EXPECT_GE(json_number_at(j, "frames"), 1999);
+  // 20 s at 100 Hz, less the last output delay's (12 ms) frames.
+  EXPECT_GE(json_number_at(j, "frames"), 1998);
 }
 
 }  // namespace

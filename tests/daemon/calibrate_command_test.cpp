@@ -147,7 +147,7 @@ double CalibrateCommand::calibrate_to_true_mounting(const std::string& plan_name
         << "step " << i << " in:\n"
         << out.str();
   }
-  EXPECT_NE(out.str().find("wrote " + cal_path() + " (6 IMUs, gloves: left, right)"),
+  EXPECT_NE(out.str().find("wrote " + cal_path() + " (7 IMUs, gloves: left, right)"),
             std::string::npos)
       << out.str();
 
@@ -170,8 +170,8 @@ double CalibrateCommand::calibrate_to_true_mounting(const std::string& plan_name
       truth[trainee.devices()[i].slot] = mount->sensor_to_segment.conjugate();
     }
   }
-  EXPECT_EQ(truth.size(), 6U);
-  EXPECT_EQ(c.imus.size(), 6U);
+  EXPECT_EQ(truth.size(), 7U);  // three per arm and the chest
+  EXPECT_EQ(c.imus.size(), 7U);
   std::set<std::string> slots;
   double worst = 0;
   for (const UserCalibration::Imu& imu : c.imus) {
@@ -191,9 +191,13 @@ double CalibrateCommand::calibrate_to_true_mounting(const std::string& plan_name
     // The nominal mounting alone is off by up to mount_error = 0.2 rad
     // (11.5°), a wrong axis or side by ≥ 30°: 12° separates them and
     // leaves room for filter changes.
-    EXPECT_LT(err_rad, bound_deg * kDeg) << plan.name << " " << imu.slot;
+    // The chest points the same way in the T- and the N-pose, so no plan
+    // shows it gravity in a second direction: its mounting about the
+    // vertical comes from its magnetometer's heading (1.8° for seed 5).
+    const double bound = imu.slot == "chest" ? std::max(bound_deg, 2.5) : bound_deg;
+    EXPECT_LT(err_rad, bound * kDeg) << plan.name << " " << imu.slot;
   }
-  EXPECT_EQ(slots.size(), 6U);
+  EXPECT_EQ(slots.size(), 7U);
   std::printf("%s: worst %.2f deg\n", plan.name.c_str(), worst / kDeg);
   return worst;
 }
@@ -229,6 +233,7 @@ TEST_F(CalibrateCommand, UnknownPlanIsAConfigurationError) {
 TEST_F(CalibrateCommand, MissingDeviceFailsTheStepAndWritesNothing) {
   CalibrateCommandOptions o = options();
   o.output = (dir_ / "other.toml").string();
+  o.plan = "standard";  // its first step needs every IMU
   o.prepare = [](Station& s) {
     s.sim_source()->with_trainee([](sim::SimulatedTrainee& t) {
       for (std::size_t i = 0; i < t.devices().size(); ++i) {

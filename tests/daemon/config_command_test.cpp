@@ -37,7 +37,7 @@ TEST(CheckConfig, DefaultConfigBuildsTheStandardStation) {
   const Outcome r = check(kConfigDir + "demtrackd.toml");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out,
-            kConfigDir + "demtrackd.toml: ok (source simulated, 8 device slots, 1 outputs)\n");
+            kConfigDir + "demtrackd.toml: ok (source simulated, 9 device slots, 1 outputs)\n");
   EXPECT_EQ(r.err, "");
 }
 

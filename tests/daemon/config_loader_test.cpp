@@ -176,8 +176,8 @@ const Broken kBroken[] = {
      "[fusion]\njoint_limits = 1\ndecay_ms = -5\nextra = true\n",
      {"c.toml:2:16: key 'fusion.joint_limits': expected true or false, found an integer",
       "c.toml:3:12: key 'fusion.decay_ms': expected a number 0..60000, found -5",
-      "c.toml:4:1: key 'fusion.extra': unknown key; expected one of: output_rate_hz, hold_ms, "
-      "decay_ms, joint_limits, joint_heading"}},
+      "c.toml:4:1: key 'fusion.extra': unknown key; expected one of: output_rate_hz, "
+      "output_delay_ms, hold_ms, decay_ms, joint_limits, joint_heading"}},
     {"live_without_devices",
      "[source]\nkind = \"live\"\n",
      {"c.toml:0:0: key 'device': missing; source kind \"live\" needs at least one [[device]]"}},

@@ -60,8 +60,8 @@ TEST_P(DemtrackdConfigErrors, ExitsOneWithTheExactMessages) {
 const Broken kBroken[] = {
     {"unknown_key",
      "[source]\nkind = \"simulated\"\n\n[fusion]\noutput_rate_hz = 100\nhold = 3\n",
-     {"@:6:1: key 'fusion.hold': unknown key; expected one of: output_rate_hz, hold_ms, decay_ms, "
-      "joint_limits, joint_heading"}},
+     {"@:6:1: key 'fusion.hold': unknown key; expected one of: output_rate_hz, output_delay_ms, "
+      "hold_ms, decay_ms, joint_limits, joint_heading"}},
     {"wrong_type",
      "[simulation]\nseed = \"one\"\n",
      {"@:2:8: key 'simulation.seed': expected an integer 0..9223372036854775807, found a string"}},

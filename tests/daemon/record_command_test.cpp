@@ -120,7 +120,7 @@ TEST_F(RecordCommand, RecordsTheSimulatedStationAndReplaysIt) {
     ++per_topic[r.channel->topic];
     return true;
   });
-  ASSERT_EQ(trainee.devices().size(), 8U);
+  ASSERT_EQ(trainee.devices().size(), 9U);  // two gloves, three IMUs per arm, the chest
   for (const auto& d : trainee.devices()) {
     const std::string base = "/devices/" + d.device_id;
     // 75–100 Hz for ~1.5 s; half of that leaves room for a loaded machine.

@@ -54,7 +54,7 @@ TEST_F(SimCommand, RecordsTruthAndFramesThatReplayBitIdentically) {
       EXPECT_GT(msgs.size(), 100U) << topic;
     }
   }
-  EXPECT_EQ(packet_channels, 8);  // two gloves, six IMUs
+  EXPECT_EQ(packet_channels, 9);  // two gloves, three IMUs per arm, the chest
 
   // Replaying the recording's packets gives exactly the recorded frames.
   sim::ReplayOptions ro;

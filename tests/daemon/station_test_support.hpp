@@ -20,16 +20,20 @@
 #include "daemon/config/daemon_config.hpp"
 #include "daemon/outputs/frame_sink.hpp"
 #include "daemon/station/station.hpp"
+#include "fusion/calibration_procedure.hpp"
 
 namespace demtrack::daemon::test {
 
 /// The default simulated configuration (daemon/config/demtrackd.toml's
-/// content) without outputs, at `rate_hz`.
+/// content) without outputs, at `rate_hz`, calibrated by the short
+/// standard plan (8.8 s; the suites using it test streams, outputs and
+/// recordings: default_accuracy_test.cpp scores the shipped full plan).
 inline DaemonConfig simulated_config(double rate_hz = 100, std::uint64_t seed = 1) {
   DaemonConfig c;
   c.source = SourceKind::simulated;
   c.simulation.trainee.seed = seed;
   c.simulation.auto_calibrate = true;
+  c.simulation.trainee.calibration = fusion::CalibrationPlan::standard();
   c.fusion.output_rate_hz = rate_hz;
   return c;
 }

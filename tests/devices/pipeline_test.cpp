@@ -108,6 +108,33 @@ TEST(Pipeline, OutputPeriodSetsTheTicks) {
   EXPECT_EQ(p->counters().frames, 5U);
 }
 
+TEST(Pipeline, OutputDelayHoldsEachTickUntilPacketsThatLateArrive) {
+  Station st;
+  PipelineConfig c = st.config();
+  c.output_period_ns = 10 * kMs;
+  c.output_delay_ns = 12 * kMs;
+  auto p = make(c);
+  st.attach(*p);
+  std::vector<std::int64_t> ticks;
+  const auto rec = [&](const fusion::Frame& f) { ticks.push_back(f.t_ns); };
+  for (const Packet& pk : st.packets(kT0, kT0 + 100 * kMs)) {
+    const std::size_t before = ticks.size();
+    p->push(pk, rec);
+    // Only ticks more than the delay before the packet, none pending that are.
+    for (std::size_t i = before; i < ticks.size(); ++i) ASSERT_LT(ticks[i], pk.t_ns - 12 * kMs);
+    if (!ticks.empty()) EXPECT_GE(ticks.back() + 10 * kMs, pk.t_ns - 12 * kMs);
+  }
+  ticks.clear();
+  p->advance_to(kT0 + 150 * kMs, rec);  // due through 138.4 ms after kT0
+  ASSERT_FALSE(ticks.empty());
+  EXPECT_EQ(ticks.back(), 5'130'000'000);
+  // A delay beyond a second is refused.
+  c.output_delay_ns = 1'000'000'001;
+  std::string error;
+  EXPECT_FALSE(Pipeline::create(c, error));
+  EXPECT_NE(error.find("output_delay_ns"), std::string::npos) << error;
+}
+
 // The same packets give bit-identical frames whether they come in one go
 // or one by one with advance_to in between (replay at any speed), and
 // with a calibration started at the same time in both.

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 
+#include "fusion/joint_limits.hpp"
 #include "sim/bvh/bvh_import.hpp"
 #include "sim/bvh/bvh_joint_names.hpp"
 #include "sim/bvh/bvh_skeleton.hpp"
@@ -379,6 +380,57 @@ TEST_P(Retarget, AForearmRotationIsOurs) {
   EXPECT_LT(got.angularDistance(want), 1e-9) << fam.name;
   const skel::JointIndex upper = skel::joint(BJ::left_upper_arm);
   EXPECT_LT(w1[upper].real.angularDistance(w0[upper].real), 1e-9) << fam.name;
+}
+
+// Pronation belongs to the forearm: an actor's hand turned about the
+// forearm's axis (skeletons whose elbow is a hinge put it there) turns our
+// forearm, and our wrist keeps only its flexion and deviation. The hand's
+// world rotation is the actor's either way.
+TEST(Retarget, AHandsTwistBecomesTheForearmsPronation) {
+  for (const Family& fam : families()) {
+    if (fam.rest != Rest::t_pose) continue;  // the forearm along ±X: X turns about it
+    const auto index = [&](Role r) {
+      const test::Clip c = test::make_clip(fam.names, fam.rest, 1, 0.1, zero, fam.channels);
+      return static_cast<std::size_t>(std::find(c.joints.begin(), c.joints.end(), fam.names.at(r)) -
+                                      c.joints.begin());
+    };
+    const std::size_t hand = index(R::l_hand);
+    const bool six = fam.channels == 6;
+    const Eigen::Vector3d zxy(25, 60, 0);  // flexion-ish Z, twist X (degrees)
+    const test::Clip clip = test::make_clip(
+        fam.names, fam.rest, 2, 0.1,
+        [&](std::size_t k, std::size_t j, std::size_t c) {
+          const std::size_t first = six ? 3 : 0;
+          return k == 1 && j == hand && c >= first ? zxy[static_cast<int>(c - first)] : 0.0;
+        },
+        fam.channels);
+    const BvhFile f = parse(clip.text);
+    std::string error;
+    const auto m = BvhMotion::create(f, auto_joint_map(f).map, skeleton(), {}, error);
+    ASSERT_TRUE(m) << error;
+    const Eigen::Quaterniond actor = bvh::from_bvh(
+        Eigen::Quaterniond(Eigen::AngleAxisd(zxy[0] * kDeg, Eigen::Vector3d::UnitZ()) *
+                           Eigen::AngleAxisd(zxy[1] * kDeg, Eigen::Vector3d::UnitX())));
+    const auto w0 = our_world(*m, 0), w1 = our_world(*m, 0.1);
+    const skel::JointIndex wrist = skel::joint(Side::left, HJ::wrist);
+    const skel::JointIndex fore = skel::joint(BJ::left_forearm);
+    // The hand turns as the actor's did.
+    EXPECT_LT((w1[wrist].real * w0[wrist].real.conjugate()).angularDistance(actor), 1e-9)
+        << fam.name;
+    // The forearm turned about its own bone only, by the hand's twist.
+    const Eigen::Quaterniond fore_turn = w1[fore].real * w0[fore].real.conjugate();
+    const Eigen::Vector3d bone_world = w0[fore].real * skeleton().info(fore).bone_axis;
+    const Eigen::Vector3d v = dem::log_rot(fore_turn);
+    EXPECT_GT(v.norm(), 0.5) << fam.name << ": the forearm should have turned";
+    EXPECT_LT(v.cross(bone_world).norm(), 1e-9) << fam.name;
+    // The wrist's local rotation has no twist left about its bone.
+    const BodyPose p = m->pose(skeleton(), 0.1);
+    Eigen::Vector3d swing;
+    double twist = 0;
+    fusion::swing_twist(p.local[wrist], skeleton().info(wrist).bone_axis, &swing, &twist);
+    EXPECT_NEAR(twist, 0.0, 1e-9) << fam.name;
+    EXPECT_GT(swing.norm(), 0.15) << fam.name << ": the bend stays at the wrist";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Families, Retarget, ::testing::ValuesIn(families()),
