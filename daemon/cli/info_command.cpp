@@ -90,7 +90,8 @@ int run_info(const InfoOptions& o, std::ostream& out, std::ostream& err) {
   std::size_t devices = 0;
   for (const auto& [id, ch] : r.channels()) devices += ch.message_encoding == "demtrack.packet.v1";
   out << "devices:     " << devices << "\n";
-  for (const auto& [id, ch] : r.channels()) {
+  for (const auto& entry : r.channels()) {
+    const Channel& ch = entry.second;  // a lambda may not capture a structured binding (clang)
     if (ch.message_encoding != "demtrack.packet.v1") continue;
     const auto get = [&](const char* k) {
       const auto it = ch.metadata.find(k);
@@ -114,6 +115,13 @@ int run_info(const InfoOptions& o, std::ostream& out, std::ostream& err) {
     }
   }
 
+  // Tolerated omissions (a file without summary or chunk indexes) are no
+  // damage: listed, counted, exit 0.
+  if (r.warning_count() > 0) {
+    out << "warnings:    " << r.warning_count() << "\n";
+    for (const ReadWarning& w : r.warnings())
+      out << "  " << to_string(w.kind) << " at offset " << w.offset << ": " << w.message << "\n";
+  }
   if (r.ok()) {
     out << "integrity:   ok\n";
     return 0;

@@ -34,6 +34,14 @@ std::string_view to_string(ReadErrorKind k) {
   return "unknown";
 }
 
+std::string_view to_string(ReadWarningKind k) {
+  switch (k) {
+    case ReadWarningKind::no_summary: return "no_summary";
+    case ReadWarningKind::no_chunk_indexes: return "no_chunk_indexes";
+  }
+  return "unknown";
+}
+
 namespace {
 
 std::string hex32(std::uint32_t v) {
@@ -143,6 +151,13 @@ void Reader::error(ReadErrorKind kind, std::uint64_t offset, std::string message
   ++error_counts_[static_cast<std::size_t>(kind)];
   if (errors_.size() < options_.max_errors_kept)
     errors_.push_back({kind, offset, std::move(message)});
+}
+
+void Reader::warning(ReadWarningKind kind, std::uint64_t offset, std::string message) {
+  ++warning_total_;
+  ++warning_counts_[static_cast<std::size_t>(kind)];
+  if (warnings_.size() < options_.max_errors_kept)
+    warnings_.push_back({kind, offset, std::move(message)});
 }
 
 // ---------------------------------------------------------------- data section
@@ -494,7 +509,7 @@ void Reader::scan_chunk(std::uint64_t pos, std::uint64_t length, View content) {
         break;
       }
       add_channel(pos, std::move(ch));
-    } else if (op == 0 || op < 0x80) {
+    } else if (op < 0x80) {
       error(ReadErrorKind::bad_chunk, pos,
             opname(op) + " record inside a chunk at records offset " + std::to_string(p));
       ok = false;
@@ -808,10 +823,22 @@ void Reader::check_summary() {
             "chunk index for the chunk at offset " + std::to_string(c.offset) +
                 " disagrees with the chunk or its message indexes");
   }
-  if (s.chunk_indexes.size() != chunks_.size())
+  if (s.chunk_indexes.empty() && !chunks_.empty()) {
+    // Both optional (spec: "Summary Section", "Chunk Index"): the scan
+    // found every chunk anyway, so this is no damage.
+    const std::string found =
+        std::to_string(chunks_.size()) + " chunks found by scanning the data section instead";
+    if (s.summary_start == 0)
+      warning(ReadWarningKind::no_summary, data_.size() - kFooterTailSize,
+              "the footer names no summary section; " + found);
+    else
+      warning(ReadWarningKind::no_chunk_indexes, at,
+              "the summary has no chunk index records; " + found);
+  } else if (s.chunk_indexes.size() != chunks_.size()) {
     error(ReadErrorKind::bad_index, at,
           "summary has " + std::to_string(s.chunk_indexes.size()) + " chunk indexes, file has " +
-              std::to_string(chunks_.size()) + " chunks");
+              std::to_string(chunks_.size()) + " chunks (a summary indexes all chunks or none)");
+  }
   for (const auto& ai : s.attachment_indexes) {
     const auto it = std::find_if(attachments_.begin(), attachments_.end(),
                                  [&](const AttachmentInfo& a) { return a.offset == ai.offset; });

@@ -8,6 +8,12 @@
 // what the scan found. Every problem becomes a ReadError with the byte
 // offset of the record (or field) at fault; reading goes on where it can.
 //
+// Optional parts left out: a file with chunks but no summary, or a summary
+// without Chunk Index records, is valid (the spec makes both optional, and
+// the reference readers fall back to reading the data section): the scan
+// finds the chunks, and a ReadWarning says so. A summary that indexes only
+// some of the chunks is still bad_index: that is an index that lies.
+//
 // Truncated or damaged files: a record that does not fit in the file ends
 // the scan ("truncated"), keeping everything before it, so a recording cut
 // by SIGKILL or power loss yields all its complete chunks with or without
@@ -63,6 +69,25 @@ struct ReadError {
   ReadErrorKind kind = ReadErrorKind::bad_record;
   std::uint64_t offset = 0;  ///< file offset of the record or field at fault
   std::string message;       ///< says what was expected and what was found
+};
+
+/// Valid files that leave out what the spec makes optional and what this
+/// reader then has to make up for by scanning. Not damage: ok() stays true.
+enum class ReadWarningKind : std::uint8_t {
+  /// The footer names no summary section, and the file has chunks: they
+  /// were found by the linear scan of the data section.
+  no_summary = 0,
+  /// A summary without any Chunk Index record, and the file has chunks:
+  /// they were found by the linear scan of the data section.
+  no_chunk_indexes,
+};
+inline constexpr std::size_t kReadWarningKindCount = 2;
+std::string_view to_string(ReadWarningKind k);
+
+struct ReadWarning {
+  ReadWarningKind kind = ReadWarningKind::no_summary;
+  std::uint64_t offset = 0;  ///< file offset of the footer or the summary
+  std::string message;
 };
 
 struct ReaderOptions {
@@ -168,6 +193,12 @@ class Reader {
   }
   /// The first error kept, formatted "kind at offset N: message" ("" if none).
   std::string first_error() const;
+  /// Tolerated omissions (see ReadWarningKind); kept like errors, all counted.
+  const std::vector<ReadWarning>& warnings() const { return warnings_; }
+  std::uint64_t warning_count() const { return warning_total_; }
+  std::uint64_t warning_count(ReadWarningKind k) const {
+    return warning_counts_[static_cast<std::size_t>(k)];
+  }
 
   const Header& header() const { return header_; }
   const std::map<std::uint16_t, Schema>& schemas() const { return schemas_; }
@@ -225,6 +256,7 @@ class Reader {
   void read_summary();
   void check_summary();
   void error(ReadErrorKind kind, std::uint64_t offset, std::string message);
+  void warning(ReadWarningKind kind, std::uint64_t offset, std::string message);
   /// load_chunk's work; check_crc false skips the CRC (chunks the scan
   /// already checked).
   bool decompress_chunk(std::size_t i, std::vector<std::uint8_t>& out, std::string& error,
@@ -237,6 +269,9 @@ class Reader {
   std::vector<ReadError> errors_;
   std::array<std::uint64_t, kReadErrorKindCount> error_counts_{};
   std::uint64_t error_total_ = 0;
+  std::vector<ReadWarning> warnings_;
+  std::array<std::uint64_t, kReadWarningKindCount> warning_counts_{};
+  std::uint64_t warning_total_ = 0;
 
   Header header_;
   std::map<std::uint16_t, Schema> schemas_;

@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <sstream>
+
+#include "sim/mcap/mcap_records.hpp"
 
 #include "tests/daemon/replay_commands_fixture.hpp"
 
@@ -69,6 +72,35 @@ TEST_F(InfoCommand, NotARecordingIsExitOne) {
   std::ofstream(path("text.mcap")) << "hello, not an mcap file at all\n";
   EXPECT_EQ(run(path("text.mcap"), out, err), 1);
   EXPECT_NE(err.find("bad_magic"), std::string::npos) << err;
+}
+
+TEST_F(InfoCommand, ChunkedFileWithoutSummaryIsIntactWithAWarning) {
+  // Valid per the spec (the summary section is optional): one chunk with a
+  // channel and a message, DataEnd, a footer naming no summary.
+  using namespace demtrack::mcap;
+  records::Bytes f(kMagic.begin(), kMagic.end());
+  records::encode(f, Header{"", "other-writer"});
+  records::Bytes inner;
+  records::encode(inner, Channel{1, 0, "/t", "json", {}});
+  const std::uint8_t payload[2] = {'{', '}'};
+  records::encode_message(inner, 1, 0, 5, 5, payload);
+  ChunkHeader h;
+  h.message_start_time = h.message_end_time = 5;
+  h.uncompressed_size = inner.size();
+  records::encode_chunk(f, h, inner);
+  records::encode_data_end(f, 0);
+  records::encode(f, Footer{});
+  f.insert(f.end(), kMagic.begin(), kMagic.end());
+  const std::string p = path("no-summary.mcap");
+  std::ofstream(p, std::ios::binary)
+      .write(reinterpret_cast<const char*>(f.data()), static_cast<std::streamsize>(f.size()));
+  std::string out, err;
+  ASSERT_EQ(run(p, out, err), 0) << out << err;
+  EXPECT_EQ(err, "");
+  EXPECT_NE(out.find("messages:    1\n"), std::string::npos) << out;
+  EXPECT_NE(out.find("warnings:    1\n  no_summary at offset "), std::string::npos) << out;
+  EXPECT_NE(out.find("1 chunks found by scanning the data section"), std::string::npos) << out;
+  EXPECT_NE(out.find("integrity:   ok\n"), std::string::npos) << out;
 }
 
 }  // namespace

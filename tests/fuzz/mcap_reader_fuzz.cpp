@@ -40,6 +40,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   o.max_errors_kept = 32;
   o.validate_crcs = (size & 1) != 0;
   const Reader r = Reader::open(bytes, o);
+  // The tolerated omissions are claimed only for files that have chunks and
+  // no chunk index at all (a summary indexing some of them is damage).
+  if (r.warning_count() > 0 &&
+      (r.chunks().empty() || !r.summary() || !r.summary()->chunk_indexes.empty()))
+    __builtin_trap();
   touch(r, Order::file);
   touch(r, Order::log_time);
   std::string err;
