@@ -1,5 +1,6 @@
 #include "devices/dbc/dbc_parser.hpp"
 
+#include <bitset>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -14,7 +15,70 @@ std::string ParseError::to_string() const {
   return s;
 }
 
+std::string_view to_string(WarningKind k) {
+  switch (k) {
+    case WarningKind::unknown_reference: return "unknown_reference";
+    case WarningKind::missing_semicolon: return "missing_semicolon";
+    case WarningKind::overlapping_signals: return "overlapping_signals";
+  }
+  return "unknown";
+}
+
+std::string ParseWarning::to_string() const {
+  return std::to_string(line) + ":" + std::to_string(column) + ": warning: " + message;
+}
+
+std::size_t ParseResult::warning_count(WarningKind k) const {
+  std::size_t n = 0;
+  for (const auto& w : warnings) n += w.kind == k ? 1 : 0;
+  return n;
+}
+
 namespace {
+
+constexpr std::string_view kIndependentSignals = "VECTOR__INDEPENDENT_SIG_MSG";
+
+// The statement keywords of DBC: a node list (BU_) ends at the first one.
+bool is_keyword(std::string_view k) {
+  static constexpr std::string_view kKeywords[] = {"VERSION",
+                                                   "NS_",
+                                                   "BS_",
+                                                   "BU_",
+                                                   "VAL_TABLE_",
+                                                   "BO_",
+                                                   "SG_",
+                                                   "BO_TX_BU_",
+                                                   "CM_",
+                                                   "BA_DEF_",
+                                                   "BA_DEF_DEF_",
+                                                   "BA_",
+                                                   "VAL_",
+                                                   "SIG_VALTYPE_",
+                                                   "SG_MUL_VAL_",
+                                                   "EV_",
+                                                   "ENVVAR_DATA_",
+                                                   "SGTYPE_",
+                                                   "SGTYPE_VAL_",
+                                                   "SIG_GROUP_",
+                                                   "SIG_TYPE_REF_",
+                                                   "BA_DEF_SGTYPE_",
+                                                   "BA_SGTYPE_",
+                                                   "SIGTYPE_VALTYPE_",
+                                                   "BA_DEF_REL_",
+                                                   "BA_REL_",
+                                                   "BA_DEF_DEF_REL_",
+                                                   "BU_SG_REL_",
+                                                   "BU_EV_REL_",
+                                                   "BU_BO_REL_",
+                                                   "CAT_DEF_",
+                                                   "CAT_",
+                                                   "FILTER",
+                                                   "NS_DESC_",
+                                                   "EV_DATA_"};
+  for (const auto kw : kKeywords)
+    if (kw == k) return true;
+  return false;
+}
 
 enum class Tok : std::uint8_t { end, ident, number, string, punct };
 
@@ -151,8 +215,12 @@ class Parser {
     resolve();
     return std::move(db_);
   }
+  std::vector<ParseWarning> take_warnings() { return std::move(warnings_); }
 
  private:
+  void warn(WarningKind kind, int line, int column, std::string message) {
+    warnings_.push_back({kind, line, column, std::move(message)});
+  }
   [[noreturn]] void fail(const Token& at, std::string message) {
     throw Failure{at.line, at.column, std::move(message)};
   }
@@ -270,7 +338,10 @@ class Parser {
       skip_rest_of_line(kw.line);
     } else if (k == "BU_") {
       expect_punct(':');
-      while (tok_.kind == Tok::ident && tok_.line == kw.line) db_.nodes.emplace_back(take().text);
+      // Node names up to the next statement, also on following lines
+      // (tools wrap long lists): a name is any identifier but a keyword.
+      while (tok_.kind == Tok::ident && (tok_.line == kw.line || !is_keyword(tok_.text)))
+        db_.nodes.emplace_back(take().text);
     } else if (k == "VAL_TABLE_") {
       const std::string name = ident("value table name");
       db_.value_tables[name] = value_descriptions();
@@ -308,6 +379,13 @@ class Parser {
   std::map<std::int64_t, std::string> value_descriptions() {
     std::map<std::int64_t, std::string> out;
     while (!is_punct(';')) {
+      if (tok_.kind == Tok::end) {
+        // cantools and the Vector tools take a last list cut at the end of
+        // the file as complete.
+        warn(WarningKind::missing_semicolon, tok_.line, tok_.column,
+             "file ends inside a value list: ';' missing (list taken as complete)");
+        return out;
+      }
       const std::int64_t v = signed_number("value");
       out[v] = string_literal("value description string");
     }
@@ -323,13 +401,15 @@ class Parser {
     if (raw > 0xFFFFFFFFULL) fail(id_tok, "message id exceeds 32 bits");
     m.extended = (raw & 0x80000000ULL) != 0;
     m.id = static_cast<std::uint32_t>(raw & 0x7FFFFFFFULL);
-    const bool pseudo = m.id == 0x40000000U && m.extended;  // VECTOR__INDEPENDENT_SIG_MSG
+    m.name = ident("message name");
+    // The placeholder holding signals of no message: no frame, and written
+    // with id 0xC0000000 or (by some tools) 0x40000000; known by its name.
+    const bool pseudo = m.name == kIndependentSignals;
     if (!pseudo && m.extended && m.id > 0x1FFFFFFFU) fail(id_tok, "extended id exceeds 29 bits");
-    if (!m.extended && m.id > 0x7FFU) {
+    if (!pseudo && !m.extended && m.id > 0x7FFU) {
       fail(id_tok,
            "standard id " + std::to_string(m.id) + " exceeds 11 bits (set bit 31 for extended)");
     }
-    m.name = ident("message name");
     expect_punct(':');
     m.size = small("message size", 64);
     m.sender = ident("sender node");
@@ -424,16 +504,29 @@ class Parser {
     return msb0 + s.length <= bits;
   }
 
-  Message& message_ref(const Token& at, std::uint64_t raw) {
-    for (auto& m : db_.messages) {
-      if ((m.extended ? (m.id | 0x80000000ULL) : m.id) == raw) return m;
+  // References to messages and signals: cantools and the Vector tools
+  // drop a statement naming one that does not exist, so do we (warned).
+  Message* message_ref(const Token& at, std::uint64_t raw, std::string_view statement) {
+    for (std::size_t i = 0; i < db_.messages.size(); ++i) {
+      Message& m = db_.messages[i];
+      if ((m.extended ? (m.id | 0x80000000ULL) : m.id) == raw) return &m;
+      // The placeholder is referred to with or without the extended flag.
+      if (pseudo_[i] && (raw & 0x7FFFFFFFULL) == m.id) return &m;
     }
-    fail(at, "no message with id " + std::to_string(raw));
+    warn(WarningKind::unknown_reference, at.line, at.column,
+         std::string(statement) + " names message id " + std::to_string(raw) +
+             ", which is not defined; statement ignored");
+    return nullptr;
   }
-  Signal& signal_ref(const Token& at, Message& m, const std::string& name) {
-    const int i = m.signal_index(name);
-    if (i < 0) fail(at, "message '" + m.name + "' has no signal '" + name + "'");
-    return m.signals[static_cast<std::size_t>(i)];
+  Signal* signal_ref(const Token& at, Message* m, const std::string& name,
+                     std::string_view statement) {
+    if (m == nullptr) return nullptr;  // already warned
+    const int i = m->signal_index(name);
+    if (i >= 0) return &m->signals[static_cast<std::size_t>(i)];
+    warn(WarningKind::unknown_reference, at.line, at.column,
+         std::string(statement) + " names signal '" + name + "', which message '" + m->name +
+             "' does not have; statement ignored");
+    return nullptr;
   }
 
   void comment() {
@@ -447,14 +540,16 @@ class Parser {
         db_.node_comments[node] = string_literal("comment");
       } else if (what.text == "BO_") {
         const Token at = tok_;
-        Message& m = message_ref(at, unsigned_number("message id"));
-        m.comment = string_literal("comment");
+        Message* m = message_ref(at, unsigned_number("message id"), "CM_ BO_");
+        std::string text = string_literal("comment");
+        if (m != nullptr) m->comment = std::move(text);
       } else if (what.text == "SG_") {
         const Token at = tok_;
-        Message& m = message_ref(at, unsigned_number("message id"));
+        Message* m = message_ref(at, unsigned_number("message id"), "CM_ SG_");
         const Token sat = tok_;
-        Signal& s = signal_ref(sat, m, ident("signal name"));
-        s.comment = string_literal("comment");
+        Signal* s = signal_ref(sat, m, ident("signal name"), "CM_ SG_");
+        std::string text = string_literal("comment");
+        if (s != nullptr) s->comment = std::move(text);
       } else if (what.text == "EV_") {
         ident("environment variable name");
         string_literal("comment");
@@ -560,6 +655,7 @@ class Parser {
     const AttributeDefinition* d = db_.find_attribute(name);
     if (d == nullptr) fail(at, "BA_ for undefined attribute '" + name + "'");
     std::map<std::string, AttributeValue>* target = &db_.attributes;
+    std::map<std::string, AttributeValue> dropped;  // for a reference to nothing
     AttributeObject object = AttributeObject::network;
     if (tok_.kind == Tok::ident) {
       const Token o = take();
@@ -570,13 +666,15 @@ class Parser {
       } else if (o.text == "BO_") {
         object = AttributeObject::message;
         const Token mat = tok_;
-        target = &message_ref(mat, unsigned_number("message id")).attributes;
+        Message* m = message_ref(mat, unsigned_number("message id"), "BA_ BO_");
+        target = m != nullptr ? &m->attributes : &dropped;
       } else if (o.text == "SG_") {
         object = AttributeObject::signal;
         const Token mat = tok_;
-        Message& m = message_ref(mat, unsigned_number("message id"));
+        Message* m = message_ref(mat, unsigned_number("message id"), "BA_ SG_");
         const Token sat = tok_;
-        target = &signal_ref(sat, m, ident("signal name")).attributes;
+        Signal* s = signal_ref(sat, m, ident("signal name"), "BA_ SG_");
+        target = s != nullptr ? &s->attributes : &dropped;
       } else if (o.text == "EV_") {
         object = AttributeObject::env_var;
         ident("environment variable name");
@@ -597,20 +695,26 @@ class Parser {
       return;
     }
     const Token at = tok_;
-    Message& m = message_ref(at, unsigned_number("message id"));
+    Message* m = message_ref(at, unsigned_number("message id"), "VAL_");
     const Token sat = tok_;
-    Signal& s = signal_ref(sat, m, ident("signal name"));
-    s.value_descriptions = value_descriptions();
+    Signal* s = signal_ref(sat, m, ident("signal name"), "VAL_");
+    auto values = value_descriptions();
+    if (s != nullptr) s->value_descriptions = std::move(values);
   }
 
   void signal_value_type() {
     const Token at = tok_;
-    Message& m = message_ref(at, unsigned_number("message id"));
+    Message* m = message_ref(at, unsigned_number("message id"), "SIG_VALTYPE_");
     const Token sat = tok_;
-    Signal& s = signal_ref(sat, m, ident("signal name"));
+    Signal* found = signal_ref(sat, m, ident("signal name"), "SIG_VALTYPE_");
     if (is_punct(':')) take();
     const Token vt = tok_;
     const unsigned v = small("signal value type (0, 1 or 2)", 2);
+    if (found == nullptr) {
+      expect_punct(';');
+      return;
+    }
+    Signal& s = *found;
     s.value_type = v == 1 ? ValueType::float32 : v == 2 ? ValueType::float64 : ValueType::integer;
     const unsigned need = v == 1 ? 32 : 64;
     if (v != 0 && s.length != need) {
@@ -622,13 +726,19 @@ class Parser {
 
   void extended_mux() {
     const Token at = tok_;
-    Message& m = message_ref(at, unsigned_number("message id"));
+    Message* mp = message_ref(at, unsigned_number("message id"), "SG_MUL_VAL_");
     const Token sat = tok_;
-    Signal& s = signal_ref(sat, m, ident("signal name"));
+    Signal* sp = signal_ref(sat, mp, ident("signal name"), "SG_MUL_VAL_");
     const Token mat = tok_;
     const std::string mux = ident("multiplexer signal name");
+    if (sp != nullptr && signal_ref(mat, mp, mux, "SG_MUL_VAL_") == nullptr) sp = nullptr;
+    if (sp == nullptr) {
+      skip_to_semicolon();
+      return;
+    }
+    Message& m = *mp;
+    Signal& s = *sp;
     const int mi = m.signal_index(mux);
-    if (mi < 0) fail(mat, "message '" + m.name + "' has no signal '" + mux + "'");
     const MuxRole r = m.signals[static_cast<std::size_t>(mi)].mux_role;
     if (r != MuxRole::multiplexer && r != MuxRole::both) {
       fail(mat, "signal '" + mux + "' is not a multiplexer (needs M or m<N>M)");
@@ -695,6 +805,8 @@ class Parser {
         }
       }
     }
+    for (std::size_t mi = 0; mi < db_.messages.size(); ++mi)
+      if (!pseudo_[mi]) check_overlaps(db_.messages[mi]);
     // Drop the VECTOR__INDEPENDENT_SIG_MSG pseudo message: it is no frame.
     std::vector<Message> kept;
     for (std::size_t i = 0; i < db_.messages.size(); ++i) {
@@ -703,8 +815,60 @@ class Parser {
     db_.messages = std::move(kept);
   }
 
+  // The message bits a signal covers (byte * 8 + bit, bit 0 the LSB).
+  static std::bitset<512> covered(const Signal& s) {
+    std::bitset<512> bits;
+    unsigned b = s.start_bit;
+    for (unsigned i = 0; i < s.length && b < 512; ++i) {
+      bits.set(b);
+      if (s.order == ByteOrder::little_endian) {
+        ++b;
+      } else {
+        b = b % 8 == 0 ? b + 15 : b - 1;  // Motorola: MSB first, on to the next byte's bit 7
+      }
+    }
+    return bits;
+  }
+  // Two signals are never present together when some multiplexer selects
+  // them (or signals above them) with disjoint value ranges.
+  static bool exclusive(const Message& m, std::size_t a, std::size_t b) {
+    const auto disjoint = [](const std::vector<MuxRange>& x, const std::vector<MuxRange>& y) {
+      for (const auto& rx : x)
+        for (const auto& ry : y)
+          if (rx.low <= ry.high && ry.low <= rx.high) return false;
+      return true;
+    };
+    for (int i = static_cast<int>(a); m.signals[static_cast<std::size_t>(i)].multiplexer >= 0;
+         i = m.signals[static_cast<std::size_t>(i)].multiplexer) {
+      const Signal& sa = m.signals[static_cast<std::size_t>(i)];
+      for (int j = static_cast<int>(b); m.signals[static_cast<std::size_t>(j)].multiplexer >= 0;
+           j = m.signals[static_cast<std::size_t>(j)].multiplexer) {
+        const Signal& sb = m.signals[static_cast<std::size_t>(j)];
+        if (sa.multiplexer == sb.multiplexer && disjoint(sa.mux_ranges, sb.mux_ranges)) return true;
+      }
+    }
+    return false;
+  }
+  void check_overlaps(const Message& m) {
+    std::vector<std::bitset<512>> bits;
+    bits.reserve(m.signals.size());
+    for (const auto& s : m.signals) bits.push_back(covered(s));
+    for (std::size_t b = 1; b < m.signals.size(); ++b) {
+      for (std::size_t a = 0; a < b; ++a) {
+        if ((bits[a] & bits[b]).none() || exclusive(m, a, b)) continue;
+        warn(WarningKind::overlapping_signals, m.signals[b].line, 1,
+             "signals '" + m.signals[b].name + "' and '" + m.signals[a].name + "' of message '" +
+                 m.name +
+                 "' share bits (cantools' strict mode refuses this); each is decoded "
+                 "from its own bits");
+        break;  // one warning per signal
+      }
+    }
+  }
+
   Lexer lex_;
   Token tok_;
+  std::vector<ParseWarning> warnings_;
   Database db_;
   std::vector<bool> pseudo_;
   std::map<std::string, AttributeValue> node_attributes_;
@@ -717,6 +881,7 @@ ParseResult parse(std::string_view text) {
   try {
     Parser p(text);
     r.database = p.run();
+    r.warnings = p.take_warnings();
   } catch (const Failure& f) {
     r.error = ParseError{"", f.line, f.column, f.message};
   }

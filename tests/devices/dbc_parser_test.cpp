@@ -189,8 +189,6 @@ INSTANTIATE_TEST_SUITE_P(
         ErrorCase{"BO_ 1 A: 65 X\n", 1, 10, "exceeds 64"},
         ErrorCase{" SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\n", 1, 2, "outside a message"},
         ErrorCase{"FOO_ 1;\n", 1, 1, "unknown keyword 'FOO_'"},
-        ErrorCase{"CM_ BO_ 7 \"x\";\n", 1, 9, "no message with id 7"},
-        ErrorCase{"BO_ 1 A: 8 X\nCM_ SG_ 1 Nope \"x\";\n", 2, 11, "has no signal 'Nope'"},
         ErrorCase{"BO_ 1 A: 8 X\n SG_ S : 0|16@1+ (1,0) [0|0] \"\" X\nSIG_VALTYPE_ 1 S : 1;\n", 3,
                   20, "needs 32"},
         ErrorCase{"BA_ \"Nope\" 3;\n", 1, 5, "undefined attribute"},

@@ -1,5 +1,7 @@
 // libFuzzer: arbitrary text into the DBC parser; whatever parses must
-// decode and re-encode frames of every message without crashing.
+// decode and re-encode frames of every message without crashing, and the
+// tolerated input (warnings) is only ever reported with a database and at
+// a real position.
 #include <cstdlib>
 #include <string_view>
 
@@ -10,6 +12,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   const auto r = demtrack::dbc::parse(text);
   if (r.database.has_value() == r.error.has_value()) std::abort();
+  if (!r.database && !r.warnings.empty()) std::abort();
+  for (const auto& w : r.warnings)
+    if (w.line < 1 || w.column < 1 || w.message.empty()) std::abort();
   if (!r.database) return 0;
   const demtrack::dbc::Codec codec(*r.database);
   demtrack::DecodeErrors errors;
