@@ -219,6 +219,7 @@ TEST(DbcParser, ShippedMti680DbcParses) {
   ASSERT_TRUE(r.database) << r.error->to_string();
   EXPECT_NE(r.database->find(0x21), nullptr);
   EXPECT_NE(r.database->find("SampleTime"), nullptr);
+  EXPECT_TRUE(r.warnings.empty()) << r.warnings.front().to_string();
 }
 
 }  // namespace

@@ -142,7 +142,7 @@ TEST(DbcTolerance, OverlappingSignalsAreWarned) {
       << r.warnings[1].to_string();
 }
 
-TEST(DbcTolerance, ShippedDbcHasNoWarning) {
+TEST(DbcTolerance, AdjacentSignalsHaveNoWarning) {
   const auto r = parse(
       "BO_ 1 M: 8 X\n SG_ A : 0|8@1+ (1,0) [0|0] \"\" X\n SG_ B : 15|8@0+ (1,0) [0|0] \"\" X\n");
   ASSERT_TRUE(r.database) << r.error->to_string();
