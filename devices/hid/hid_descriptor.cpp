@@ -140,7 +140,7 @@ class Parser {
     error_ = std::move(message);
     return failure();
   }
-  bool fail(std::string message) {
+  bool fail(const std::string& message) {
     error_ = text::cat(item_name_, " at offset ", offset_, ": ", message);
     return false;
   }
@@ -167,7 +167,7 @@ class Parser {
       u |= static_cast<std::uint32_t>(bytes_[pos + 1 + i]) << (8U * i);
     item.udata = u;
     switch (item.size) {
-      case 1: item.sdata = static_cast<std::int8_t>(u); break;
+      case 1: item.sdata = static_cast<std::int32_t>(u ^ 0x80U) - 0x80; break;  // sign-extended
       case 2: item.sdata = static_cast<std::int16_t>(u); break;
       case 4: item.sdata = static_cast<std::int32_t>(u); break;
       default: item.sdata = 0; break;
@@ -278,7 +278,7 @@ class Parser {
 
   bool expand_range() {
     const std::uint32_t lo = *locals_.usage_min;
-    const std::uint32_t hi = *locals_.usage_max;
+    std::uint32_t hi = *locals_.usage_max;
     locals_.usage_min.reset();
     locals_.usage_max.reset();
     if ((lo >> 16) != (hi >> 16))
@@ -287,11 +287,24 @@ class Parser {
     if (hi < lo)
       return fail(
           text::cat("Usage Maximum ", text::hex(hi, 8), " below Usage Minimum ", text::hex(lo, 8)));
-    if (hi - lo + 1U >
+    const std::size_t room =
         limits_.max_usages_per_item -
-            std::min<std::size_t>(locals_.usages.size(), limits_.max_usages_per_item))
-      return fail(text::cat("usage range of ", std::uint64_t{hi} - lo + 1,
-                            " usages exceeds the limit of ", limits_.max_usages_per_item));
+        std::min<std::size_t>(locals_.usages.size(), limits_.max_usages_per_item);
+    if (std::uint64_t{hi} - lo + 1U > room) {
+      // Linux cuts the range at the usage limit and goes on; an item with
+      // no room left at all is an error there too.
+      if (room == 0)
+        return fail(text::cat("no room for usage range ", text::hex(lo, 8), "..", text::hex(hi, 8),
+                              ": ", limits_.max_usages_per_item,
+                              " usages before one main item already"));
+      const auto cut = static_cast<std::uint32_t>(lo + (room - 1U));
+      out_.warnings.push_back(
+          {offset_, text::cat("Usage Maximum: usage range ", text::hex(lo, 8), "..",
+                              text::hex(hi, 8), " of ", std::uint64_t{hi} - lo + 1,
+                              " usages exceeds the limit of ", limits_.max_usages_per_item,
+                              "; cut at ", text::hex(cut, 8), " as Linux does")});
+      hi = cut;
+    }
     for (std::uint32_t u = lo;; ++u) {
       locals_.usages.push_back(u);
       locals_.usage_sizes.push_back(locals_.range_size);

@@ -5,7 +5,10 @@
 // room (signedness of maxima, the 4-bit unit-exponent nibble, the usage
 // page applied at the main item), and rejects long items, unbalanced
 // collections, pops without push, report id 0 and absurd sizes with a
-// message naming the byte offset of the offending item.
+// message naming the byte offset of the offending item. Where Linux goes
+// on, so does the parser, with a DescriptorWarning: a usage range past the
+// usage limit is cut to fit (Linux: "ignoring exceeding usage max"; a
+// keyboard's Consumer page declared as Usage Minimum 0 … Maximum 0xFFFF).
 #pragma once
 
 #include <cstddef>
@@ -103,13 +106,20 @@ struct Report {
   std::vector<std::size_t> fields;  ///< indices into ReportDescriptor::fields
 };
 
+/// Input the parser accepted as Linux does although it is not as declared.
+struct DescriptorWarning {
+  std::size_t offset = 0;  ///< byte offset of the item
+  std::string message;
+};
+
 /// The parsed layout of a whole descriptor.
 struct ReportDescriptor {
   bool numbered = false;  ///< Report IDs declared: byte 0 of every report is the id
   std::vector<Collection> collections;
   std::vector<Field> fields;
   std::vector<Report> reports;
-  std::size_t ignored_items = 0;  ///< reserved items skipped, as Linux does
+  std::size_t ignored_items = 0;            ///< reserved items skipped, as Linux does
+  std::vector<DescriptorWarning> warnings;  ///< every tolerated item, in descriptor order
 
   const Report* find(ReportType type, std::uint8_t id) const;
   /// Bytes of a report as it travels through hidapi: data bytes rounded up,

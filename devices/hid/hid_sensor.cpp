@@ -129,6 +129,25 @@ bool check_element(const Field& f, Quantity q, CodecError& e) {
   return true;
 }
 
+// Linux reads sensor fields without checking their logical range, and only
+// sign-extends when the minimum is negative. A negative minimum with a
+// negative maximum (a 4-byte Logical Maximum FF FF FF FF is -1 then) would
+// make every positive reading of an axis out of range: such a range bounds
+// nothing above, so the maximum becomes the element's largest value.
+void widen_negative_maximum(const Field& f, Quantity q, SensorChannel& c,
+                            std::vector<DescriptorWarning>* warnings) {
+  if (q == Quantity::timestamp || c.logical_min >= 0 || c.logical_max >= 0) return;
+  const std::int64_t top = c.bits >= 64 ? std::numeric_limits<std::int64_t>::max()
+                                        : (std::int64_t{1} << (c.bits - 1)) - 1;
+  if (warnings != nullptr) {
+    warnings->push_back(
+        {f.offset, cat(quantity_name(q), " ", where(f), " declares logical range [", f.logical_min,
+                       ", ", f.logical_max, "], which excludes every positive value; read as [",
+                       f.logical_min, ", ", top, "] (Linux does not check the range)")});
+  }
+  c.logical_max = top;
+}
+
 struct Builder {
   SensorReport report;
   std::array<std::optional<SensorChannel>, 3> accel, gyro, mag;
@@ -249,6 +268,7 @@ LayoutResult HidSensorLayout::from_descriptor(std::span<const std::uint8_t> desc
 LayoutResult HidSensorLayout::from_parsed(const ReportDescriptor& d, const LayoutOptions& options) {
   HidSensorLayout layout;
   layout.numbered_ = d.numbered;
+  layout.warnings_ = d.warnings;
   CodecError e;
   auto fail = [&](CodecError err) { return LayoutResult{std::nullopt, std::move(err)}; };
 
@@ -263,12 +283,24 @@ LayoutResult HidSensorLayout::from_parsed(const ReportDescriptor& d, const Layou
     for (std::size_t fi : report.fields) {
       const Field& f = d.fields[fi];
       if (f.is_constant()) continue;
-      if (!f.is_variable()) continue;  // arrays (sensor state/event selectors) carry no measurement
+      // Fields are found by their usage, as Linux' sensor hub does: an
+      // Array field (the selectors, but also the quaternion of the HID
+      // Sensor Usages' own Device Orientation example) whose usage names
+      // a measurement is read like a variable one.
+      bool warned = false;  // one warning per field
       for (std::uint32_t i = 0; i < f.count; ++i) {
         Quantity q{};
         int axis = 0;
         if (!classify(f.element_usage(i), q, axis)) continue;
         if (!check_element(f, q, e)) return fail(e);
+        if (!f.is_variable() && !warned) {
+          layout.warnings_.push_back(
+              {f.offset, cat(quantity_name(q), " ", where(f),
+                             " is declared Array; read as a variable field by its usage, as "
+                             "Linux does")});
+        }
+        std::vector<DescriptorWarning>* range_warnings = warned ? nullptr : &layout.warnings_;
+        warned = true;
         if (!first) {
           first = q;
           // The sensor is the innermost physical/application collection
@@ -285,6 +317,7 @@ LayoutResult HidSensorLayout::from_parsed(const ReportDescriptor& d, const Layou
         }
         any = true;
         SensorChannel c = channel_of(f, i);
+        widen_negative_maximum(f, q, c, range_warnings);
         if (q == Quantity::timestamp) {
           if (b.timestamp) {
             return fail({DecodeError::bad_descriptor,
@@ -331,6 +364,7 @@ LayoutResult HidSensorLayout::from_parsed(const ReportDescriptor& d, const Layou
           std::array<SensorChannel, 4> qc{};
           for (std::uint32_t k = 0; k < 4; ++k) {
             SensorChannel ck = channel_of(f, k);
+            widen_negative_maximum(f, q, ck, nullptr);  // warned for element 0
             ck.scale = c.scale;
             // Stored as (w, x, y, z).
             const std::uint32_t slot =
@@ -359,7 +393,7 @@ LayoutResult HidSensorLayout::from_parsed(const ReportDescriptor& d, const Layou
         if (fr.type != ReportType::feature) continue;
         for (std::size_t fi : fr.fields) {
           const Field& f = d.fields[fi];
-          if (!f.is_variable() || f.is_constant()) continue;
+          if (f.is_constant()) continue;  // found by usage, Array or not (see above)
           bool in_sensor = false;
           for (int c : f.collection_path) in_sensor = in_sensor || c == b.sensor_collection;
           if (!in_sensor) continue;
@@ -392,7 +426,7 @@ LayoutResult HidSensorLayout::from_parsed(const ReportDescriptor& d, const Layou
       }
     }
     layout.index_[report.id] = static_cast<int>(layout.reports_.size());
-    layout.reports_.push_back(std::move(b.report));
+    layout.reports_.push_back(b.report);  // trivially copyable
   }
   if (layout.reports_.empty()) {
     return fail({DecodeError::bad_descriptor,

@@ -18,6 +18,12 @@
 // sensor 1), so a hub with one accelerometer, one gyro and one compass
 // reports all three as sensor 0.
 //
+// Fields are found by usage, as the Linux sensor hub finds them: a field
+// declared Array whose usage is a measurement is read as a variable one,
+// and a negative logical maximum with a negative minimum (which would put
+// every positive reading out of range) is widened to the element's largest
+// value; each is a warning in HidSensorLayout::warnings().
+//
 // Quaternion element order is (x, y, z, w) by default (the HID Sensor
 // Usages list the imaginary parts first); LayoutOptions can say (w, x, y,
 // z). Orientation maps the sensor frame to an ENU earth frame (assumed:
@@ -102,6 +108,10 @@ class HidSensorLayout {
                                   const LayoutOptions& options = {});
 
   bool numbered() const { return numbered_; }
+  /// What was read other than as declared, as Linux reads it (the
+  /// descriptor's own warnings first): an Array field carrying a
+  /// measurement usage, a negative logical maximum with a negative minimum.
+  const std::vector<DescriptorWarning>& warnings() const { return warnings_; }
   const std::vector<SensorReport>& reports() const { return reports_; }
   const SensorReport* find(std::uint8_t report_id) const {
     const int i = index_[report_id];
@@ -143,6 +153,7 @@ class HidSensorLayout {
   HidSensorLayout() { index_.fill(-1); }
   bool numbered_ = false;
   std::vector<SensorReport> reports_;
+  std::vector<DescriptorWarning> warnings_;
   std::array<int, 256> index_{};
 };
 

@@ -310,11 +310,35 @@ TEST(HidDescriptor, UsageRanges) {
   EXPECT_EQ(d.fields[1].usages, (std::vector<std::uint32_t>{0x00090038}));
   EXPECT_EQ(d.fields[1].bit_offset, 8U);
   EXPECT_FALSE(d.numbered);
-  // Maximum below minimum, and a range wider than the limit.
-  auto r = parse_bad(DescriptorBuilder{}.usage_min(8).usage_max(1).bytes());
+  // Maximum below minimum.
+  const auto r = parse_bad(DescriptorBuilder{}.usage_min(8).usage_max(1).bytes());
   EXPECT_NE(r.error.find("below Usage Minimum"), std::string::npos) << r.error;
-  r = parse_bad(DescriptorBuilder{}.usage_min(0).usage_max(0xFFFF).bytes());
-  EXPECT_NE(r.error.find("exceeds the limit"), std::string::npos) << r.error;
+}
+
+TEST(HidDescriptor, UsageRangePastTheLimitIsCutAsLinuxDoes) {
+  // The Consumer Control collection of a BLE keyboard's report map: one
+  // 16-bit usage code, Usage Minimum 0 … Usage Maximum 0xFFFF. Linux warns
+  // "ignoring exceeding usage max" and keeps HID_MAX_USAGES (12288) usages.
+  const Bytes consumer = {0x05, 0x0C, 0x09, 0x01, 0xA1, 0x01, 0x85, 0x02, 0x15,
+                          0x00, 0x27, 0xFF, 0xFF, 0x00, 0x00, 0x19, 0x00, 0x2A,
+                          0xFF, 0xFF, 0x75, 0x10, 0x95, 0x01, 0x81, 0x00, 0xC0};
+  const auto d = parse_ok(consumer);
+  ASSERT_EQ(d.fields.size(), 1U);
+  ASSERT_EQ(d.fields[0].usages.size(), 12288U);
+  EXPECT_EQ(d.fields[0].usages.front(), 0x000C0000U);
+  EXPECT_EQ(d.fields[0].usages.back(), 0x000C2FFFU);
+  EXPECT_EQ(d.fields[0].logical_max, 0xFFFF);
+  ASSERT_EQ(d.warnings.size(), 1U);
+  EXPECT_EQ(d.warnings[0].offset, 17U);  // the Usage Maximum item
+  EXPECT_NE(
+      d.warnings[0].message.find("65536 usages exceeds the limit of 12288; cut at 0x000c2fff"),
+      std::string::npos)
+      << d.warnings[0].message;
+  // Usages already at the limit before the range: nothing left to cut to.
+  DescriptorBuilder full;
+  full.usage_min(0).usage_max(12287).usage_min(0).usage_max(5);
+  const auto r = parse_bad(full.bytes());
+  EXPECT_NE(r.error.find("no room for usage range"), std::string::npos) << r.error;
 }
 
 TEST(HidDescriptor, PushPopRestoresGlobals) {

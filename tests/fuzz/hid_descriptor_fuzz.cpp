@@ -1,7 +1,9 @@
 // Fuzzes the HID report descriptor parser and the HID Sensor layout built
 // on it. Invariants checked beyond "no crash, no sanitizer report": every
 // field lies inside its report, a failed parse names an offset inside the
-// input, and every field element can be extracted from a report of the
+// input, every warning (a tolerated item: a usage range cut at the limit,
+// an Array measurement, a negative logical maximum) names an offset inside
+// the input, and every field element can be extracted from a report of the
 // declared length.
 #include <cstddef>
 #include <cstdint>
@@ -29,6 +31,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   const ReportDescriptor& d = *r.descriptor;
+  for (const DescriptorWarning& w : d.warnings) check(w.offset < size && !w.message.empty());
   std::vector<std::uint8_t> report;
   for (const Report& rep : d.reports) {
     check(rep.id != 0 || !d.numbered);
@@ -46,6 +49,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   const LayoutResult layout = HidSensorLayout::from_parsed(d);
   if (layout.layout) {
+    for (const DescriptorWarning& w : layout.layout->warnings())
+      check(w.offset < size && !w.message.empty());
     for (const SensorReport& sr : layout.layout->reports())
       check(layout.layout->find(sr.report_id) == &sr);
   } else {
