@@ -42,7 +42,7 @@ std::vector<std::string_view> data_type_names() {
           "quaternion",     "rotation_matrix",  "euler",
           "delta_v",        "acceleration",     "free_acceleration",
           "rate_of_turn",   "delta_q",          "magnetic_field",
-          "status_word"};
+          "status_byte",    "status_word"};
 }
 
 std::vector<std::string_view> mti_can_names() {

@@ -85,6 +85,15 @@ void Configurator::on_message(const Message& message, std::int64_t now_ns) {
                        state_ == ConfigState::setting_output ||
                        state_ == ConfigState::going_to_measurement;
   if (!waiting) return;
+  if (message.mid == mid::kWakeUp) {
+    // The device restarted (power glitch, watchdog, a Reset by another
+    // tool). Answering keeps it in config mode, where the sequence resumes.
+    outgoing_.push_back(Message{kMasterBusId, mid::kWakeUpAck, {}});
+    ++wakeups_answered_;
+    send(mid::kSetOutputConfiguration, encode_output_configuration(requested_),
+         ConfigState::setting_output, now_ns);
+    return;
+  }
   if (message.mid == mid::kError) {
     if (message.data.empty()) {
       fail("device error without a code in reply to " + command_name(pending_.mid));
@@ -159,7 +168,19 @@ void DeviceResponder::on_host_message(const Message& message, std::vector<Messag
     reply(mid::kError, {fail_code_});
     return;
   }
+  if (awaiting_wakeup_ack_) {
+    if (message.mid == mid::kWakeUpAck) {
+      awaiting_wakeup_ack_ = false;
+      measuring_ = false;  // config mode; the protocol sends no reply
+      return;
+    }
+    wakeup_window_elapsed();  // anything else: the device did not stay in config
+  }
   switch (message.mid) {
+    case mid::kReset:
+      reply(mid::kResetAck);
+      replies.push_back(power_up());
+      break;
     case mid::kGoToConfig:
       measuring_ = false;
       reply(mid::kGoToConfigAck);
@@ -173,7 +194,6 @@ void DeviceResponder::on_host_message(const Message& message, std::vector<Messag
       reply(mid::kGoToMeasurementAck);
       break;
     case mid::kReqDeviceId: reply(mid::kDeviceId, {0x06, 0x80, 0x00, 0x01}); break;
-    case mid::kWakeUp: reply(mid::kWakeUpAck); break;
     case mid::kSetOutputConfiguration: {
       if (measuring_) {
         reply(mid::kError, {error_code::kInvalidMessage});
@@ -195,6 +215,18 @@ void DeviceResponder::on_host_message(const Message& message, std::vector<Messag
     }
     default: reply(mid::kError, {error_code::kInvalidMessage}); break;
   }
+}
+
+Message DeviceResponder::power_up() {
+  measuring_ = false;
+  awaiting_wakeup_ack_ = true;
+  return Message{kMasterBusId, mid::kWakeUp, {}};
+}
+
+void DeviceResponder::wakeup_window_elapsed() {
+  if (!awaiting_wakeup_ack_) return;
+  awaiting_wakeup_ack_ = false;
+  measuring_ = true;  // with the stored configuration
 }
 
 std::optional<Message> DeviceResponder::measurement(const ImuSample& sample,

@@ -9,6 +9,18 @@
 //   SetOutputConfiguration  ->    <- OutputConfiguration (0xC1), the configuration as set
 //   GoToMeasurement (0x10)  ->    <- GoToMeasurementAck (0x11)
 //   any step                      <- Error (0x42, 1-byte code): the sequence fails
+//
+// Power-up and reset (MT Low-Level Communication Protocol): the device
+// sends WakeUp (0x3E) on its own when it starts, and a Reset (0x40) is
+// answered with ResetAck (0x41) before the restart that sends it. A host
+// that answers WakeUp with WakeUpAck (0x3F) within 500 ms finds the device
+// in config mode; otherwise it starts measuring with its stored
+// configuration. The host never sends WakeUp itself.
+//
+//   host                          MTi
+//   Reset (0x40)            ->    <- ResetAck (0x41)
+//                                 <- WakeUp (0x3E)           (also at power-up)
+//   WakeUpAck (0x3F)        ->    (config mode; no reply)
 #pragma once
 
 #include <cstdint>
@@ -54,7 +66,10 @@ class Configurator {
 
   /// Starts (or restarts) the sequence: queues GoToConfig, sent at `now_ns`.
   void start(std::int64_t now_ns);
-  /// Consumes one message from the device, received at `now_ns`.
+  /// Consumes one message from the device, received at `now_ns`. A WakeUp
+  /// (the device restarted) is answered with WakeUpAck while the sequence
+  /// runs, which leaves the device in config mode: the sequence goes on
+  /// with SetOutputConfiguration (again, if it was already sent).
   void on_message(const Message& message, std::int64_t now_ns);
   /// Checks the reply timeout at `now_ns`: resends or fails.
   void poll(std::int64_t now_ns);
@@ -71,8 +86,10 @@ class Configurator {
   std::optional<std::uint8_t> device_error_code() const { return device_error_; }
   /// The configuration the device echoed (valid once past setting_output).
   const OutputConfiguration& accepted_configuration() const { return accepted_; }
-  /// Commands sent so far, resends included.
+  /// Commands sent so far, resends included (WakeUpAcks are answers, not counted).
   int commands_sent() const { return commands_sent_; }
+  /// WakeUp messages answered with WakeUpAck.
+  int wakeups_answered() const { return wakeups_answered_; }
 
  private:
   void send(std::uint8_t mid, std::vector<std::uint8_t> data, ConfigState next, std::int64_t now);
@@ -86,6 +103,7 @@ class Configurator {
   std::int64_t sent_ns_ = 0;
   int attempts_ = 0;
   int commands_sent_ = 0;
+  int wakeups_answered_ = 0;
   std::vector<Message> outgoing_;
   std::string error_;
   std::optional<std::uint8_t> device_error_;
@@ -99,9 +117,20 @@ class DeviceResponder {
   explicit DeviceResponder(OutputConfiguration stored = {}, bool measuring = true);
 
   /// Answers one host message, appending the replies to `replies`.
-  /// Unknown MIDs and configuration commands outside config mode get
-  /// Error 0x04 (invalid message); a malformed configuration gets 0x21.
+  /// Unknown MIDs (WakeUp among them: only the device sends it) and
+  /// configuration commands outside config mode get Error 0x04 (invalid
+  /// message); a malformed configuration gets 0x21. Reset is answered with
+  /// ResetAck, then the restarted device's WakeUp; WakeUpAck while that
+  /// WakeUp is unanswered puts the device in config mode (no reply).
   void on_host_message(const Message& message, std::vector<Message>& replies);
+  /// Power-up: the device starts and sends WakeUp (returned), waiting for
+  /// the host's WakeUpAck.
+  Message power_up();
+  /// The host let the WakeUp window (500 ms) pass without WakeUpAck: the
+  /// device measures with its stored configuration. No-op otherwise.
+  void wakeup_window_elapsed();
+  /// A WakeUp was sent and neither answered nor timed out yet.
+  bool awaiting_wakeup_ack() const { return awaiting_wakeup_ack_; }
   /// The MTData2 message for `sample` under the current configuration;
   /// nullopt in config mode or when the sample cannot be encoded (`error`).
   std::optional<Message> measurement(const ImuSample& sample, std::string& error) const;
@@ -118,6 +147,7 @@ class DeviceResponder {
  private:
   OutputConfiguration config_;
   bool measuring_;
+  bool awaiting_wakeup_ack_ = false;
   std::optional<std::uint8_t> fail_mid_;
   std::uint8_t fail_code_ = 0;
   std::optional<std::uint8_t> ignore_mid_;

@@ -42,6 +42,7 @@ inline constexpr std::uint8_t kMtData2 = 0x36;
 inline constexpr std::uint8_t kWakeUp = 0x3E;
 inline constexpr std::uint8_t kWakeUpAck = 0x3F;
 inline constexpr std::uint8_t kReset = 0x40;
+inline constexpr std::uint8_t kResetAck = 0x41;
 inline constexpr std::uint8_t kError = 0x42;
 inline constexpr std::uint8_t kSetOutputConfiguration = 0xC0;
 inline constexpr std::uint8_t kOutputConfiguration = 0xC1;

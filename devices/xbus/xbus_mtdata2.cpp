@@ -39,6 +39,7 @@ constexpr TypeInfo kTypes[] = {
     {DataType::rate_of_turn, "rate_of_turn", 3, 0, false},
     {DataType::delta_q, "delta_q", 4, 0, false},
     {DataType::magnetic_field, "magnetic_field", 3, 0, false},
+    {DataType::status_byte, "status_byte", 0, 1, false},
     {DataType::status_word, "status_word", 0, 4, false},
 };
 
@@ -287,6 +288,7 @@ bool decode_mtdata2(std::span<const std::uint8_t> payload, ImuSample& out, Decod
   std::optional<std::uint32_t> fine;
   std::optional<std::uint32_t> coarse;
   std::optional<EarthFrame> frame;
+  bool status_from_full_word = false;
   ImuSample s;
 
   std::size_t pos = 0;
@@ -322,12 +324,22 @@ bool decode_mtdata2(std::span<const std::uint8_t> payload, ImuSample& out, Decod
                                                   std::to_string(t->int_size));
         return false;
       }
-      const std::uint32_t v = t->int_size == 2 ? load_be16(d) : load_be32(d);
+      const std::uint32_t v = t->int_size == 1   ? d[0]
+                              : t->int_size == 2 ? load_be16(d)
+                                                 : load_be32(d);
       switch (t->type) {
         case DataType::packet_counter: s.counter = v; break;
         case DataType::sample_time_fine: fine = v; break;
         case DataType::sample_time_coarse: coarse = v; break;
-        case DataType::status_word: s.status = status_from_word(v); break;
+        case DataType::status_word:
+          s.status = status_from_word(v);
+          status_from_full_word = true;
+          break;
+        case DataType::status_byte:
+          // The StatusWord's low byte (self-test, orientation valid, GPS,
+          // no-rotation); the whole word wins when a message has both.
+          if (!status_from_full_word) s.status = status_from_word(v);
+          break;
         default: break;
       }
       continue;
@@ -464,6 +476,7 @@ std::string encode_mtdata2(const ImuSample& sample, const OutputConfiguration& c
         break;
       }
       case DataType::status_word: integer = sample.status.raw; break;
+      case DataType::status_byte: integer = sample.status.raw & 0xFFU; break;
       case DataType::quaternion:
       case DataType::rotation_matrix:
       case DataType::euler: {
@@ -530,7 +543,9 @@ std::string encode_mtdata2(const ImuSample& sample, const OutputConfiguration& c
     if (n == 0) {
       const std::size_t size = info(item.type).int_size;
       out.push_back(static_cast<std::uint8_t>(size));
-      if (size == 2) {
+      if (size == 1) {
+        out.push_back(static_cast<std::uint8_t>(integer));
+      } else if (size == 2) {
         store_be16(static_cast<std::uint16_t>(integer), out);
       } else {
         store_be32(integer, out);

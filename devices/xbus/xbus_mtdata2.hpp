@@ -50,6 +50,7 @@ enum class DataType : std::uint16_t {
   rate_of_turn = 0x8020,        ///< 3P, rad/s, sensor frame
   delta_q = 0x8030,             ///< 4P, w x y z
   magnetic_field = 0xC020,      ///< 3P, a.u. (|earth field| ≈ 1), sensor frame
+  status_byte = 0xE010,         ///< u8: bits 0..7 of the StatusWord (MT Manager offers either)
   status_word = 0xE020,         ///< u32, bits as PROTOCOLS.md §2
 };
 

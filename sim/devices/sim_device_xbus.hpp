@@ -45,6 +45,9 @@ class SimXbusDevice {
                    ImuSample* sent = nullptr);
 
   const xbus::DeviceResponder& responder() const { return responder_; }
+  /// The device side of the start sequence: host commands go here (Reset
+  /// is answered with ResetAck and WakeUp, in the real MTi's order).
+  xbus::DeviceResponder& responder() { return responder_; }
 
  private:
   xbus::DeviceResponder responder_;

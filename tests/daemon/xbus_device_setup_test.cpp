@@ -411,6 +411,27 @@ TEST(XbusDeviceSetup, ALostCommandIsResentAndTheSequenceCompletes) {
   EXPECT_EQ(b.setup.counters().failures, 0u);
 }
 
+TEST(XbusDeviceSetup, ADeviceThatRestartsIsWokenIntoConfigModeAndConfigured) {
+  // The MTi restarts while GoToConfig is on its way (lost with the reset):
+  // it announces itself with WakeUp, the host answers WakeUpAck in the
+  // same pump round (well inside the device's 500 ms window), which leaves
+  // it in config mode, and the sequence goes on from SetOutputConfiguration.
+  Bench b;
+  b.device.ignore_next(mid::kGoToConfig);
+  b.setup.begin(0);
+  b.inbox.push_back(in_packet({b.device.power_up()}));
+  const auto outcomes = b.deliver(2 * kMs);
+  ASSERT_EQ(outcomes.size(), 1u);
+  EXPECT_EQ(outcomes[0].kind, Kind::measuring);
+  EXPECT_EQ(b.host_mids,
+            (std::vector<std::uint8_t>{mid::kGoToConfig, mid::kWakeUpAck,
+                                       mid::kSetOutputConfiguration, mid::kGoToMeasurement}));
+  EXPECT_FALSE(b.device.awaiting_wakeup_ack());
+  EXPECT_TRUE(b.device.measuring());
+  EXPECT_EQ(b.device.configuration(), test::mti_profile_configuration());
+  EXPECT_EQ(b.setup.counters().failures, 0u);
+}
+
 TEST(XbusDeviceSetup, AFailedWriteFailsAtOnce) {
   Bench b;
   b.fail_writes_from = 0;

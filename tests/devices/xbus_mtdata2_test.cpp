@@ -219,6 +219,39 @@ TEST(XbusMtData2, UnknownIdSkippedAndCounted) {
   EXPECT_NE(errors.last_message().find("0x5042"), std::string::npos);
 }
 
+TEST(XbusMtData2, StatusByteIsTheStatusWordsLowByte) {
+  // MT Manager offers StatusByte (0xE010, 1 byte) or StatusWord (0xE020,
+  // 4 bytes); the byte is the word's bits 0..7. Before: unknown_id, no status.
+  const Bytes with_byte = {0x10, 0x20, 2, 0x00, 0x07,  // PacketCounter 7
+                           0xE0, 0x10, 1, 0x03};  // StatusByte: self-test OK, orientation valid
+  ImuSample s;
+  DecodeErrors errors;
+  ASSERT_TRUE(decode_mtdata2(with_byte, s, errors)) << errors.last_message();
+  EXPECT_EQ(errors.total(), 0U) << errors.last_message();
+  EXPECT_EQ(s.status.raw, 0x03U);
+  EXPECT_TRUE(s.status.orientation_valid);
+  EXPECT_FALSE(s.status.clipping_acc);
+  // Encoded back to the same bytes under a configuration asking for it.
+  const OutputConfiguration config{
+      {{DataType::packet_counter, Precision::float32, EarthFrame::enu, 0xFFFF},
+       {DataType::status_byte, Precision::float32, EarthFrame::enu, 0xFFFF}}};
+  Bytes again;
+  ASSERT_EQ(encode_mtdata2(s, config, again), "");
+  EXPECT_EQ(again, with_byte);
+  // A StatusByte of four bytes is a length error.
+  const Bytes wrong = {0xE0, 0x10, 4, 0x00, 0x00, 0x00, 0x03};
+  EXPECT_FALSE(decode_mtdata2(wrong, s, errors));
+  EXPECT_EQ(errors[DecodeError::bad_length], 1U);
+  // With both, the whole word wins, whatever the order.
+  const Bytes both = {0xE0, 0x20, 4, 0x00, 0x00, 0x01, 0x03,  // word: + clipping acc X
+                      0xE0, 0x10, 1, 0x01};
+  ImuSample t;
+  ASSERT_TRUE(decode_mtdata2(both, t, errors));
+  EXPECT_EQ(t.status.raw, 0x103U);
+  EXPECT_TRUE(t.status.clipping_acc);
+  EXPECT_EQ(data_type_from_string("status_byte"), DataType::status_byte);
+}
+
 TEST(XbusMtData2, NanGivesNonFiniteAndNoSample) {
   ImuSample s;
   s.counter = 99;
@@ -307,7 +340,7 @@ TEST(XbusMtData2, OutputConfigurationRoundTripAndErrors) {
   EXPECT_NE(why.find("unknown data id 0x7770"), std::string::npos);
   EXPECT_FALSE(
       decode_output_configuration(Bytes{0x10, 0x23, 0, 0}, why));  // format bits on an integer
-  EXPECT_FALSE(decode_output_configuration(Bytes(33 * 4, 0), why));
+  EXPECT_FALSE(decode_output_configuration(Bytes(std::size_t{33} * 4, 0), why));
   EXPECT_NE(why.find("at most 32"), std::string::npos);
 }
 

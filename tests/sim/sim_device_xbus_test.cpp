@@ -91,6 +91,26 @@ TEST(SimXbusDevice, TransfersDecodeToTheSamplesSent) {
   }
 }
 
+TEST(SimXbusDevice, ResetGivesResetAckThenWakeUpAndTheStoredConfigurationAfterIt) {
+  SimXbusDevice dev(profile_output(), 50.0, 3);
+  SimLink link("u", Transport::usb, PacketKind::usb_in, 0, {}, 3);
+  std::vector<xbus::Message> replies;
+  dev.responder().on_host_message({xbus::kMasterBusId, xbus::mid::kReset, {}}, replies);
+  ASSERT_EQ(replies.size(), 2U);
+  EXPECT_EQ(replies[0].mid, xbus::mid::kResetAck);
+  EXPECT_EQ(replies[1].mid, xbus::mid::kWakeUp);
+  // Restarting: no measurement until the WakeUp window is over.
+  Rng rng(3);
+  std::vector<Packet> out;
+  const ImuSample s = reading_to_sample(reading(0, rng), PowerUp{}, nullptr);
+  EXPECT_EQ(dev.emit(s, 0.0, link, out), "device is in config mode");
+  EXPECT_TRUE(out.empty());
+  dev.responder().wakeup_window_elapsed();  // the host did not answer
+  EXPECT_EQ(dev.emit(s, 0.0, link, out), "");
+  EXPECT_FALSE(out.empty());
+  EXPECT_EQ(dev.responder().configuration(), profile_output());
+}
+
 TEST(SimXbusDevice, SameSeedSameBytes) {
   const auto run = [](std::uint64_t seed) {
     SimXbusDevice device(profile_output(), 48, seed);
@@ -102,6 +122,7 @@ TEST(SimXbusDevice, SameSeedSameBytes) {
       EXPECT_EQ(device.emit(reading_to_sample(r, {}, nullptr), r.t, link, out), "");
     }
     std::vector<std::pair<std::int64_t, std::vector<std::uint8_t>>> v;
+    v.reserve(out.size());
     for (auto& p : out) v.emplace_back(p.t_ns, p.bytes);
     return v;
   };
