@@ -1,6 +1,7 @@
 // `demtrack`: the command-line tool. Each subcommand lives in its own
 // daemon/<name>_command.{hpp,cpp} and registers itself here.
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <exception>
 #include <iostream>
 
@@ -16,8 +17,17 @@
 #include "daemon/cli/replay_command.hpp"
 #include "daemon/cli/sim_command.hpp"
 #include "daemon/cli/status_command.hpp"
+#include "daemon/process/signals.hpp"
 
-int main(int argc, char** argv) {
+// A function-try-block: registering the commands can throw too (out of
+// memory), and that ends demtrack with exit 2 like any unexpected error.
+int main(int argc, char** argv) try {
+  // Before anything writes: a reader that leaves our stdout, stderr or a
+  // recording FIFO is an EPIPE for that write, not the end of the process.
+  if (!demtrack::daemon::ignore_sigpipe()) {
+    std::perror("demtrack: cannot ignore SIGPIPE");
+    return 2;
+  }
   CLI::App app{"demtrack: hand and arm tracking tools"};
   app.require_subcommand(1);
   int exit_code = 0;
@@ -44,4 +54,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   return exit_code;
+} catch (...) {
+  std::fputs("demtrack: unexpected error while starting\n", stderr);
+  return 2;
 }

@@ -4,13 +4,23 @@
 // Exit codes: 0 clean shutdown, 1 configuration error, 2 runtime error
 // (daemon/cli/run_command.hpp).
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <exception>
 #include <iostream>
 
 #include "daemon/cli/run_command.hpp"
+#include "daemon/process/signals.hpp"
 #include "daemon/process/thread_priority.hpp"
 
-int main(int argc, char** argv) {
+// A function-try-block: setting up the options can throw too (out of
+// memory), and that ends demtrackd with exit 2 like any runtime error.
+int main(int argc, char** argv) try {
+  // Before anything writes: a reader that leaves our stdout, stderr or a
+  // recording FIFO is an EPIPE for that write, not the end of the process.
+  if (!demtrack::daemon::ignore_sigpipe()) {
+    std::perror("demtrackd: cannot ignore SIGPIPE");
+    return 2;
+  }
   CLI::App app{"demtrackd: hand and arm tracking daemon"};
   demtrack::daemon::RunOptions o;
   app.add_option("-c,--config", o.config_file,
@@ -36,4 +46,7 @@ int main(int argc, char** argv) {
     std::cerr << "demtrackd: unexpected error: " << e.what() << '\n';
     return 2;
   }
+} catch (...) {
+  std::fputs("demtrackd: unexpected error while starting\n", stderr);
+  return 2;
 }

@@ -10,6 +10,13 @@
 
 namespace demtrack::daemon {
 
+bool ignore_sigpipe() noexcept {
+  struct sigaction ignore {};
+  ignore.sa_handler = SIG_IGN;
+  sigemptyset(&ignore.sa_mask);
+  return sigaction(SIGPIPE, &ignore, nullptr) == 0;
+}
+
 static_assert(sizeof(sigset_t) <= 128, "sigset_t larger than the saved mask buffer");
 
 SignalWatcher::SignalWatcher() {

@@ -1,12 +1,22 @@
 // demtrackd's signals without work in signal handlers: SIGTERM, SIGINT
 // and SIGHUP are blocked in every thread and read from a signalfd by the
 // main loop, so shutdown and reload run as ordinary code.
+//
+// SIGPIPE is ignored in both programs (ignore_sigpipe()): a write to a
+// pipe or socket whose reader left (`demtrackd 2>&1 | head -2`, a
+// recording to a FIFO whose reader quit) then fails with EPIPE where it
+// happens, is reported there and costs that output only, instead of
+// killing the process.
 #pragma once
 
 #include <chrono>
 #include <optional>
 
 namespace demtrack::daemon {
+
+/// Sets SIGPIPE to SIG_IGN for the whole process; call first in main().
+/// False (errno set by sigaction) when that failed.
+bool ignore_sigpipe() noexcept;
 
 enum class SignalRequest { none = 0, stop, reload };
 

@@ -1,5 +1,7 @@
 #include "daemon/station/recording_sink.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -231,6 +233,9 @@ void RecordingSink::run() {
       if (!recorder_->recording() && status_.error.empty()) {
         status_.active = false;
         status_.error = recorder_->error().message.empty() ? "stopped" : recorder_->error().message;
+        // Once: a full disk or a FIFO whose reader left (EPIPE) ends the
+        // recording, not the daemon; the log says why.
+        spdlog::error("recording {}: {}", options_.path, status_.error);
       }
     }
     if (!item && stopping_.load()) return;
