@@ -18,6 +18,7 @@
 #include "daemon/station/recording_sink.hpp"
 #include "daemon/station/sim_source.hpp"
 #include "devices/pipeline/pipeline.hpp"
+#include "devices/text_file.hpp"
 #include "fusion/calibration_procedure.hpp"
 #include "sim/bvh/bvh_import.hpp"
 #include "sim/bvh/bvh_joint_names.hpp"
@@ -36,28 +37,6 @@ std::int64_t period_for(double rate_hz) {
   return static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
 }
 
-constexpr std::uintmax_t kMaxTextBytes = 1ULL << 30;  // BVH or joint map
-
-std::optional<std::string> read_text(const std::string& path, std::string& error) {
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  if (ec) {
-    error = ec.message();
-    return std::nullopt;
-  }
-  if (size > kMaxTextBytes) {
-    error = "larger than 1 GiB";
-    return std::nullopt;
-  }
-  std::ifstream in(path, std::ios::binary);
-  std::string text(static_cast<std::size_t>(size), '\0');
-  if (!in || !in.read(text.data(), static_cast<std::streamsize>(size))) {
-    error = "cannot be read";
-    return std::nullopt;
-  }
-  return text;
-}
-
 std::string join(const std::vector<std::string>& names) {
   std::string s;
   for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
@@ -69,7 +48,7 @@ std::string join(const std::vector<std::string>& names) {
 std::shared_ptr<const sim::BvhMotion> load_clip(const SimCommandOptions& o, const skel::Skeleton& s,
                                                 std::ostream& out, std::ostream& err) {
   std::string error;
-  const auto text = read_text(o.motion, error);
+  const auto text = read_text_file(o.motion, kMaxBvhFileBytes, error);
   if (!text) {
     err << "demtrack sim: " << o.motion << ": " << error << '\n';
     return nullptr;
@@ -84,7 +63,7 @@ std::shared_ptr<const sim::BvhMotion> load_clip(const SimCommandOptions& o, cons
   if (o.joint_map.empty()) {
     mapping = sim::auto_joint_map(*file);
   } else {
-    const auto map_text = read_text(o.joint_map, error);
+    const auto map_text = read_text_file(o.joint_map, kMaxSettingsFileBytes, error);
     if (!map_text) {
       err << "demtrack sim: " << o.joint_map << ": " << error << '\n';
       return nullptr;

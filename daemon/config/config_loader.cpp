@@ -1,8 +1,11 @@
 #include "daemon/config/config_loader.hpp"
 
+#include <sys/un.h>
+
 #include <filesystem>
 
 #include "daemon/config/config_sections.hpp"
+#include "devices/text_file.hpp"
 
 namespace demtrack::daemon {
 
@@ -12,6 +15,15 @@ std::string Context::resolve(const std::string& path) const {
   const std::filesystem::path p(path);
   if (p.is_absolute() || base_dir.empty()) return path;
   return (std::filesystem::path(base_dir) / p).lexically_normal().string();
+}
+
+void Context::check_socket_path(const toml::table& t, const std::string& table_path,
+                                std::string_view key, const std::string& resolved) {
+  constexpr std::size_t kMax = sizeof(sockaddr_un::sun_path) - 1;  // room for the NUL
+  if (resolved.size() <= kMax) return;
+  check.error(ConfigChecker::where(t, key), ConfigChecker::dotted(table_path, key),
+              "expected a Unix socket path of at most " + std::to_string(kMax) +
+                  " bytes (sun_path), found " + std::to_string(resolved.size()) + " bytes");
 }
 
 }  // namespace config_detail
@@ -93,8 +105,10 @@ void parse_recording(Context& c, const toml::table& t, DaemonConfig& out) {
 
 void parse_status(Context& c, const toml::table& t, DaemonConfig& out) {
   c.check.allow_keys(t, "status", {"socket", "terminal", "rate_hz"});
-  if (const auto s = c.check.string(t, "status", "socket", false))
+  if (const auto s = c.check.string(t, "status", "socket", false)) {
     out.status.socket_path = s->empty() ? "" : c.resolve(*s);
+    c.check_socket_path(t, "status", "socket", out.status.socket_path);
+  }
   if (const auto v = c.check.boolean(t, "status", "terminal", false)) out.status.terminal = *v;
   if (const auto r = c.check.number(t, "status", "rate_hz", false, 0.5, 60))
     out.status.terminal_rate_hz = *r;
@@ -162,8 +176,9 @@ ConfigLoadResult parse_config(std::string_view text, const std::string& file) {
 }
 
 ConfigLoadResult load_config(const std::string& path) {
-  const auto text = read_text_file(path);
-  if (!text) return ConfigLoadResult{std::nullopt, {cannot_open_error(path)}};
+  std::string why;
+  const auto text = read_text_file(path, kMaxSettingsFileBytes, why);
+  if (!text) return ConfigLoadResult{std::nullopt, {unreadable_file_error(path, why)}};
   return parse_config(*text, path);
 }
 

@@ -25,7 +25,7 @@ namespace {
 using Endpoints = std::map<std::pair<std::string, std::uint16_t>, std::string>;
 
 std::optional<std::string> address(Context& c, const toml::table& t, const std::string& path) {
-  const auto a = c.check.string(t, path, "address", false);
+  auto a = c.check.string(t, path, "address", false);
   if (a && !is_valid_address(*a)) {
     c.check.error(t.get("address")->source(), path + ".address",
                   "'" + *a + "' is not an IPv4 or IPv6 address (or \"localhost\")");
@@ -82,6 +82,7 @@ void parse_outputs(Context& c, const toml::table& t, DaemonConfig& out) {
       o.port = static_cast<std::uint16_t>(*p);
     if (const auto u = c.check.non_empty_string(v, path, "unix_path", false, "a socket path")) {
       o.unix_path = c.resolve(*u);
+      c.check_socket_path(v, path, "unix_path", o.unix_path);
       for (const auto* k : {"address", "port"}) {
         if (v.get(k) != nullptr) {
           c.check.error(v.get(k)->source(), path + "." + k,

@@ -10,6 +10,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "devices/text_file.hpp"
 #include "drivers/transport.hpp"
 #include "sim/recording/recorded_pipeline.hpp"
 
@@ -26,13 +27,6 @@ std::optional<mcap::Compression> compression_from(const std::string& name) {
   return std::nullopt;
 }
 
-std::string read_text(const std::string& path, bool& ok) {
-  std::ifstream in(path, std::ios::binary);
-  ok = static_cast<bool>(in);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 }  // namespace
 
 std::uint32_t pack_flags(const fusion::JointFlags& f) {
@@ -133,9 +127,9 @@ bool RecordingSink::write_header(const PipelineConfig& config,
   }
   std::map<std::string, std::string> profile_texts;
   for (const PipelineDevice& d : config.devices) {
-    bool ok = false;
-    std::string text = read_text(d.profile.file, ok);
-    if (ok) profile_texts[d.profile.name] = std::move(text);
+    std::string why;
+    if (auto text = read_text_file(d.profile.file, kMaxSettingsFileBytes, why))
+      profile_texts[d.profile.name] = std::move(*text);
   }
   if (!sim::record_pipeline(*recorder_, config, attached, profile_texts, t_ns, error)) return false;
   for (const auto& [name, text] : config_files) {

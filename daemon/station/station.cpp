@@ -16,6 +16,7 @@
 #include "daemon/station/sim_source.hpp"
 #include "devices/pipeline/calibration_file.hpp"
 #include "devices/pipeline/pipeline_config.hpp"
+#include "devices/text_file.hpp"
 #include "drivers/transport.hpp"
 #include "sim/recording/recorded_pipeline.hpp"
 #if __has_include("daemon/outputs/dem_stream/dem_stream_sink.hpp")
@@ -34,11 +35,11 @@ constexpr std::int64_t kSecondNs = 1'000'000'000;
 constexpr std::int64_t kSnapshotPeriodNs = 100'000'000;  // status refresh
 constexpr auto kPopWait = std::chrono::milliseconds(1);  // pipeline thread idle step
 
+// The configuration and calibration texts the recording keeps (both were
+// read and checked already; a file that changed meanwhile records as "").
 std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  std::string why;
+  return read_text_file(path, kMaxSettingsFileBytes, why).value_or("");
 }
 
 std::string base_name(const std::string& path) {

@@ -1,5 +1,7 @@
 #include "devices/dbc/dbc_parser.hpp"
 
+#include "devices/text_file.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -724,15 +726,14 @@ ParseResult parse(std::string_view text) {
 }
 
 ParseResult parse_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  std::string why;
+  const auto text = read_text_file(path, kMaxDbcFileBytes, why);
+  if (!text) {
     ParseResult r;
-    r.error = ParseError{path, 0, 0, "cannot open file"};
+    r.error = ParseError{path, 0, 0, why};
     return r;
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  ParseResult r = parse(ss.str());
+  ParseResult r = parse(*text);
   if (r.error) r.error->file = path;
   return r;
 }

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "devices/text_file.hpp"
 #include "devices/toml/toml_checker.hpp"
 
 namespace demtrack {
@@ -262,7 +263,7 @@ void read_gloves(TomlChecker& r, const toml::table& root, UserCalibration& c) {
       static constexpr std::string_view kPrefix = "glove calibration line ";
       if (why.rfind(kPrefix, 0) == 0) {
         place.begin.line +=
-            static_cast<toml::source_index>(std::atoi(why.c_str() + kPrefix.size()));
+            static_cast<toml::source_index>(std::strtol(why.c_str() + kPrefix.size(), nullptr, 10));
         place.begin.column = 1;
       }
       r.error(place, path + ".calibration", why);
@@ -384,8 +385,9 @@ CalibrationLoadResult parse_calibration(std::string_view text, const std::string
 
 CalibrationLoadResult load_calibration(const std::string& path,
                                        const std::vector<fusion::ImuBinding>* bindings) {
-  const auto text = read_text_file(path);
-  if (!text) return CalibrationLoadResult{std::nullopt, {cannot_open_error(path)}};
+  std::string why;
+  const auto text = read_text_file(path, kMaxSettingsFileBytes, why);
+  if (!text) return CalibrationLoadResult{std::nullopt, {unreadable_file_error(path, why)}};
   return parse_calibration(*text, path, bindings);
 }
 

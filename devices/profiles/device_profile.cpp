@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "devices/text_file.hpp"
 #include "devices/toml/toml_checker.hpp"
 #include "fusion/skeleton.hpp"
 
@@ -405,8 +406,9 @@ ProfileLoadResult parse_profile(std::string_view text, const std::string& file) 
 }
 
 ProfileLoadResult load_profile(const std::string& path) {
-  const auto text = read_text_file(path);
-  if (!text) return ProfileLoadResult{std::nullopt, {cannot_open_error(path)}};
+  std::string why;
+  const auto text = read_text_file(path, kMaxSettingsFileBytes, why);
+  if (!text) return ProfileLoadResult{std::nullopt, {unreadable_file_error(path, why)}};
   return parse_profile(*text, path);
 }
 

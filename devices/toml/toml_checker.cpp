@@ -69,16 +69,8 @@ std::string join_names(const std::vector<std::string_view>& names) {
   return s;
 }
 
-std::optional<std::string> read_text_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-TomlError cannot_open_error(const std::string& path) {
-  return TomlError{path, 0, 0, "", "cannot open file"};
+TomlError unreadable_file_error(const std::string& path, std::string why) {
+  return TomlError{path, 0, 0, "", std::move(why)};
 }
 
 // ---------------------------------------------------------------- errors

@@ -163,9 +163,8 @@ std::string_view toml_type_name(const toml::node& n);
 /// "a, b, c".
 std::string join_names(const std::vector<std::string_view>& names);
 
-/// A whole file's bytes; nullopt when it cannot be opened.
-std::optional<std::string> read_text_file(const std::string& path);
-/// The error of a file that cannot be opened: "path:0:0: cannot open file".
-TomlError cannot_open_error(const std::string& path);
+/// The error of a file that cannot be read (devices/text_file.hpp gives
+/// `why`): "path:0:0: cannot open file", "path:0:0: not a regular file (a directory)".
+TomlError unreadable_file_error(const std::string& path, std::string why);
 
 }  // namespace demtrack

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <system_error>
 
+#include "devices/text_file.hpp"
+
 namespace demtrack::sim {
 
 namespace {
@@ -23,15 +25,6 @@ std::string number(double v) {
 
 std::string slot_key(std::size_t i, std::string_view field) {
   return "slot." + std::to_string(i) + "." + std::string(field);
-}
-
-std::optional<std::string> read_text_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) return std::nullopt;
-  return ss.str();
 }
 
 // Parsing helpers over the metadata map; each failure names the key.
@@ -194,7 +187,8 @@ bool record_pipeline(mcap::Recorder& recorder, const PipelineConfig& config,
     if (texts.contains(d.profile.name)) continue;
     if (const auto t = profile_texts.find(d.profile.name); t != profile_texts.end()) {
       texts[d.profile.name] = t->second;
-    } else if (auto file = read_text_file(d.profile.file)) {
+    } else if (std::string why;
+               auto file = read_text_file(d.profile.file, kMaxSettingsFileBytes, why)) {
       texts[d.profile.name] = std::move(*file);
     } else {
       error = where + ": no text for profile '" + d.profile.name + "' (file '" + d.profile.file +
@@ -204,7 +198,11 @@ bool record_pipeline(mcap::Recorder& recorder, const PipelineConfig& config,
   }
   for (const auto& [slot, id] : attached) {
     if (!slots.contains(slot)) {
-      error = "device '" + id + "' attached to unknown slot '" + slot + "'";
+      error = "device '";
+      error += id;
+      error += "' attached to unknown slot '";
+      error += slot;
+      error += "'";
       return false;
     }
   }
@@ -304,7 +302,11 @@ std::optional<RecordedPipeline> read_pipeline(const mcap::Reader& reader, std::s
       const std::string att = std::string(kProfileAttachmentPrefix) + *profile + ".toml";
       const mcap::Attachment* a = find_attachment(reader, att);
       if (!a) {
-        f.fail(label + ": attachment '" + att + "' missing");
+        std::string message = label;
+        message += ": attachment '";
+        message += att;
+        message += "' missing";
+        f.fail(std::move(message));
         return std::nullopt;
       }
       const std::string text(a->data.begin(), a->data.end());
@@ -327,7 +329,12 @@ std::optional<RecordedPipeline> read_pipeline(const mcap::Reader& reader, std::s
       std::string why;
       const auto map = AxisMap::parse(*axes, why);
       if (!map) {
-        f.fail(label + ": key '" + slot_key(i, imu + "axes") + "': " + why);
+        std::string message = label;
+        message += ": key '";
+        message += slot_key(i, imu + "axes");
+        message += "': ";
+        message += why;
+        f.fail(std::move(message));
         return std::nullopt;
       }
       d.profile.imus[k].segment = *seg;

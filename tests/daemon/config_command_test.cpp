@@ -94,6 +94,51 @@ TEST(CheckConfig, PipelineProblemsAreErrorsToo) {
   std::filesystem::remove(file);
 }
 
+// A directory used to read as an empty file: "ok (source simulated, ... 0 outputs)".
+TEST(CheckConfig, ADirectoryIsRefused) {
+  const Outcome r = check("/tmp");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.out, "");
+  EXPECT_EQ(r.err, "/tmp:0:0: not a regular file (a directory)\n/tmp: 1 error\n");
+}
+
+// /dev/zero used to be read until memory ran out.
+TEST(CheckConfig, ADeviceIsRefusedWithoutReadingIt) {
+  const Outcome r = check("/dev/zero");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, "/dev/zero:0:0: not a regular file (a character device)\n/dev/zero: 1 error\n");
+}
+
+TEST(CheckConfig, AFileOverTheCapIsRefused) {
+  // Valid TOML (a comment) one byte over 1 MiB.
+  const std::string file =
+      write_temp("demtrack-check-config-huge.toml", "#" + std::string((1U << 20U) - 1, 'x') + "\n");
+  const Outcome r = check(file);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, file + ":0:0: larger than 1 MiB (1048577 bytes)\n" + file + ": 1 error\n");
+  std::filesystem::remove(file);
+}
+
+// A socket path longer than sun_path used to pass; the daemon then only
+// warned and served no status.
+TEST(CheckConfig, SocketPathsMustFitSunPath) {
+  const std::string long_path = "/tmp/" + std::string(300, 's') + ".sock";
+  const std::string file =
+      write_temp("demtrack-check-config-socket.toml",
+                 "[status]\nsocket = \"" + long_path +
+                     "\"\n\n[[output.dem_stream]]\nunix_path = \"" + long_path + "\"\n");
+  const Outcome r = check(file);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, file +
+                       ":2:10: key 'status.socket': expected a Unix socket path of at most 107 "
+                       "bytes (sun_path), found 310 bytes\n" +
+                       file +
+                       ":5:13: key 'output.dem_stream[0].unix_path': expected a Unix socket path "
+                       "of at most 107 bytes (sun_path), found 310 bytes\n" +
+                       file + ": 2 errors\n");
+  std::filesystem::remove(file);
+}
+
 TEST(CheckConfig, UnreadableFile) {
   const Outcome r = check("/nonexistent/x.toml");
   EXPECT_EQ(r.code, 1);

@@ -88,6 +88,43 @@ const Broken kBroken[] = {
 INSTANTIATE_TEST_SUITE_P(Broken, DemtrackdConfigErrors, ::testing::ValuesIn(kBroken),
                          [](const auto& p) { return std::string(p.param.name); });
 
+// What is not a configuration file is refused before anything runs: a
+// directory used to run as an empty configuration (no outputs), /dev/zero
+// was read until memory ran out.
+TEST(DemtrackdConfigFile, ADirectoryIsRefused) {
+  const auto r =
+      test::run_program({DEMTRACKD_PATH, "-c", "/tmp", "--no-status-view", "--duration", "0.5"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, "/tmp:0:0: not a regular file (a directory)\ndemtrackd: 1 error(s) in /tmp\n");
+}
+
+TEST(DemtrackdConfigFile, ACharacterDeviceIsRefusedWithoutReadingIt) {
+  const auto r = test::run_program(
+      {DEMTRACKD_PATH, "-c", "/dev/zero", "--no-status-view", "--duration", "0.5"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err,
+            "/dev/zero:0:0: not a regular file (a character device)\ndemtrackd: 1 error(s) in "
+            "/dev/zero\n");
+}
+
+// A status socket path sun_path cannot hold is a configuration error, not
+// a warning at run time and no status.
+TEST(DemtrackdConfigFile, AStatusSocketPathLongerThanSunPathIsAnError) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("demtrackd-socket-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string file = (dir / "socket.toml").string();
+  std::ofstream(file) << "[status]\nsocket = \"/tmp/" << std::string(295, 's') << "\"\n";
+  const auto r =
+      test::run_program({DEMTRACKD_PATH, "-c", file, "--no-status-view", "--duration", "0.5"});
+  fs::remove_all(dir);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, file +
+                       ":2:10: key 'status.socket': expected a Unix socket path of at most 107 "
+                       "bytes (sun_path), found 300 bytes\ndemtrackd: 1 error(s) in " +
+                       file + "\n");
+}
+
 TEST(DemtrackdGoodConfig, RunsForTheDurationAndExitsZero) {
   const fs::path dir = fs::temp_directory_path() / ("demtrackd-good-" + std::to_string(::getpid()));
   fs::create_directories(dir);

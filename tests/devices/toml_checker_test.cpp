@@ -195,8 +195,7 @@ TEST(TomlChecker, PathsAndPositions) {
 }
 
 TEST(TomlChecker, UnreadableFile) {
-  EXPECT_FALSE(read_text_file("/nonexistent/demtrack/x.toml"));
-  EXPECT_EQ(cannot_open_error("/nonexistent/demtrack/x.toml").to_string(),
+  EXPECT_EQ(unreadable_file_error("/nonexistent/demtrack/x.toml", "cannot open file").to_string(),
             "/nonexistent/demtrack/x.toml:0:0: cannot open file");
 }
 
