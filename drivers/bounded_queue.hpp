@@ -22,22 +22,26 @@ class BoundedQueue {
   explicit BoundedQueue(std::size_t capacity) : ring_(capacity == 0 ? 1 : capacity) {}
 
   /// Adds an item; returns true if an older item was dropped to make room.
-  bool push(T item) {
-    bool dropped = false;
+  bool push(T item) { return push_evicting(std::move(item)).has_value(); }
+
+  /// Adds an item; returns the oldest one when it was dropped to make room
+  /// (so the caller can say whose it was), nullopt otherwise.
+  std::optional<T> push_evicting(T item) {
+    std::optional<T> evicted;
     {
       std::lock_guard lock(mutex_);
       if (size_ == ring_.size()) {
+        evicted.emplace(std::move(ring_[head_]));
         head_ = (head_ + 1) % ring_.size();
         --size_;
         ++dropped_;
-        dropped = true;
       }
       ring_[(head_ + size_) % ring_.size()] = std::move(item);
       ++size_;
       ++pushed_;
     }
     ready_.notify_one();
-    return dropped;
+    return evicted;
   }
 
   /// Removes the oldest item if there is one.

@@ -48,7 +48,9 @@ void claim(Context& c, Endpoints& taken, const toml::table& t, const std::string
 }  // namespace
 
 void parse_outputs(Context& c, const toml::table& t, DaemonConfig& out) {
-  c.check.allow_keys(t, "output", {"vmc", "dem_stream", "dds"});
+  c.check.allow_keys(t, "output", {"max_age_ms", "vmc", "dem_stream", "dds"});
+  if (const auto a = c.check.number(t, "output", "max_age_ms", false, 0, 60000))
+    out.output_max_age_ns = static_cast<std::int64_t>(*a * 1e6);
   Endpoints taken;
   const auto vmcs = c.check.tables(t, "output", "vmc");
   for (std::size_t i = 0; i < vmcs.size(); ++i) {

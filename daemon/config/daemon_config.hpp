@@ -79,6 +79,10 @@ struct DaemonConfig {
   std::vector<VmcOptions> vmc;
   std::vector<DemStreamOptions> dem_streams;
   std::vector<DdsOptions> dds;
+  /// output.max_age_ms: no output sends a frame more than this behind real
+  /// time (ns; 0 = no limit). After a stall the outputs resume at the
+  /// present and the skipped frames are counted as stale.
+  std::int64_t output_max_age_ns = 100'000'000;
   RecordingConfig recording;
   StatusConfig status;
 };

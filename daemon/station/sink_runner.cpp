@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "daemon/process/thread_priority.hpp"
+#include "drivers/transport.hpp"
 
 namespace demtrack::daemon {
 
@@ -74,6 +75,11 @@ void SinkRunner::run() {
   }
   for (;;) {
     if (auto frame = queue_.pop_for(kIdleWait)) {
+      const std::int64_t max_age = max_age_ns_.load(std::memory_order_relaxed);
+      if (max_age > 0 && drivers::monotonic_ns() - (*frame)->t_ns > max_age) {
+        stale_.fetch_add(1, std::memory_order_relaxed);
+        continue;
+      }
       sink_->write(**frame);
       written_.fetch_add(1, std::memory_order_relaxed);
       continue;
@@ -111,6 +117,7 @@ OutputStatus SinkRunner::status() const {
   out.dropped = queue_.dropped();
   out.errors = s.errors;
   out.last_error = s.last_error;
+  out.stale = stale_.load();
   return out;
 }
 

@@ -9,6 +9,12 @@
 // another CPU) out of the output's latency; its cost on the pipeline
 // thread is the encoding and the send calls (bench/daemon/output_bench,
 // latency_bench).
+//
+// Stale frames are dropped, not replayed: with a maximum age set
+// (set_max_age_ns), the thread skips a frame whose time is more than that
+// behind CLOCK_MONOTONIC when its turn comes, and counts it (stale()), so
+// a sink that fell behind resumes at the present instead of sending the
+// past at high speed.
 #pragma once
 
 #include <atomic>
@@ -60,7 +66,16 @@ class SinkRunner {
   /// Idempotent.
   void stop();
 
+  /// > 0: frames older than this (ns, frame t_ns behind CLOCK_MONOTONIC)
+  /// when the thread takes them are skipped and counted in stale(); 0 (the
+  /// default, and for virtual clocks) writes every frame. Any thread.
+  void set_max_age_ns(std::int64_t max_age_ns) { max_age_ns_.store(max_age_ns); }
+  /// A frame the offering thread found stale and did not offer: counted
+  /// here too, so stale() is everything this output did not send for age.
+  void note_stale() { stale_.fetch_add(1, std::memory_order_relaxed); }
+
   const FrameSink& sink() const { return *sink_; }
+  std::uint64_t stale() const { return stale_.load(); }
   std::uint64_t offered() const { return offered_.load(); }
   std::uint64_t dropped() const { return queue_.dropped(); }
   std::uint64_t written() const { return written_.load(); }
@@ -74,6 +89,8 @@ class SinkRunner {
   drivers::BoundedQueue<FramePtr> queue_;
   std::atomic<std::uint64_t> offered_{0};
   std::atomic<std::uint64_t> written_{0};
+  std::atomic<std::uint64_t> stale_{0};
+  std::atomic<std::int64_t> max_age_ns_{0};
   std::atomic<bool> stopping_{false};
   int realtime_priority_ = 0;
   bool inline_ = false;

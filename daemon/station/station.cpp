@@ -34,6 +34,10 @@ namespace {
 constexpr std::int64_t kSecondNs = 1'000'000'000;
 constexpr std::int64_t kSnapshotPeriodNs = 100'000'000;  // status refresh
 constexpr auto kPopWait = std::chrono::milliseconds(1);  // pipeline thread idle step
+// A pipeline thread that has not come round its loop (at most kPopWait
+// plus 256 packets' work) for this long is reported as stalled.
+constexpr std::int64_t kStallReportNs = 250'000'000;
+constexpr std::int64_t kDropLogPeriodNs = 5'000'000'000;  // at most one drop line per 5 s
 
 // The configuration and calibration texts the recording keeps (both were
 // read and checked already; a file that changed meanwhile records as "").
@@ -53,7 +57,18 @@ std::string base_name(const std::string& path) {
 class Station::Inbox final : public SourceOutput {
  public:
   explicit Inbox(std::size_t capacity) : packets(capacity) {}
-  void packet(Packet&& p) override { packets.push(std::move(p)); }
+  void packet(Packet&& p) override {
+    // The dropped packet says whose it was; the map is touched only then.
+    if (auto old = packets.push_evicting(std::move(p))) {
+      std::lock_guard lock(drops_mutex);
+      ++drops_by_device[old->device_id];
+    }
+  }
+  std::uint64_t drops_of(const std::string& device_id) const {
+    std::lock_guard lock(drops_mutex);
+    const auto it = drops_by_device.find(device_id);
+    return it == drops_by_device.end() ? 0 : it->second;
+  }
   void event(SourceEvent&& e) override {
     std::lock_guard lock(mutex);
     events.push_back(std::move(e));
@@ -68,6 +83,8 @@ class Station::Inbox final : public SourceOutput {
   std::mutex mutex;
   std::vector<SourceEvent> events;
   std::atomic<bool> has_events{false};
+  mutable std::mutex drops_mutex;
+  std::map<std::string, std::uint64_t> drops_by_device;  // queue-full drops per device id
 };
 
 Station::Station(const DaemonConfig& config, StationOptions options)
@@ -84,8 +101,10 @@ std::unique_ptr<Station> Station::create(const DaemonConfig& config, StationOpti
     error = "user.body: " + *why;
     return nullptr;
   }
-  std::unique_ptr<Station> s(new Station(config, options));
-  s->start_ns_ = options.virtual_clock ? options.start_ns : drivers::monotonic_ns();
+  std::unique_ptr<Station> s(new Station(config, std::move(options)));
+  s->start_ns_ = s->options_.virtual_clock ? s->options_.start_ns : drivers::monotonic_ns();
+  // A virtual clock is never behind itself: its frames are never stale.
+  s->max_age_ns_.store(s->options_.virtual_clock ? 0 : config.output_max_age_ns);
   s->virtual_now_.store(s->start_ns_);
   switch (config.source) {
     case SourceKind::simulated: {
@@ -99,7 +118,7 @@ std::unique_ptr<Station> Station::create(const DaemonConfig& config, StationOpti
       auto pc = pipeline_config_for(*trainee, config, error);
       if (!pc) return nullptr;
       s->pipeline_config_ = std::move(*pc);
-      auto src = std::make_unique<SimSource>(std::move(trainee), options.sim_step_ns);
+      auto src = std::make_unique<SimSource>(std::move(trainee), s->options_.sim_step_ns);
       s->sim_ = src.get();
       s->source_ = std::move(src);
       break;
@@ -109,7 +128,7 @@ std::unique_ptr<Station> Station::create(const DaemonConfig& config, StationOpti
       if (!pc) return nullptr;
       s->pipeline_config_ = std::move(*pc);
       LiveSourceOptions lo;
-      lo.backend_factory = options.backend_factory;
+      lo.backend_factory = s->options_.backend_factory;
       auto src = LiveSource::create(config.devices, s->pipeline_config_, std::move(lo), error);
       if (!src) return nullptr;
       s->source_ = std::move(src);
@@ -164,7 +183,7 @@ bool Station::build_outputs(const DaemonConfig& config,
   for (const auto& o : config.vmc) {
     auto s = make_vmc_sink(o, skeleton_, error);
     if (!s) {
-      error = "output.vmc " + o.address + ":" + std::to_string(o.port) + ": " + error;
+      error.insert(0, "output.vmc " + o.address + ":" + std::to_string(o.port) + ": ");
       return false;
     }
     sinks.push_back(std::move(s));
@@ -173,7 +192,7 @@ bool Station::build_outputs(const DaemonConfig& config,
   for (const auto& o : config.dem_streams) {
     auto s = make_dem_stream_sink(o, skeleton_, error);
     if (!s) {
-      error = "output.dem_stream: " + error;
+      error.insert(0, "output.dem_stream: ");
       return false;
     }
     sinks.push_back(std::move(s));
@@ -185,7 +204,7 @@ bool Station::build_outputs(const DaemonConfig& config,
   for (const auto& o : config.dds) {
     auto s = make_dds_sink(o, skeleton_, error);
     if (!s) {
-      error = "output.dds " + o.station + ": " + error;
+      error.insert(0, "output.dds " + o.station + ": ");
       return false;
     }
     sinks.push_back(std::move(s));
@@ -198,6 +217,8 @@ bool Station::build_outputs(const DaemonConfig& config,
     out.push_back(std::make_unique<SinkRunner>(std::move(s), options_.sink_queue_capacity,
                                                options_.realtime_priority));
   }
+  const std::int64_t max_age = options_.virtual_clock ? 0 : config.output_max_age_ns;
+  for (auto& r : out) r->set_max_age_ns(max_age);
   return true;
 }
 
@@ -208,6 +229,7 @@ bool Station::start(std::string& error) {
   for (auto& s : extra_sinks_) {
     runners.push_back(std::make_unique<SinkRunner>(std::move(s), options_.sink_queue_capacity,
                                                    options_.realtime_priority));
+    runners.back()->set_max_age_ns(max_age_ns_.load());
   }
   extra_sinks_.clear();
 
@@ -270,6 +292,7 @@ bool Station::start(std::string& error) {
   }
 
   started_ = true;
+  heartbeat_ns_.store(drivers::monotonic_ns());
   running_.store(true);
   refresh_snapshot(start_ns_, true);
   if (!options_.virtual_clock) {
@@ -317,7 +340,16 @@ void Station::pipeline_thread() {
       spdlog::info("pipeline and output threads: SCHED_FIFO priority {}",
                    options_.realtime_priority);
   }
+  const bool watchdog = options_.watchdog_period_ns > 0 && options_.watchdog_ping;
+  std::int64_t next_ping_ns = 0;
   while (!stopping_.load(std::memory_order_relaxed)) {
+    const std::int64_t turn = drivers::monotonic_ns();
+    heartbeat_ns_.store(turn, std::memory_order_relaxed);
+    if (watchdog && turn >= next_ping_ns) {
+      options_.watchdog_ping();
+      next_ping_ns = turn + options_.watchdog_period_ns;
+    }
+    if (options_.pipeline_loop_hook) options_.pipeline_loop_hook();
     auto p = inbox_->packets.pop_for(kPopWait);
     std::lock_guard lock(pipeline_mutex_);
     if (inbox_->has_events.load(std::memory_order_acquire)) drain_events();
@@ -426,11 +458,22 @@ void Station::process(Packet& p) {
 
 void Station::on_frame(const fusion::Frame& f) {
   auto shared = std::make_shared<const fusion::Frame>(f);
+  const std::int64_t now = now_ns();
+  // Behind real time by more than the maximum age (the pipeline stalled,
+  // or is catching up on a backlog): no output gets it. The recording
+  // still does: it keeps what happened, not what the Agent saw.
+  const std::int64_t max_age = max_age_ns_.load(std::memory_order_relaxed);
+  const bool stale = max_age > 0 && now - f.t_ns > max_age;
+  if (stale) stale_frames_.fetch_add(1, std::memory_order_relaxed);
   {
     std::lock_guard lock(sinks_mutex_);
-    for (auto& r : runners_) r->offer(shared);
+    for (auto& r : runners_) {
+      if (stale)
+        r->note_stale();
+      else
+        r->offer(shared);
+    }
   }
-  const std::int64_t now = now_ns();
   if (current_packet_ != nullptr && !options_.virtual_clock) {
     latencies_.push_back({now, now - current_packet_->t_ns});
   }
@@ -464,6 +507,15 @@ void Station::refresh_snapshot(std::int64_t now, bool force) {
     s.pipeline_latency_p50_us = static_cast<double>(l[l.size() / 2]) * 1e-3;
     s.pipeline_latency_p99_us = static_cast<double>(l[(l.size() * 99) / 100]) * 1e-3;
   }
+  s.packet_queue_capacity = inbox_->packets.capacity();
+  s.packet_queue_dropped = inbox_->packets.dropped();
+  s.late_packets = pipeline_->counters().late_packets;
+  s.stale_frames = stale_frames_.load();
+  // A live device's own read queue (drivers::Connection) drops too.
+  std::map<std::string, std::uint64_t> transport_drops;
+  if (const auto* live = dynamic_cast<const LiveSource*>(source_.get())) {
+    for (const auto& v : live->slots()) transport_drops[v.slot] = v.stats.drops;
+  }
   for (const PipelineDeviceStatus& d : pipeline_->devices()) {
     DeviceStatus ds;
     ds.slot = d.slot;
@@ -476,6 +528,11 @@ void Station::refresh_snapshot(std::int64_t now, bool force) {
     ds.state = st.state;
     ds.reason = st.reason;
     ds.packets = d.packets;
+    ds.late_packets = d.late_packets;
+    if (!d.device_id.empty()) ds.drops_queue_full = inbox_->drops_of(d.device_id);
+    if (const auto t = transport_drops.find(d.slot); t != transport_drops.end())
+      ds.drops_transport = t->second;
+    ds.drops = ds.drops_queue_full + ds.drops_transport;
     ds.decode_errors = d.errors.total();
     ds.last_error = d.errors.last_message();
     auto& h = st.packet_history;
@@ -516,13 +573,64 @@ void Station::refresh_snapshot(std::int64_t now, bool force) {
     }
     s.calibration.messages = c->messages();
   }
+  log_drops(now, s);
   std::lock_guard lock(status_mutex_);
   status_ = std::move(s);
 }
 
+void Station::log_drops(std::int64_t now, const StationStatus& s) {
+  DropTotals t;
+  for (const auto& d : s.devices) t.transport += d.drops_transport;
+  t.queue_full = s.packet_queue_dropped;
+  t.late = s.late_packets;
+  t.stale = s.stale_frames;
+  const DropTotals& l = logged_drops_;
+  if (t.queue_full == l.queue_full && t.transport == l.transport && t.late == l.late &&
+      t.stale == l.stale) {
+    return;
+  }
+  if (now < next_drop_log_ns_) return;
+  std::string per_device;
+  for (const auto& d : s.devices) {
+    if (d.drops > 0)
+      per_device += (per_device.empty() ? "" : ", ") + d.slot + " " + std::to_string(d.drops);
+  }
+  spdlog::warn(
+      "dropped since the last report: {} packets (packet queue full, of {}), {} packets (device "
+      "read queues full), {} late packets, {} stale frames (older than {} ms, not sent); totals "
+      "per device: {}",
+      t.queue_full - l.queue_full, s.packet_queue_capacity, t.transport - l.transport,
+      t.late - l.late, t.stale - l.stale, max_age_ns_.load() / 1'000'000,
+      per_device.empty() ? std::string("none") : per_device);
+  logged_drops_ = t;
+  next_drop_log_ns_ = now + kDropLogPeriodNs;
+}
+
 StationStatus Station::status() const {
-  std::lock_guard lock(status_mutex_);
-  return status_;
+  StationStatus s;
+  {
+    std::lock_guard lock(status_mutex_);
+    s = status_;
+  }
+  if (options_.virtual_clock || !running_.load()) return s;
+  // Read now, not at the last snapshot: they change while the pipeline
+  // thread is stuck.
+  const std::int64_t now = drivers::monotonic_ns();
+  s.now_ns = now;
+  s.uptime_s = static_cast<double>(now - start_ns_) * 1e-9;
+  s.packet_queue_dropped = inbox_->packets.dropped();
+  s.stale_frames = stale_frames_.load();
+  for (auto& d : s.devices) {
+    if (d.device_id.empty()) continue;
+    d.drops_queue_full = inbox_->drops_of(d.device_id);
+    d.drops = d.drops_queue_full + d.drops_transport;
+  }
+  const std::int64_t since = now - heartbeat_ns_.load();
+  if (since > kStallReportNs) {
+    s.pipeline_state = "stalled";
+    s.pipeline_stalled_s = static_cast<double>(since) * 1e-9;
+  }
+  return s;
 }
 
 void Station::start_calibration(fusion::CalibrationPlan plan) {
@@ -567,6 +675,8 @@ bool Station::reload(const DaemonConfig& config, std::string& error) {
     }
   }
   config_.vmc = config.vmc;
+  config_.output_max_age_ns = config.output_max_age_ns;
+  if (!options_.virtual_clock) max_age_ns_.store(config.output_max_age_ns);
   config_.dem_streams = config.dem_streams;
   config_.dds = config.dds;
   config_.user.calibration_file = config.user.calibration_file;

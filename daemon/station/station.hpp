@@ -18,12 +18,24 @@
 //
 // Every device state change is logged (spdlog, with slot, device and
 // reason) and, when recording, written to /events.
+//
+// Every drop is counted where it happens and reaches the status (JSON and
+// terminal view) and a rate-limited log line with its reason: packets the
+// packet queue dropped (per device: the oldest packet's device), packets a
+// live device's own read queue dropped, late packets, and stale frames —
+// in real time a frame more than output.max_age_ms behind the clock is
+// handed to no output (each SinkRunner also skips the ones that aged in
+// its queue), so after a stall the outputs resume at the present. The
+// status is computed on the caller's thread from the last snapshot plus
+// live counters, so while the pipeline thread is stalled it still changes
+// and says "stalled" with how long.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -67,6 +79,16 @@ struct StationOptions {
   /// Open the configured recording (config.recording) at start().
   bool config_recording = true;
   std::string version = "0.1";
+  /// Test hook: called on the pipeline thread (realtime only) at the top
+  /// of every loop, before it takes packets; a test blocks in it to stall
+  /// the pipeline. Empty = none.
+  std::function<void()> pipeline_loop_hook;
+  /// Liveness (systemd's watchdog, daemon/process/service_notify.hpp): the
+  /// pipeline thread calls watchdog_ping from its own loop at least every
+  /// watchdog_period_ns (realtime only; 0 or empty = off), so a hung
+  /// pipeline, not only a hung process, stops the pings.
+  std::int64_t watchdog_period_ns = 0;
+  std::function<void()> watchdog_ping;
   /// source = "live": creates the device backend for a transport (tests
   /// inject drivers/fake_transport.hpp); empty = the real hidapi, libusb
   /// and SocketCAN backends (daemon/station/device_backends.hpp).
@@ -110,6 +132,9 @@ class Station {
   /// Waits until every sink wrote what it was given, and flushes them.
   void flush_outputs();
 
+  /// The last snapshot (refreshed by the pipeline thread every 100 ms)
+  /// with the clock, the drop counters and the pipeline's liveness read
+  /// now. Thread-safe; never waits for the pipeline thread.
   StationStatus status() const;
   /// The station's clock: CLOCK_MONOTONIC, or the virtual time.
   std::int64_t now_ns() const;
@@ -150,6 +175,8 @@ class Station {
   // The calibration event a replay starts the same plan from.
   void record_calibration_start(std::int64_t t_ns, const fusion::CalibrationPlan& plan);
   void log_event(const SourceEvent& e);
+  // At most every kDropLogPeriodNs: what was dropped since the last line, and why.
+  void log_drops(std::int64_t now, const StationStatus& s);
 
   DaemonConfig config_;
   StationOptions options_;
@@ -172,6 +199,11 @@ class Station {
   std::optional<DaemonConfig> pending_reload_calibration_;
 
   std::int64_t start_ns_ = 0;
+  // Realtime: frames older than this are handed to no output (0 = off).
+  std::atomic<std::int64_t> max_age_ns_{0};
+  std::atomic<std::uint64_t> stale_frames_{0};
+  // The pipeline thread's last time round its loop (CLOCK_MONOTONIC ns).
+  std::atomic<std::int64_t> heartbeat_ns_{0};
   std::atomic<std::int64_t> virtual_now_{0};
   std::atomic<bool> running_{false};
   std::atomic<bool> stopping_{false};
@@ -192,6 +224,11 @@ class Station {
     std::deque<std::pair<std::int64_t, std::uint64_t>> packet_history;  // (now, packets)
   };
   std::map<std::string, SlotState> slots_;
+  struct DropTotals {
+    std::uint64_t queue_full = 0, transport = 0, late = 0, stale = 0;
+  };
+  DropTotals logged_drops_;  // what the last drop line reported
+  std::int64_t next_drop_log_ns_ = 0;
 
   mutable std::mutex status_mutex_;
   StationStatus status_;

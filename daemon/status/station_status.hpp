@@ -22,7 +22,13 @@ struct DeviceStatus {
   std::string reason;  ///< why it is in that state (last event), "" if none
   double rate_hz = 0;  ///< packets per second over the last second
   std::uint64_t packets = 0;
-  std::uint64_t drops = 0;  ///< queue overflows and sequence gaps
+  /// Packets of this device lost on the way to the pipeline:
+  /// drops_queue_full + drops_transport.
+  std::uint64_t drops = 0;
+  std::uint64_t drops_queue_full = 0;  ///< dropped (oldest first) by the station's packet queue
+  std::uint64_t drops_transport = 0;   ///< dropped by the device's own read queue (live devices)
+  /// Arrived after the frame of their time was sent (decoded, but that frame missed them).
+  std::uint64_t late_packets = 0;
   std::uint64_t decode_errors = 0;
   std::string last_error;  ///< newest decode/transport error text
   double latency_ms = 0;   ///< mean packet t_ns → pipeline, last second
@@ -40,6 +46,9 @@ struct OutputStatus {
   std::uint64_t dropped = 0;  ///< dropped by the bounded queue in front of the sink
   std::uint64_t errors = 0;
   std::string last_error;
+  /// Not sent because older than the maximum frame age (output.max_age_ms)
+  /// when their turn came: after a stall the stream resumes at the present.
+  std::uint64_t stale = 0;
 };
 
 struct RecordingStatus {
@@ -69,6 +78,17 @@ struct StationStatus {
   double frame_rate_hz = 0;            ///< measured over the last second
   double pipeline_latency_p50_us = 0;  ///< packet receive → frame handed to sinks
   double pipeline_latency_p99_us = 0;
+  /// "running", or "stalled" while the pipeline thread has not come round
+  /// its loop for a quarter of a second; the status is served from the
+  /// main thread, so it stays live and says so.
+  std::string pipeline_state = "running";
+  double pipeline_stalled_s = 0;            ///< how long it has been stalled, s (0 while running)
+  std::uint64_t packet_queue_capacity = 0;  ///< the sources → pipeline queue, packets
+  std::uint64_t packet_queue_dropped = 0;   ///< dropped there (oldest first), all devices
+  std::uint64_t late_packets = 0;           ///< all devices (DeviceStatus::late_packets)
+  /// Frames older than the maximum frame age handed to no output (each
+  /// output counts them in OutputStatus::stale too).
+  std::uint64_t stale_frames = 0;
   std::vector<DeviceStatus> devices;
   std::array<SideStatus, 2> sides{};  ///< [left, right]
   std::vector<OutputStatus> outputs;

@@ -45,6 +45,9 @@ void fields(V& v, S& d) {
   v("rate_hz", d.rate_hz);
   v("packets", d.packets);
   v("drops", d.drops);
+  v("drops_queue_full", d.drops_queue_full);
+  v("drops_transport", d.drops_transport);
+  v("late_packets", d.late_packets);
   v("decode_errors", d.decode_errors);
   v("last_error", d.last_error);
   v("latency_ms", d.latency_ms);
@@ -60,6 +63,7 @@ void fields(V& v, S& o) {
   v("name", o.name);
   v("frames", o.frames);
   v("dropped", o.dropped);
+  v("stale", o.stale);
   v("errors", o.errors);
   v("last_error", o.last_error);
 }
@@ -91,6 +95,12 @@ void fields(V& v, S& s) {
   v("frame_rate_hz", s.frame_rate_hz);
   v("pipeline_latency_p50_us", s.pipeline_latency_p50_us);
   v("pipeline_latency_p99_us", s.pipeline_latency_p99_us);
+  v("pipeline_state", s.pipeline_state);
+  v("pipeline_stalled_s", s.pipeline_stalled_s);
+  v("packet_queue_capacity", s.packet_queue_capacity);
+  v("packet_queue_dropped", s.packet_queue_dropped);
+  v("late_packets", s.late_packets);
+  v("stale_frames", s.stale_frames);
   v("devices", s.devices);
   v("sides", s.sides);
   v("outputs", s.outputs);

@@ -84,6 +84,15 @@ std::vector<std::string> render_status(const StationStatus& st, std::size_t widt
   add("frames " + std::to_string(st.frames) + " @ " + fixed(st.frame_rate_hz, 1) + "/" +
       fixed(st.output_rate_hz, 0) + " Hz  latency p50 " + fixed(st.pipeline_latency_p50_us, 0) +
       " us  p99 " + fixed(st.pipeline_latency_p99_us, 0) + " us");
+  if (st.pipeline_state != "running" && !st.pipeline_state.empty()) {
+    add("! pipeline " + st.pipeline_state + " " + fixed(st.pipeline_stalled_s, 1) + " s");
+  }
+  // Every loss with its reason, once there is one.
+  if (st.packet_queue_dropped + st.late_packets + st.stale_frames > 0) {
+    add("dropped: " + std::to_string(st.packet_queue_dropped) + " packets queue full (of " +
+        std::to_string(st.packet_queue_capacity) + "), " + std::to_string(st.late_packets) +
+        " late, " + std::to_string(st.stale_frames) + " stale frames");
+  }
 
   if (st.devices.empty()) {
     add("devices: none configured");
@@ -111,7 +120,8 @@ std::vector<std::string> render_status(const StationStatus& st, std::size_t widt
   } else {
     for (const auto& o : st.outputs) {
       add("output " + o.name + "  frames " + std::to_string(o.frames) + "  dropped " +
-          std::to_string(o.dropped) + "  errors " + std::to_string(o.errors));
+          std::to_string(o.dropped) + "  stale " + std::to_string(o.stale) + "  errors " +
+          std::to_string(o.errors));
       if (!o.last_error.empty()) add("  ! " + o.last_error);
     }
   }
@@ -134,6 +144,22 @@ std::vector<std::string> render_status(const StationStatus& st, std::size_t widt
   add(cal);
   for (const auto& m : c.messages) add("  " + m);
   return lines;
+}
+
+std::string status_summary(const StationStatus& st) {
+  std::size_t streaming = 0;
+  for (const auto& d : st.devices) {
+    if (d.state == "streaming" || d.state == "simulated" || d.state == "replay") ++streaming;
+  }
+  std::string s;
+  if (st.pipeline_state != "running" && !st.pipeline_state.empty()) {
+    s = "pipeline " + st.pipeline_state + " " + fixed(st.pipeline_stalled_s, 1) + " s; ";
+  }
+  s += std::to_string(st.frames) + " frames at " + fixed(st.frame_rate_hz, 1) + " Hz, " +
+       std::to_string(streaming) + "/" + std::to_string(st.devices.size()) +
+       " devices streaming, dropped " + std::to_string(st.packet_queue_dropped) + " packets, " +
+       std::to_string(st.stale_frames) + " stale frames";
+  return sanitize(s);
 }
 
 std::string redraw_sequence(std::size_t previous_lines) {

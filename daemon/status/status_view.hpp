@@ -27,6 +27,11 @@ std::vector<std::string> render_status(const StationStatus& status, std::size_t 
 /// clears to the end of the screen; "" when nothing was drawn yet.
 std::string redraw_sequence(std::size_t previous_lines);
 
+/// One line for systemd's STATUS= (`systemctl status demtrackd`):
+/// "pipeline stalled 2.3 s; ..." first when stalled, then frames, rate,
+/// devices streaming and what was lost.
+std::string status_summary(const StationStatus& status);
+
 /// "1h02m03s", "4m05s", "12s".
 std::string format_duration(double seconds);
 /// "950 B", "12.3 kB", "4.5 MB", "1.2 GB" (powers of 1000).

@@ -190,9 +190,12 @@ void Pipeline::push(const Packet& p, const FrameCallback& on_frame) {
     ++m.counters.unknown_device_packets;
     return;
   }
-  if (const auto last = m.clock.last_tick(); last && p.t_ns <= *last) ++m.counters.late_packets;
   const std::size_t i = it->second;
   PipelineDeviceStatus& st = m.status[i];
+  if (const auto last = m.clock.last_tick(); last && p.t_ns <= *last) {
+    ++m.counters.late_packets;
+    ++st.late_packets;
+  }
   ++st.packets;
   st.last_packet_ns = p.t_ns;
   m.current = i;

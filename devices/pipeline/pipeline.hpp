@@ -70,7 +70,9 @@ struct PipelineDeviceStatus {
   std::uint64_t packets = 0;
   std::uint64_t samples = 0;
   std::int64_t last_packet_ns = 0;  ///< 0 before the first packet
-  DecodeErrors errors;              ///< of the current decoder plus all earlier ones
+  /// Packets at or before an already emitted tick (PipelineCounters::late_packets, per slot).
+  std::uint64_t late_packets = 0;
+  DecodeErrors errors;  ///< of the current decoder plus all earlier ones
 };
 
 struct PipelineCounters {

@@ -130,6 +130,21 @@ TEST(ConfigLoader, VmcAssistantDefaultsToItsPort) {
   EXPECT_EQ(r.config->vmc.at(0).port, 39540);
 }
 
+TEST(ConfigLoader, OutputMaxAgeDefaultsTo100MsAndZeroTurnsItOff) {
+  const auto def = parse_config("", "a.toml");
+  ASSERT_TRUE(def.config);
+  EXPECT_EQ(def.config->output_max_age_ns, 100'000'000);
+  const auto set = parse_config("[output]\nmax_age_ms = 250\n", "a.toml");
+  ASSERT_TRUE(set.config);
+  EXPECT_EQ(set.config->output_max_age_ns, 250'000'000);
+  const auto off = parse_config("[output]\nmax_age_ms = 0\n", "a.toml");
+  ASSERT_TRUE(off.config);
+  EXPECT_EQ(off.config->output_max_age_ns, 0);
+  const auto bad = parse_config("[output]\nmax_age_ms = -1\n", "a.toml");
+  EXPECT_EQ(messages(bad), std::vector<std::string>{"a.toml:2:14: key 'output.max_age_ms': "
+                                                    "expected a number 0..60000, found -1"});
+}
+
 TEST(ConfigLoader, MissingFileIsAnError) {
   const auto r = load_config("/nonexistent/demtrackd.toml");
   EXPECT_FALSE(r.config);
@@ -236,7 +251,8 @@ const Broken kBroken[] = {
       "letters, digits, '_' and '-'"}},
     {"unknown_output_kind",
      "[[output.osc]]\nport = 1\n",
-     {"c.toml:1:10: key 'output.osc': unknown key; expected one of: vmc, dem_stream, dds"}},
+     {"c.toml:1:10: key 'output.osc': unknown key; expected one of: max_age_ms, vmc, dem_stream, "
+      "dds"}},
     {"output_not_array",
      "[output]\nvmc = 3\n",
      {"c.toml:2:7: key 'output.vmc': expected an array of tables ([[output.vmc]]), found an "

@@ -85,10 +85,11 @@ class UdpReceiver {
     a.sin_family = AF_INET;
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     a.sin_port = 0;
-    bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+    // A failed bind shows as port() 0, to which every send fails.
+    if (bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0) bind_failed_ = true;
     socklen_t len = sizeof(a);
     getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len);
-    port_ = ntohs(a.sin_port);
+    port_ = bind_failed_ ? 0 : ntohs(a.sin_port);
     thread_ = std::thread([this] {
       std::vector<std::uint8_t> buf(65536);
       while (!stop_.load()) {
@@ -119,6 +120,7 @@ class UdpReceiver {
  private:
   int fd_ = -1;
   std::uint16_t port_ = 0;
+  bool bind_failed_ = false;
   std::atomic<bool> stop_{false};
   std::mutex mutex_;
   std::vector<std::vector<std::uint8_t>> datagrams_;

@@ -86,6 +86,35 @@ TEST(StatusJson, DocumentHasEveryFieldUnderItsName) {
   EXPECT_EQ(j.find('\n'), std::string::npos);
 }
 
+// Every drop reaches the document with its reason, and a stalled pipeline says so.
+TEST(StatusJson, DropsAndStallUnderTheirNames) {
+  StationStatus s = test::sample_status();
+  s.pipeline_state = "stalled";
+  s.pipeline_stalled_s = 2.5;
+  s.packet_queue_capacity = 8192;
+  s.packet_queue_dropped = 2700;
+  s.late_packets = 12;
+  s.stale_frames = 1150;
+  s.devices[0].drops = 5;
+  s.devices[0].drops_queue_full = 3;
+  s.devices[0].drops_transport = 2;
+  s.devices[0].late_packets = 7;
+  s.outputs[0].stale = 1150;
+  const std::string j = to_json(s);
+  for (const char* key :
+       {"\"pipeline_state\":\"stalled\"", "\"pipeline_stalled_s\":2.5",
+        "\"packet_queue_capacity\":8192", "\"packet_queue_dropped\":2700", "\"late_packets\":12",
+        "\"stale_frames\":1150",
+        "\"drops\":5,\"drops_queue_full\":3,\"drops_transport\":2,\"late_packets\":7",
+        "\"dropped\":2,\"stale\":1150"}) {
+    EXPECT_NE(j.find(key), std::string::npos) << key << " in " << j;
+  }
+  std::string error;
+  const auto back = parse_status_json(j, error);
+  ASSERT_TRUE(back) << error;
+  EXPECT_EQ(to_json(*back), j);
+}
+
 TEST(StatusJson, NanNeverReachesTheDocument) {
   StationStatus s = test::sample_status();
   s.frame_rate_hz = std::nan("");

@@ -57,6 +57,40 @@ TEST(StatusView, ShowsDevicesSidesOutputsRecordingAndCalibration) {
   EXPECT_NE(row->find("      3       1     1.8"), std::string::npos) << *row;
 }
 
+// A stalled pipeline and every drop, with its reason, are on the screen.
+TEST(StatusView, ShowsAStalledPipelineAndTheDropsWithTheirReasons) {
+  StationStatus s = test::sample_status();
+  s.pipeline_state = "stalled";
+  s.pipeline_stalled_s = 2.34;
+  s.packet_queue_capacity = 8192;
+  s.packet_queue_dropped = 2700;
+  s.late_packets = 12;
+  s.stale_frames = 1150;
+  s.outputs[0].stale = 1150;
+  const std::string text = joined(render_status(s));
+  for (const char* want : {"! pipeline stalled 2.3 s",
+                           "dropped: 2700 packets queue full (of 8192), 12 late, 1150 stale frames",
+                           "output vmc 127.0.0.1:39539  frames 223410  dropped 2  stale 1150"}) {
+    EXPECT_NE(text.find(want), std::string::npos) << "missing '" << want << "' in\n" << text;
+  }
+  // A running pipeline without losses shows neither line.
+  const std::string calm = joined(render_status(test::sample_status()));
+  EXPECT_EQ(calm.find("pipeline stalled"), std::string::npos) << calm;
+  EXPECT_EQ(calm.find("dropped:"), std::string::npos) << calm;
+}
+
+TEST(StatusView, OneLineSummaryForSystemd) {
+  StationStatus s = test::sample_status();
+  s.packet_queue_dropped = 9;
+  s.stale_frames = 4;
+  EXPECT_EQ(status_summary(s),
+            "372350 frames at 99.8 Hz, 1/2 devices streaming, dropped 9 packets, 4 stale frames");
+  s.pipeline_state = "stalled";
+  s.pipeline_stalled_s = 2.31;
+  EXPECT_EQ(status_summary(s).rfind("pipeline stalled 2.3 s; 372350 frames", 0), 0U)
+      << status_summary(s);
+}
+
 TEST(StatusView, EveryLineFitsTheWidth) {
   StationStatus s = test::sample_status();
   s.devices[0].last_error = std::string(300, 'x');
