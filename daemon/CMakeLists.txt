@@ -8,6 +8,19 @@ demtrack_link(demtrack_daemon demtrack_sim demtrack_devices demtrack_drivers
               demtrack_fusion demtrack_client CLI11::CLI11 spdlog::spdlog PkgConfig::TOMLPP
               nlohmann_json::nlohmann_json)
 
+# systemd supervision (daemon/process/service_notify.hpp): sd_notify when
+# libsystemd is found (scripts/install-deps installs libsystemd-dev);
+# without it the notifications are no-ops.
+pkg_check_modules(LIBSYSTEMD IMPORTED_TARGET libsystemd)
+if(LIBSYSTEMD_FOUND)
+  demtrack_link(demtrack_daemon PkgConfig::LIBSYSTEMD)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/process/service_notify.cpp PROPERTIES
+    COMPILE_DEFINITIONS "DEMTRACK_HAVE_SYSTEMD=1")
+  message(STATUS "demtrack: systemd notification (sd_notify) enabled")
+else()
+  message(STATUS "demtrack: systemd notification disabled (libsystemd not found)")
+endif()
+
 # Cyclone DDS output (daemon/outputs/dds/dds_sink.cpp): only when the package is found;
 # without it the daemon builds and make_dds_sink() says so. The IDL's
 # generated C is a library of its own, built without our warning flags.

@@ -9,6 +9,7 @@
 
 #include "daemon/config/config_loader.hpp"
 #include "daemon/process/logging.hpp"
+#include "daemon/process/service_notify.hpp"
 #include "daemon/process/signals.hpp"
 #include "daemon/station/station.hpp"
 #include "daemon/status/status_json.hpp"
@@ -18,7 +19,13 @@
 
 namespace demtrack::daemon {
 
+namespace {
+constexpr std::int64_t kNotifyPeriodNs = 1'000'000'000;  // STATUS= at most once a second
+}  // namespace
+
 std::string default_config_path() {
+  // Read while the program starts, before any thread that could setenv().
+  // NOLINTNEXTLINE(concurrency-mt-unsafe)
   if (const char* env = std::getenv("DEMTRACK_CONFIG"); env != nullptr && *env != '\0') return env;
   return DEMTRACK_DEFAULT_CONFIG;
 }
@@ -48,6 +55,9 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
   std::string error;
   StationOptions station_options;
   station_options.realtime_priority = options.realtime_priority;
+  // Under systemd's watchdog the pipeline thread itself pings.
+  station_options.watchdog_period_ns = watchdog_ping_period_ns();
+  station_options.watchdog_ping = notify_watchdog;
   auto station = Station::create(config, station_options, error);
   if (!station) {
     err << "demtrackd: " << path << ": " << error << "\n";
@@ -71,6 +81,12 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
   const auto view_period = std::chrono::milliseconds(
       config.status.terminal_rate_hz > 0 ? static_cast<int>(1000.0 / config.status.terminal_rate_hz)
                                          : 250);
+  notify_ready(status_summary(station->status()));
+  if (station_options.watchdog_period_ns > 0) {
+    spdlog::info("watchdog: the pipeline thread pings every {} ms",
+                 station_options.watchdog_period_ns / 1'000'000);
+  }
+  std::int64_t next_notify_ns = 0;
   std::size_t drawn = 0;
   const std::int64_t deadline =
       options.duration_s > 0
@@ -96,6 +112,10 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
     }
     const StationStatus status = station->status();
     if (server) server->publish(to_json(status));
+    if (const std::int64_t now = drivers::monotonic_ns(); now >= next_notify_ns) {
+      notify_status(status_summary(status));
+      next_notify_ns = now + kNotifyPeriodNs;
+    }
     if (view) {
       const auto lines = render_status(status);
       std::cout << redraw_sequence(drawn);
@@ -105,6 +125,7 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
     }
     if (deadline != 0 && drivers::monotonic_ns() >= deadline) break;
   }
+  notify_stopping();
   station->stop();
   if (server) server->stop();
   const StationStatus final_status = station->status();

@@ -30,8 +30,11 @@ inline std::int64_t monotonic_now_ns() {
 /// so a chatty child never blocks on a full pipe).
 class Child {
  public:
-  /// Starts `argv[0]` with `argv`; ok() false (and error()) when it could not.
-  explicit Child(const std::vector<std::string>& argv) {
+  /// Starts `argv[0]` with `argv`, in this process's environment plus
+  /// `extra_env` ("NAME=value", set without setenv(), which is not
+  /// thread-safe); ok() false (and error()) when it could not.
+  explicit Child(const std::vector<std::string>& argv,
+                 const std::vector<std::string>& extra_env = {}) {
     int out[2], err[2];
     if (::pipe2(out, O_CLOEXEC) != 0 || ::pipe2(err, O_CLOEXEC) != 0) {
       error_ = "pipe failed";
@@ -46,7 +49,11 @@ class Child {
     args.reserve(argv.size() + 1);
     for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
-    const int rc = posix_spawn(&pid_, args[0], &fa, nullptr, args.data(), environ);
+    std::vector<char*> env;
+    for (char** e = environ; *e != nullptr; ++e) env.push_back(*e);
+    for (const auto& e : extra_env) env.push_back(const_cast<char*>(e.c_str()));
+    env.push_back(nullptr);
+    const int rc = posix_spawn(&pid_, args[0], &fa, nullptr, args.data(), env.data());
     posix_spawn_file_actions_destroy(&fa);
     ::close(out[1]);
     ::close(err[1]);
@@ -132,9 +139,10 @@ struct RunResult {
   std::string out, err;
 };
 
-/// Runs a program to its end.
-inline RunResult run_program(const std::vector<std::string>& argv) {
-  Child c(argv);
+/// Runs a program to its end (environment: as Child's).
+inline RunResult run_program(const std::vector<std::string>& argv,
+                             const std::vector<std::string>& extra_env = {}) {
+  Child c(argv, extra_env);
   RunResult r;
   if (!c.ok()) {
     r.err = c.error();
