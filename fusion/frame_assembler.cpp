@@ -1,5 +1,8 @@
 #include "fusion/frame_assembler.hpp"
 
+#include <array>
+#include <bit>
+#include <cstdint>
 #include <cstring>
 #include <optional>
 #include <utility>
@@ -50,16 +53,24 @@ std::optional<std::pair<Vector3d, Vector3d>> two_axes(const skel::Skeleton& s, J
 bool worse(PoseSource a, PoseSource b) { return static_cast<int>(a) > static_cast<int>(b); }
 
 // Bitwise equality (so −0 ≠ +0 and NaN equals itself: a memo hit must
-// reproduce the exact bits).
+// reproduce the exact bits), each double compared as its 64-bit pattern.
+bool same_bits(const double* a, const double* b, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::bit_cast<std::uint64_t>(a[i]) != std::bit_cast<std::uint64_t>(b[i])) return false;
+  }
+  return true;
+}
 bool same_bits(const Quaterniond& a, const Quaterniond& b) {
-  return std::memcmp(a.coeffs().data(), b.coeffs().data(), 4 * sizeof(double)) == 0;
+  return same_bits(a.coeffs().data(), b.coeffs().data(), 4);
 }
-bool same_bits(const Vector3d& a, const Vector3d& b) {
-  return std::memcmp(a.data(), b.data(), 3 * sizeof(double)) == 0;
-}
+bool same_bits(const Vector3d& a, const Vector3d& b) { return same_bits(a.data(), b.data(), 3); }
+constexpr std::size_t kHandDoubles = sizeof(anat::HandAngles) / sizeof(double);
 static_assert(sizeof(anat::HandAngles) == 20 * sizeof(double), "HandAngles: doubles only");
 bool same_bits(const anat::HandAngles& a, const anat::HandAngles& b) {
-  return std::memcmp(&a, &b, sizeof a) == 0;
+  std::array<double, kHandDoubles> x{}, y{};
+  std::memcpy(x.data(), &a, sizeof a);
+  std::memcpy(y.data(), &b, sizeof b);
+  return same_bits(x.data(), y.data(), kHandDoubles);
 }
 
 }  // namespace

@@ -14,7 +14,7 @@ using Values = std::array<double, kAngles>;
 
 // HandAngles as the plain array of doubles it is (copied, not aliased).
 Values values(const anat::HandAngles& h) {
-  Values v;
+  Values v{};
   std::memcpy(v.data(), &h, sizeof h);
   return v;
 }

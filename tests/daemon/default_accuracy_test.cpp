@@ -4,8 +4,8 @@
 // beside the project (shared/data/mocap) and on scripted sessions of
 // several seeds. The bounds are the figures these runs give today with a
 // margin for a change that is not a regression (about a fifth), so a
-// worse default fails here; the measured figures are in bench/mocap's
-// README.
+// worse default fails here; bench/README.md has the figures of
+// bench/mocap/run-mocap.
 #include <gtest/gtest.h>
 
 #include <filesystem>

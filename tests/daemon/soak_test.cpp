@@ -110,8 +110,9 @@ TEST(Soak, MinutesOfSimulatedTimeInBoundedMemory) {
             << " frames; RSS " << rss0 << " KiB -> " << rss_end << " KiB (max " << rss_max
             << " KiB); fds " << fds0 << "; threads " << threads0 << "\n";
   EXPECT_LE(rss_max - rss0, kMaxGrowthKiB);
-  // Every tick of the simulated time became a frame and reached the output.
-  EXPECT_GE(s.frames, static_cast<std::uint64_t>(minutes + 1) * 60 * 100 - 1);
+  // Every tick of the simulated time became a frame and reached the output
+  // (but the last output delay's, fusion.output_delay_ms = 12: two ticks).
+  EXPECT_GE(s.frames, static_cast<std::uint64_t>(minutes + 1) * 60 * 100 - 2);
   EXPECT_EQ(counted->stats().frames, s.frames);
   ASSERT_EQ(s.outputs.size(), 1U);
   EXPECT_EQ(s.outputs[0].dropped, 0U);

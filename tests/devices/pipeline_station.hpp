@@ -155,6 +155,7 @@ struct Station {
 
   std::vector<PipelineDevice> devices() const {
     std::vector<PipelineDevice> v;
+    v.reserve(static_cast<std::size_t>(imus) + 2);
     for (int i = 0; i < imus; ++i) v.push_back(xbus_device(imu_slot(i), kSegments.at(i)));
     if (gloves) {
       v.push_back(glove_device(glove_slot(true), true));

@@ -121,8 +121,12 @@ TEST(Pipeline, OutputDelayHoldsEachTickUntilPacketsThatLateArrive) {
     const std::size_t before = ticks.size();
     p->push(pk, rec);
     // Only ticks more than the delay before the packet, none pending that are.
-    for (std::size_t i = before; i < ticks.size(); ++i) ASSERT_LT(ticks[i], pk.t_ns - 12 * kMs);
-    if (!ticks.empty()) EXPECT_GE(ticks.back() + 10 * kMs, pk.t_ns - 12 * kMs);
+    for (std::size_t i = before; i < ticks.size(); ++i) {
+      ASSERT_LT(ticks[i], pk.t_ns - 12 * kMs);
+    }
+    if (!ticks.empty()) {
+      EXPECT_GE(ticks.back() + 10 * kMs, pk.t_ns - 12 * kMs);
+    }
   }
   ticks.clear();
   p->advance_to(kT0 + 150 * kMs, rec);  // due through 138.4 ms after kT0
@@ -307,7 +311,7 @@ TEST(Pipeline, DetachFlushesTheMtiCanPendingGroup) {
   ASSERT_EQ(p->attach("can_imu", "can:can0:0x01"), std::nullopt);
   MtiCanEncoder enc(shipped_mti_layout(), outputs);
   for (int k = 0; k < 2; ++k) {
-    ImuSample s = synthetic_imu(0, kT0 + k * 10 * kMs, static_cast<std::uint32_t>(k));
+    ImuSample s = synthetic_imu(0, kT0 + std::int64_t{k} * 10 * kMs, static_cast<std::uint32_t>(k));
     s.device_id = "can:can0:0x01";
     std::vector<Packet> frames;
     ASSERT_EQ(enc.encode(s, frames), "");
