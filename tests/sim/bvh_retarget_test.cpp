@@ -114,7 +114,7 @@ Naming mixamo_names() {
               {R::r_upper, "RightArm"},
               {R::r_fore, "RightForeArm"},
               {R::r_hand, "RightHand"}};
-  for (auto& [role, name] : n) name = "mixamorig:" + name;
+  for (auto& [role, name] : n) name.insert(0, "mixamorig:");
   return n;
 }
 
@@ -305,6 +305,22 @@ std::array<dem::DualQuat, skel::kJointCount> our_world(const BvhMotion& m, doubl
   return w;
 }
 
+// A two-frame clip of `fam`, at rest but for the joint playing `role`,
+// turned by `zxy` (degrees, ZXY channel order) in frame 1.
+BvhFile clip_turning(const Family& fam, Role role, const Eigen::Vector3d& zxy) {
+  const test::Clip rest = test::make_clip(fam.names, fam.rest, 1, 0.1, zero, fam.channels);
+  const auto joint = static_cast<std::size_t>(
+      std::find(rest.joints.begin(), rest.joints.end(), fam.names.at(role)) - rest.joints.begin());
+  const std::size_t first = fam.channels == 6 ? 3 : 0;  // after the position channels
+  const test::Clip clip = test::make_clip(
+      fam.names, fam.rest, 2, 0.1,
+      [&](std::size_t k, std::size_t j, std::size_t c) {
+        return k == 1 && j == joint && c >= first ? zxy[static_cast<int>(c - first)] : 0.0;
+      },
+      fam.channels);
+  return parse(clip.text);
+}
+
 class Retarget : public ::testing::TestWithParam<Family> {};
 
 // The core property: at every frame each arm segment of ours points
@@ -348,23 +364,9 @@ TEST_P(Retarget, LimbsPointWhereTheActorsPoint) {
 // rotation (frames 0 → 1), and nothing above it moves.
 TEST_P(Retarget, AForearmRotationIsOurs) {
   const Family& fam = GetParam();
-  const auto f_index = [&](Role r) {
-    const test::Clip c = test::make_clip(fam.names, fam.rest, 1, 0.1, zero, fam.channels);
-    return static_cast<std::size_t>(std::find(c.joints.begin(), c.joints.end(), fam.names.at(r)) -
-                                    c.joints.begin());
-  };
-  const std::size_t fore = f_index(R::l_fore);
-  const bool six = fam.channels == 6;
   // ZXY degrees on the actor's left forearm in frame 1.
   const Eigen::Vector3d zxy(30, 60, -20);
-  const test::Clip clip = test::make_clip(
-      fam.names, fam.rest, 2, 0.1,
-      [&](std::size_t k, std::size_t j, std::size_t c) {
-        const std::size_t first = six ? 3 : 0;
-        return k == 1 && j == fore && c >= first ? zxy[static_cast<int>(c - first)] : 0.0;
-      },
-      fam.channels);
-  const BvhFile f = parse(clip.text);
+  const BvhFile f = clip_turning(fam, R::l_fore, zxy);
   std::string error;
   const auto m = BvhMotion::create(f, auto_joint_map(f).map, skeleton(), {}, error);
   ASSERT_TRUE(m) << error;
@@ -389,22 +391,8 @@ TEST_P(Retarget, AForearmRotationIsOurs) {
 TEST(Retarget, AHandsTwistBecomesTheForearmsPronation) {
   for (const Family& fam : families()) {
     if (fam.rest != Rest::t_pose) continue;  // the forearm along ±X: X turns about it
-    const auto index = [&](Role r) {
-      const test::Clip c = test::make_clip(fam.names, fam.rest, 1, 0.1, zero, fam.channels);
-      return static_cast<std::size_t>(std::find(c.joints.begin(), c.joints.end(), fam.names.at(r)) -
-                                      c.joints.begin());
-    };
-    const std::size_t hand = index(R::l_hand);
-    const bool six = fam.channels == 6;
-    const Eigen::Vector3d zxy(25, 60, 0);  // flexion-ish Z, twist X (degrees)
-    const test::Clip clip = test::make_clip(
-        fam.names, fam.rest, 2, 0.1,
-        [&](std::size_t k, std::size_t j, std::size_t c) {
-          const std::size_t first = six ? 3 : 0;
-          return k == 1 && j == hand && c >= first ? zxy[static_cast<int>(c - first)] : 0.0;
-        },
-        fam.channels);
-    const BvhFile f = parse(clip.text);
+    const Eigen::Vector3d zxy(25, 60, 0);    // flexion-ish Z, twist X (degrees)
+    const BvhFile f = clip_turning(fam, R::l_hand, zxy);
     std::string error;
     const auto m = BvhMotion::create(f, auto_joint_map(f).map, skeleton(), {}, error);
     ASSERT_TRUE(m) << error;

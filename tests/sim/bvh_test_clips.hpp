@@ -222,7 +222,10 @@ template <typename Rotation>
 double acceleration_jump_ratio(const Rotation& at, double t0, double t1) {
   constexpr double h = 1e-3;
   std::vector<Eigen::Vector3d> w;
-  for (double t = t0; t < t1; t += h) w.push_back(dem::log_rot(at(t + h) * at(t).conjugate()) / h);
+  for (int k = 0; t0 + k * h < t1; ++k) {
+    const double t = t0 + k * h;
+    w.push_back(dem::log_rot(at(t + h) * at(t).conjugate()) / h);
+  }
   double largest = 0, jump = 0;
   Eigen::Vector3d prev_a = Eigen::Vector3d::Zero();
   for (std::size_t i = 1; i < w.size(); ++i) {

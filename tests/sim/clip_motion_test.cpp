@@ -124,7 +124,8 @@ TEST(TraineeWithClip, NoAccelerationJumpIntoTheClipOrAtItsLoop) {
   // Fingers: the glove's scripted motion, moving.
   const skel::JointIndex index = skel::joint(skel::Side::right, skel::HandJoint::index_proximal);
   double turned = 0;
-  for (double t = prelude; t < prelude + d; t += 0.25) {
+  for (int k = 0; 0.25 * k < d; ++k) {
+    const double t = prelude + 0.25 * k;
     turned = std::max(
         turned, trainee.motion()
                     .pose(skeleton(), t)
