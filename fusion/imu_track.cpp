@@ -75,7 +75,8 @@ void ImuTrack::push(const ImuSample& s) {
       corrected = mag_correction_ * (*s.mag - mag_offset_);
     }
     const Eigen::Vector3d* mag = corrected ? &*corrected : nullptr;
-    filter_.update(t, *s.gyro, *s.accel, mag);
+    const Eigen::Quaterniond* delta_q = s.delta_q ? &*s.delta_q : nullptr;
+    filter_.update(t, *s.gyro, *s.accel, mag, delta_q);
     // With the vertical the filter now sees (its inclination does not
     // depend on the magnetometer), for the fit's gravity alignment.
     if (mag_fit_ && corrected)

@@ -22,7 +22,10 @@ std::array<JointLimit, skel::kJointCount> default_joint_limits() {
     l[joint(left ? BodyJoint::left_upper_arm : BodyJoint::right_upper_arm)] = {2.7, -2.1, 2.1,
                                                                                0.15};
     l[joint(left ? BodyJoint::left_forearm : BodyJoint::right_forearm)] = {2.6, -2.0, 2.0, 0.15};
-    l[joint(side, HandJoint::wrist)] = {1.5, -0.4, 0.4, 0.1};
+    // The wrist bends in flexion then deviation (anat::set_arm); large
+    // combinations of the two (80° with 30°) read as up to ~50° of twist
+    // in the swing-twist split this limit uses.
+    l[joint(side, HandJoint::wrist)] = {1.5, -0.9, 0.9, 0.1};
     for (std::size_t h = static_cast<std::size_t>(HandJoint::thumb_metacarpal);
          h < skel::kHandJointCount; ++h) {
       l[joint(side, static_cast<HandJoint>(h))] = {2.0, -0.35, 0.35, 0.08};
@@ -58,12 +61,8 @@ LimitResult apply_limit(const Eigen::Quaterniond& q, const Eigen::Vector3d& bone
   swing_twist(q, bone, &swing, &twist);
   const double angle = swing.norm();
   const double limited_angle = soft_clamp(angle, limit.swing_max, limit.softness);
-  double limited_twist = twist;
-  if (twist > 0) {
-    limited_twist = soft_clamp(twist, limit.twist_max, limit.softness);
-  } else {
-    limited_twist = -soft_clamp(-twist, -limit.twist_min, limit.softness);
-  }
+  const double limited_twist = twist > 0 ? soft_clamp(twist, limit.twist_max, limit.softness)
+                                         : -soft_clamp(-twist, -limit.twist_min, limit.softness);
   LimitResult r;
   r.active = limited_angle != angle || limited_twist != twist;
   if (!r.active) {

@@ -31,7 +31,8 @@ OrientationFilter::OrientationFilter(double sample_period_s, const OrientationFi
       k_mag_(params.tau_mag_s > 0.0 ? 1.0 - std::exp(-ts_ / params.tau_mag_s) : 1.0) {}
 
 void OrientationFilter::update(std::int64_t t_ns, const Eigen::Vector3d& gyro,
-                               const Eigen::Vector3d& acc, const Eigen::Vector3d* mag) {
+                               const Eigen::Vector3d& acc, const Eigen::Vector3d* mag,
+                               const Eigen::Quaterniond* delta_q) {
   ++counters_.samples;
   double dt = ts_;
   if (last_t_ns_) {
@@ -47,11 +48,12 @@ void OrientationFilter::update(std::int64_t t_ns, const Eigen::Vector3d& gyro,
     dt = ts_;
     rest_.restart_timer();
   }
-  step(dt, gyro, acc, mag);
+  step(dt, gyro, acc, mag, delta_q);
 }
 
 void OrientationFilter::update_dt(double dt_s, const Eigen::Vector3d& gyro,
-                                  const Eigen::Vector3d& acc, const Eigen::Vector3d* mag) {
+                                  const Eigen::Vector3d& acc, const Eigen::Vector3d* mag,
+                                  const Eigen::Quaterniond* delta_q) {
   ++counters_.samples;
   if (!std::isfinite(dt_s) || dt_s <= 0.0) {
     ++counters_.bad_dt;
@@ -62,18 +64,25 @@ void OrientationFilter::update_dt(double dt_s, const Eigen::Vector3d& gyro,
     dt_s = ts_;
     rest_.restart_timer();
   }
-  step(dt_s, gyro, acc, mag);
+  step(dt_s, gyro, acc, mag, delta_q);
 }
 
 void OrientationFilter::step(double dt, const Eigen::Vector3d& gyro, const Eigen::Vector3d& acc,
-                             const Eigen::Vector3d* mag) {
+                             const Eigen::Vector3d* mag, const Eigen::Quaterniond* delta_q) {
   if (!gyro.allFinite()) {
     ++counters_.non_finite_gyro;
     return;
   }
   ++counters_.used;
   bias_.predict(dt);
-  integrate_gyro(gyro, dt);
+  if (usable_delta_q(delta_q)) {
+    // The increment covers the last nominal period; a longer step lost
+    // samples before it, whose rotation only the rate can stand in for.
+    if (dt > 1.5 * ts_) integrate_gyro(gyro, dt - ts_);
+    integrate_delta_q(*delta_q);
+  } else {
+    integrate_gyro(gyro, dt);
+  }
 
   bool acc_ok = acc.allFinite();
   if (!acc_ok) {
@@ -125,6 +134,31 @@ void OrientationFilter::integrate_gyro(const Eigen::Vector3d& gyro, double dt) {
   }
   // Body-frame increment: right-multiplied onto sensor -> I.
   q_gyr_ = (q_gyr_ * dq).normalized();
+}
+
+bool OrientationFilter::usable_delta_q(const Eigen::Quaterniond* delta_q) {
+  if (delta_q == nullptr) return false;
+  // Devices send unit quaternions to their precision (float32: ~1e-7;
+  // int16 fixed point: ~1e-4); anything further off is not an increment.
+  const double n2 = delta_q->squaredNorm();
+  if (!delta_q->coeffs().allFinite() || std::abs(n2 - 1.0) > 1e-3) {
+    ++counters_.invalid_delta_q;
+    return false;
+  }
+  return true;
+}
+
+void OrientationFilter::integrate_delta_q(const Eigen::Quaterniond& delta_q) {
+  // Δq includes the bias's rotation b·T; remove it on the right (the bias
+  // is small against the increment's own non-commutativity).
+  const Eigen::Vector3d b = bias_.bias() * ts_;
+  const double angle = b.norm();
+  Eigen::Quaterniond unbias = Eigen::Quaterniond::Identity();
+  if (angle > 1e-15) {
+    unbias.w() = std::cos(0.5 * angle);
+    unbias.vec() = -b / angle * std::sin(0.5 * angle);
+  }
+  q_gyr_ = (q_gyr_ * delta_q.normalized() * unbias).normalized();
 }
 
 Eigen::Vector3d OrientationFilter::correct_inclination(const Eigen::Vector3d& acc, double dt) {

@@ -73,6 +73,9 @@ struct OrientationFilterCounters {
   /// disturbance detector accepted turned the measured heading too far too
   /// fast (OrientationHeadingGate).
   std::uint64_t mag_innovation_held = 0;
+  /// Orientation increments not used (non-finite or not a unit quaternion):
+  /// the gyro was integrated instead.
+  std::uint64_t invalid_delta_q = 0;
 };
 
 class OrientationFilter {
@@ -86,12 +89,24 @@ class OrientationFilter {
   /// One sample with a CLOCK_MONOTONIC timestamp in ns. The first sample is
   /// integrated over one nominal period. gyro rad/s, acc m/s², mag µT (or
   /// nullptr: no magnetometer this sample), all in the sensor frame.
+  ///
+  /// delta_q (or nullptr): the device's own orientation increment over the
+  /// nominal sample period ending at this sample, sensor frame at the
+  /// period's start → at its end (q(t) = q(t − T) ⊗ Δq), gyro bias
+  /// included — what strapdown-integrating IMUs (Xsens "DeltaQ") compute
+  /// from their internal high-rate gyro. When given it replaces the
+  /// integration of the one gyro sample per period, which misses the
+  /// rotation's changes of axis within the period (coning): at 100 Hz and
+  /// the rates of a fast arm movement that error is degrees per second. The
+  /// rate `gyro` still drives bias estimation and rest detection. A step
+  /// longer than 1.5 periods (a lost sample) integrates the gyro over the
+  /// excess first.
   void update(std::int64_t t_ns, const Eigen::Vector3d& gyro, const Eigen::Vector3d& acc,
-              const Eigen::Vector3d* mag = nullptr);
+              const Eigen::Vector3d* mag = nullptr, const Eigen::Quaterniond* delta_q = nullptr);
 
   /// One sample taken dt_s seconds after the previous one.
   void update_dt(double dt_s, const Eigen::Vector3d& gyro, const Eigen::Vector3d& acc,
-                 const Eigen::Vector3d* mag = nullptr);
+                 const Eigen::Vector3d* mag = nullptr, const Eigen::Quaterniond* delta_q = nullptr);
 
   /// 9D orientation (sensor -> ENU) once the magnetometer has been used; the
   /// 6D orientation before that or when no magnetometer is fed.
@@ -135,8 +150,11 @@ class OrientationFilter {
 
  private:
   void step(double dt_s, const Eigen::Vector3d& gyro, const Eigen::Vector3d& acc,
-            const Eigen::Vector3d* mag);
+            const Eigen::Vector3d* mag, const Eigen::Quaterniond* delta_q);
   void integrate_gyro(const Eigen::Vector3d& gyro, double dt_s);
+  // Applies the device's increment over one nominal period, bias removed.
+  void integrate_delta_q(const Eigen::Quaterniond& delta_q);
+  bool usable_delta_q(const Eigen::Quaterniond* delta_q);
   // Returns the angular rate (rad/s, E_i frame) of the correction applied.
   Eigen::Vector3d correct_inclination(const Eigen::Vector3d& acc, double dt_s);
   void correct_heading(const Eigen::Vector3d& mag, double gyro_norm, double dt_s);

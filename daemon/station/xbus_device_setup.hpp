@@ -76,7 +76,7 @@ class XbusDeviceSetup {
   struct Outcome {
     enum class Kind : std::uint8_t { none, measuring, failed };
     Kind kind = Kind::none;
-    /// "xbus setup: measuring, 7 outputs configured" or "xbus setup: device
+    /// "xbus setup: measuring, 8 outputs configured" or "xbus setup: device
     /// error 0x21 (invalid parameter) in reply to SetOutputConfiguration (0xc0)".
     std::string message;
     /// False for a failure with the same text as the previous one.

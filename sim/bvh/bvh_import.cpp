@@ -10,6 +10,7 @@
 
 #include "fusion/anatomy.hpp"
 #include "fusion/dem.hpp"
+#include "sim/bvh/arm_retarget.hpp"
 #include "sim/bvh/bvh_joint_names.hpp"
 #include "sim/bvh/bvh_skeleton.hpp"
 
@@ -576,16 +577,12 @@ void apply_rolls(const skel::Skeleton& s, const std::array<int, skel::kJointCoun
   }
 }
 
-// Pronation belongs to the forearm. Many skeletons (Bandai's, CMU's) give
-// the elbow one hinge and let the hand joint carry the forearm's axial
-// rotation; ours turns the forearm about its bone (anat: forearm_twist)
-// and bends the wrist in flexion and deviation only. So each frame the
-// wrist's twist T about the forearm's bone axis moves up the chain:
-// forearm ← forearm · T, wrist ← T⁻¹ · wrist. The hand's world rotation
-// (and every finger's) is unchanged; the forearm's segment turns as the
-// actor's radius did, where a forearm tracker sees it.
-void pronation_to_forearms(const skel::Skeleton& s, const std::vector<skel::JointIndex>& moving,
-                           std::vector<std::vector<Eigen::Quaterniond>>& locals) {
+// The arms onto our arm's joints (arm_retarget.hpp): the actor's elbow
+// hinge turned onto ours, the wrist flexion and deviation, the forearm's
+// pronation taken from the hand joint where the actor's skeleton put it.
+// The hand's world rotation is unchanged.
+void arms_onto_our_joints(const skel::Skeleton& s, const std::vector<skel::JointIndex>& moving,
+                          std::vector<std::vector<Eigen::Quaterniond>>& locals) {
   const auto index = [&](skel::JointIndex j) -> std::optional<std::size_t> {
     const auto it = std::find(moving.begin(), moving.end(), j);
     if (it == moving.end()) return std::nullopt;
@@ -593,23 +590,15 @@ void pronation_to_forearms(const skel::Skeleton& s, const std::vector<skel::Join
   };
   using BJ = skel::BodyJoint;
   for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
-    const skel::JointIndex fore =
-        skel::joint(side == skel::Side::left ? BJ::left_forearm : BJ::right_forearm);
-    const skel::JointIndex wrist = skel::joint(side, skel::HandJoint::wrist);
-    const auto f = index(fore);
-    const auto w = index(wrist);
-    if (!f || !w) continue;
-    const Eigen::Vector3d axis = s.info(fore).bone_axis;
-    for (std::size_t k = 0; k < locals[*w].size(); ++k) {
-      Eigen::Quaterniond& q = locals[*w][k];
-      // The twist part of q about `axis` (the same for q = T·S and S·T).
-      const double a = q.vec().dot(axis);
-      const double n = std::hypot(q.w(), a);
-      if (!(n > 1e-12)) continue;  // a half turn of pure swing: no twist to move
-      const Eigen::Quaterniond twist(q.w() / n, axis.x() * a / n, axis.y() * a / n,
-                                     axis.z() * a / n);
-      locals[*f][k] = (locals[*f][k] * twist).normalized();
-      q = (twist.conjugate() * q).normalized();
+    const bool left = side == skel::Side::left;
+    const auto u = index(skel::joint(left ? BJ::left_upper_arm : BJ::right_upper_arm));
+    const auto f = index(skel::joint(left ? BJ::left_forearm : BJ::right_forearm));
+    const auto w = index(skel::joint(side, skel::HandJoint::wrist));
+    if (!f) continue;
+    const double turn = u ? elbow_hinge_turn(s, side, locals[*f]) : 0.0;
+    for (std::size_t k = 0; k < locals[*f].size(); ++k) {
+      fit_arm_to_joints(s, side, turn, u ? &locals[*u][k] : nullptr, locals[*f][k],
+                        w ? &locals[*w][k] : nullptr);
     }
   }
 }
@@ -768,7 +757,7 @@ std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJoint
     for (std::size_t i = 0; i < m->moving_.size(); ++i) locals[i].push_back(local[m->moving_[i]]);
   }
   apply_rolls(s, bvh_of, rest_rolls(s, bvh_of, m->moving_, locals), m->align_, m->moving_, locals);
-  pronation_to_forearms(s, m->moving_, locals);
+  arms_onto_our_joints(s, m->moving_, locals);
 
   // Scale: given, or the median hips height onto ours (else the rest
   // skeleton's extent onto the body's height).

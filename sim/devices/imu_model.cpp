@@ -1,8 +1,10 @@
 #include "sim/devices/imu_model.hpp"
 
 #include <cmath>
+#include <utility>
 #include <vector>
 
+#include "fusion/dem.hpp"
 #include "sim/motion/ground_truth.hpp"
 
 namespace demtrack::sim {
@@ -50,7 +52,10 @@ ImuTruth imu_truth(const Motion& m, const skel::Skeleton& s, const ImuMount& mou
 }
 
 ImuModel::ImuModel(ImuMount mount, ImuErrors errors, std::uint64_t seed)
-    : mount_(mount), errors_(errors), rng_(seed) {
+    : mount_(std::move(mount)),
+      errors_(std::move(errors)),
+      rng_(seed),
+      increment_rng_(seed ^ 0x5DE17A0ULL) {
   gyro_gain_ = gain_matrix(rng_, errors_.gyro_scale, errors_.gyro_misalignment);
   accel_gain_ = gain_matrix(rng_, errors_.accel_scale, errors_.accel_misalignment);
   soft_iron_ = gain_matrix(rng_, errors_.soft_iron, errors_.soft_iron);
@@ -102,11 +107,21 @@ std::vector<ImuReading> ImuModel::advance(const Motion& m, const skel::Skeleton&
     const Eigen::Vector3d accel_noise =
         normal3(rng_, errors_.accel_noise_density * std::sqrt(errors_.rate_hz));
     const Eigen::Vector3d mag_noise = normal3(rng_, errors_.mag_noise);
+    const Eigen::Vector3d increment_noise =
+        normal3(increment_rng_, errors_.gyro_noise_density * std::sqrt(period));
     const bool dropped = rng_.uniform() < errors_.dropout;
-    if (dropped) continue;
 
     const ImuTruth truth = imu_truth(m, s, mount_, errors_.earth_field, t);
+    const Eigen::Quaterniond before =
+        previous_orientation_
+            ? *previous_orientation_
+            : imu_truth(m, s, mount_, errors_.earth_field, t - period).orientation;
+    previous_orientation_ = truth.orientation;
+    if (dropped) continue;
+
     ImuReading r;
+    const Eigen::Vector3d turned = dem::log_rot(before.conjugate() * truth.orientation);
+    r.delta_q = dem::exp_rot(gyro_gain_ * turned + gyro_bias_ * period + increment_noise);
     r.counter = counter_ - 1;
     r.t = t;
     r.device_t = clock_offset_ + t * clock_scale_;

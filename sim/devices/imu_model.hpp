@@ -58,12 +58,17 @@ struct ImuErrors {
 
 /// One delivered measurement.
 struct ImuReading {
-  std::uint32_t counter = 0;            ///< device sample counter (counts dropped samples too)
-  double t = 0;                         ///< true time of the measurement, s (motion time)
-  double device_t = 0;                  ///< the device's own clock, s (offset and drift)
-  Eigen::Vector3d gyro;                 ///< rad/s, sensor frame
-  Eigen::Vector3d accel;                ///< m/s², sensor frame
-  Eigen::Vector3d mag;                  ///< µT, sensor frame
+  std::uint32_t counter = 0;  ///< device sample counter (counts dropped samples too)
+  double t = 0;               ///< true time of the measurement, s (motion time)
+  double device_t = 0;        ///< the device's own clock, s (offset and drift)
+  Eigen::Vector3d gyro;       ///< rad/s, sensor frame
+  Eigen::Vector3d accel;      ///< m/s², sensor frame
+  Eigen::Vector3d mag;        ///< µT, sensor frame
+  /// Orientation increment since the previous sample (sensor frame then →
+  /// sensor frame now), as a strapdown-integrating IMU computes it from its
+  /// internal high-rate gyro: the true rotation with the gyro's scale,
+  /// misalignment, bias and integrated white noise, and no coning error.
+  Eigen::Quaterniond delta_q = Eigen::Quaterniond::Identity();
   Eigen::Quaterniond true_orientation;  ///< sensor → world, the truth at t
 };
 
@@ -100,6 +105,9 @@ class ImuModel {
   ImuMount mount_;
   ImuErrors errors_;
   Rng rng_;
+  // The increments' noise has its own stream, so that adding them left
+  // every other reading of a seed as it was.
+  Rng increment_rng_;
   Eigen::Matrix3d gyro_gain_, accel_gain_, soft_iron_;
   Eigen::Vector3d gyro_bias_, accel_bias_, hard_iron_;
   struct Disturbance {
@@ -111,6 +119,9 @@ class ImuModel {
   double clock_offset_ = 0;
   std::uint32_t counter_ = 0;
   double last_t_ = 0;
+  // The true sensor orientation at the previous sample (delivered or not),
+  // where the next increment starts.
+  std::optional<Eigen::Quaterniond> previous_orientation_;
 };
 
 }  // namespace demtrack::sim

@@ -32,6 +32,7 @@ ImuSample reading_to_sample(const ImuReading& r, const PowerUp& power_up,
       0, static_cast<std::int64_t>(std::llround((r.device_t - power_up.device_t) * 1e9)));
   s.gyro = r.gyro;
   s.accel = r.accel;
+  s.delta_q = r.delta_q;
   s.mag = r.mag;
   s.mag_unit = MagUnit::microtesla;
   if (orientation != nullptr) s.orientation = *orientation;

@@ -89,13 +89,13 @@ fs::path mocap_dir() { return fs::path(demtrack::test::shared_dir()) / "data" / 
 TEST_F(DefaultAccuracy, EveryDevClip) {
   // Per clip: what it gives today, with the margin.
   const std::map<std::string, Bounds> bounds = {
-      {"bandai-1_bye_normal_001", {1.7, 4.6, 3.3, 0.07, 0.85}},
-      {"bandai-1_byebye_active_001", {2.1, 2.0, 3.0, 0.06, 0.6}},
-      {"bandai-1_call_normal_001", {1.4, 1.4, 3.2, 0.045, 0.57}},
-      {"bandai-1_guide_normal_001", {1.0, 1.25, 3.0, 0.03, 0.52}},
-      {"bandai-1_punch_normal_001", {4.0, 7.6, 3.0, 0.14, 0.6}},
-      {"bandai-1_respond_normal_001", {1.05, 1.2, 3.4, 0.025, 0.85}},
-      {"cmu_131_01", {5.7, 7.4, 2.9, 0.17, 0.62}},
+      {"bandai-1_bye_normal_001", {1.1, 1.55, 3.3, 0.028, 0.85}},
+      {"bandai-1_byebye_active_001", {1.85, 2.5, 3.0, 0.056, 0.6}},
+      {"bandai-1_call_normal_001", {1.3, 1.45, 3.2, 0.039, 0.57}},
+      {"bandai-1_guide_normal_001", {1.02, 1.3, 3.0, 0.027, 0.52}},
+      {"bandai-1_punch_normal_001", {3.95, 7.95, 3.0, 0.12, 0.6}},
+      {"bandai-1_respond_normal_001", {0.9, 1.3, 3.4, 0.02, 0.85}},
+      {"cmu_131_01", {2.5, 2.4, 2.9, 0.062, 0.62}},
   };
   std::size_t seen = 0;
   std::error_code ec;
@@ -116,12 +116,12 @@ TEST_F(DefaultAccuracy, EveryDevClip) {
 }
 
 TEST_F(DefaultAccuracy, ScriptedSessionsOfSeveralSeeds) {
-  // Seed 303's chest and arm trackers disagree on the heading by ~4°
-  // after the calibration (no joint ties the chest to an upper arm).
+  // Seed 303's chest and arm trackers disagree on the heading by a few
+  // degrees after the calibration (no joint ties the chest to an upper arm).
   const std::map<std::uint64_t, Bounds> bounds = {
-      {101, {0.9, 0.75, 2.6, 0.035, 0.3}},
-      {202, {0.95, 0.9, 2.3, 0.035, 0.46}},
-      {303, {3.0, 4.4, 2.3, 0.075, 0.42}},
+      {101, {0.85, 0.7, 2.6, 0.031, 0.3}},
+      {202, {0.8, 0.9, 2.3, 0.025, 0.46}},
+      {303, {2.9, 4.25, 2.25, 0.071, 0.35}},
   };
   for (const auto& [seed, b] : bounds) {
     SimCommandOptions o;

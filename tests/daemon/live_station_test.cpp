@@ -209,7 +209,7 @@ TEST_F(LiveStation, XsensInAnotherConfigurationIsConfiguredThenDecodesCleanly) {
       [&] { return state_is("right_hand_imu", "streaming") && packets("right_hand_imu") > 20; }));
   const auto d = *device("right_hand_imu");
   EXPECT_EQ(d.decode_errors, 0u) << d.last_error;
-  EXPECT_EQ(d.reason, "xbus setup: measuring, 7 outputs configured");
+  EXPECT_EQ(d.reason, "xbus setup: measuring, 8 outputs configured");
 }
 
 // An MTi that refuses the configuration: its slot says why and stays

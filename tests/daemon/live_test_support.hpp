@@ -127,6 +127,7 @@ inline ImuSample mti_sample(std::uint64_t n) {
   const double angle = 0.001 * static_cast<double>(n);
   imu.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()));
   imu.gyro = Eigen::Vector3d(0, 0, 0.1);
+  imu.delta_q = Eigen::Quaterniond(Eigen::AngleAxisd(0.001, Eigen::Vector3d::UnitZ()));
   imu.accel = Eigen::Vector3d(0, 0, 9.81);
   imu.mag = Eigen::Vector3d(0.4, 0, -0.2);
   return imu;

@@ -136,7 +136,7 @@ TEST(LiveXbusSetup, AUnitMeasuringInAnotherConfigurationIsConfiguredThenAttached
   EXPECT_EQ(events[configuring].device_id, id);
   EXPECT_FALSE(events[configuring].error);
   EXPECT_EQ(events[attach].device_id, id);
-  EXPECT_EQ(events[attach].reason, "xbus setup: measuring, 7 outputs configured");
+  EXPECT_EQ(events[attach].reason, "xbus setup: measuring, 8 outputs configured");
   EXPECT_EQ(events[attach].state, "streaming");
   for (std::size_t i = 0; i < attach; ++i) {
     EXPECT_NE(events[i].state, "streaming") << i << ": " << events[i].reason;

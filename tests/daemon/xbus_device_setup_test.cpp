@@ -133,7 +133,7 @@ TEST(XbusDeviceSetup, DrivesAMeasuringDeviceIntoTheWantedConfiguration) {
   const auto outcomes = b.deliver(11 * kMs);
   ASSERT_EQ(outcomes.size(), 1u);
   EXPECT_EQ(outcomes[0].kind, Kind::measuring);
-  EXPECT_EQ(outcomes[0].message, "xbus setup: measuring, 7 outputs configured");
+  EXPECT_EQ(outcomes[0].message, "xbus setup: measuring, 8 outputs configured");
   EXPECT_TRUE(outcomes[0].report);
   EXPECT_EQ(b.setup.state(), State::measuring);
   EXPECT_EQ(b.host_mids, kSequence);

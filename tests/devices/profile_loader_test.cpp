@@ -44,7 +44,10 @@ TEST(ProfileLoader, XsensUsbProfile) {
   EXPECT_EQ(p.match.pids.size(), 7U);
   EXPECT_EQ(p.match.pids.back(), 0x0017);
   ASSERT_TRUE(p.xbus);
-  ASSERT_EQ(p.xbus->output.items.size(), 7U);
+  ASSERT_EQ(p.xbus->output.items.size(), 8U);
+  // The strapdown increment beside the rate (the filter integrates it).
+  EXPECT_EQ(p.xbus->output.items[4].type, xbus::DataType::delta_q);
+  EXPECT_EQ(p.xbus->output.items[4].data_id(), 0x8030);
   EXPECT_EQ(p.xbus->output.items[2].type, xbus::DataType::quaternion);
   EXPECT_EQ(p.xbus->output.items[2].data_id(), 0x2010);
   EXPECT_EQ(p.xbus->output.items[2].rate_hz, 100);

@@ -380,8 +380,12 @@ TEST_P(Retarget, AForearmRotationIsOurs) {
   const skel::JointIndex ours = skel::joint(BJ::left_forearm);
   const Eigen::Quaterniond got = w1[ours].real * w0[ours].real.conjugate();
   EXPECT_LT(got.angularDistance(want), 1e-9) << fam.name;
+  // This elbow bends out of our flexion plane: the upper arm takes that
+  // as a turn about its own bone (arm_retarget.hpp) and keeps pointing
+  // where it did.
   const skel::JointIndex upper = skel::joint(BJ::left_upper_arm);
-  EXPECT_LT(w1[upper].real.angularDistance(w0[upper].real), 1e-9) << fam.name;
+  const Eigen::Vector3d bone = skeleton().info(upper).bone_axis;
+  EXPECT_LT((w1[upper].real * bone - w0[upper].real * bone).norm(), 1e-9) << fam.name;
 }
 
 // Pronation belongs to the forearm: an actor's hand turned about the
@@ -411,13 +415,15 @@ TEST(Retarget, AHandsTwistBecomesTheForearmsPronation) {
     const Eigen::Vector3d v = dem::log_rot(fore_turn);
     EXPECT_GT(v.norm(), 0.5) << fam.name << ": the forearm should have turned";
     EXPECT_LT(v.cross(bone_world).norm(), 1e-9) << fam.name;
-    // The wrist's local rotation has no twist left about its bone.
+    // The wrist keeps flexion then deviation only: its deviation axis (in
+    // the hand) stays perpendicular to its flexion axis (in the forearm).
     const BodyPose p = m->pose(skeleton(), 0.1);
-    Eigen::Vector3d swing;
-    double twist = 0;
-    fusion::swing_twist(p.local[wrist], skeleton().info(wrist).bone_axis, &swing, &twist);
-    EXPECT_NEAR(twist, 0.0, 1e-9) << fam.name;
-    EXPECT_GT(swing.norm(), 0.15) << fam.name << ": the bend stays at the wrist";
+    const Eigen::Vector3d& hand_bone = skeleton().info(wrist).bone_axis;
+    const Eigen::Vector3d flexion = hand_bone.cross(-Eigen::Vector3d::UnitZ()).normalized();
+    const Eigen::Vector3d deviation = hand_bone.cross(Eigen::Vector3d::UnitY()).normalized();
+    EXPECT_NEAR(flexion.dot(p.local[wrist] * deviation), 0.0, 1e-9) << fam.name;
+    EXPECT_GT(p.local[wrist].angularDistance(Eigen::Quaterniond::Identity()), 0.15)
+        << fam.name << ": the bend stays at the wrist";
   }
 }
 
