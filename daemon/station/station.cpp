@@ -37,7 +37,6 @@ constexpr auto kPopWait = std::chrono::milliseconds(1);  // pipeline thread idle
 // A pipeline thread that has not come round its loop (at most kPopWait
 // plus 256 packets' work) for this long is reported as stalled.
 constexpr std::int64_t kStallReportNs = 250'000'000;
-constexpr std::int64_t kDropLogPeriodNs = 5'000'000'000;  // at most one drop line per 5 s
 
 // The configuration and calibration texts the recording keeps (both were
 // read and checked already; a file that changed meanwhile records as "").
@@ -579,31 +578,7 @@ void Station::refresh_snapshot(std::int64_t now, bool force) {
 }
 
 void Station::log_drops(std::int64_t now, const StationStatus& s) {
-  DropTotals t;
-  for (const auto& d : s.devices) t.transport += d.drops_transport;
-  t.queue_full = s.packet_queue_dropped;
-  t.late = s.late_packets;
-  t.stale = s.stale_frames;
-  const DropTotals& l = logged_drops_;
-  if (t.queue_full == l.queue_full && t.transport == l.transport && t.late == l.late &&
-      t.stale == l.stale) {
-    return;
-  }
-  if (now < next_drop_log_ns_) return;
-  std::string per_device;
-  for (const auto& d : s.devices) {
-    if (d.drops > 0)
-      per_device += (per_device.empty() ? "" : ", ") + d.slot + " " + std::to_string(d.drops);
-  }
-  spdlog::warn(
-      "dropped since the last report: {} packets (packet queue full, of {}), {} packets (device "
-      "read queues full), {} late packets, {} stale frames (older than {} ms, not sent); totals "
-      "per device: {}",
-      t.queue_full - l.queue_full, s.packet_queue_capacity, t.transport - l.transport,
-      t.late - l.late, t.stale - l.stale, max_age_ns_.load() / 1'000'000,
-      per_device.empty() ? std::string("none") : per_device);
-  logged_drops_ = t;
-  next_drop_log_ns_ = now + kDropLogPeriodNs;
+  if (auto line = drop_report_.line(now, s, max_age_ns_.load())) spdlog::warn("{}", *line);
 }
 
 StationStatus Station::status() const {

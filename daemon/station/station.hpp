@@ -20,9 +20,11 @@
 // reason) and, when recording, written to /events.
 //
 // Every drop is counted where it happens and reaches the status (JSON and
-// terminal view) and a rate-limited log line with its reason: packets the
-// packet queue dropped (per device: the oldest packet's device), packets a
-// live device's own read queue dropped, late packets, and stale frames —
+// terminal view) and a rate-limited log line with its reason
+// (daemon/status/drop_report.hpp, at most every 5 s of the station's
+// clock): packets the packet queue dropped (per device: the oldest
+// packet's device), packets a live device's own read queue dropped, late
+// packets, frames an output's queue dropped, and stale frames —
 // in real time a frame more than output.max_age_ms behind the clock is
 // handed to no output (each SinkRunner also skips the ones that aged in
 // its queue), so after a stall the outputs resume at the present. The
@@ -49,6 +51,7 @@
 #include "daemon/station/recording_sink.hpp"
 #include "daemon/station/sink_runner.hpp"
 #include "daemon/station/station_source.hpp"
+#include "daemon/status/drop_report.hpp"
 #include "daemon/status/station_status.hpp"
 #include "devices/pipeline/pipeline.hpp"
 #include "drivers/bounded_queue.hpp"
@@ -224,11 +227,8 @@ class Station {
     std::deque<std::pair<std::int64_t, std::uint64_t>> packet_history;  // (now, packets)
   };
   std::map<std::string, SlotState> slots_;
-  struct DropTotals {
-    std::uint64_t queue_full = 0, transport = 0, late = 0, stale = 0;
-  };
-  DropTotals logged_drops_;  // what the last drop line reported
-  std::int64_t next_drop_log_ns_ = 0;
+  static constexpr std::int64_t kDropLogPeriodNs = 5'000'000'000;  // at most one drop line per 5 s
+  DropReport drop_report_{kDropLogPeriodNs};  // what the last drop line reported
 
   mutable std::mutex status_mutex_;
   StationStatus status_;

@@ -37,6 +37,17 @@ class EventLog {
     std::lock_guard<std::mutex> lock(m_);
     return std::any_of(events_.begin(), events_.end(), pred);
   }
+  std::size_t count(const std::function<bool(const ConnectionEvent&)>& pred) const {
+    std::lock_guard<std::mutex> lock(m_);
+    return static_cast<std::size_t>(std::count_if(events_.begin(), events_.end(), pred));
+  }
+  std::size_t count(TransitionCause cause) const {
+    return count([cause](const ConnectionEvent& e) { return e.cause == cause; });
+  }
+  /// Losses (any cause) so far: transitions into `gone`.
+  std::size_t losses() const {
+    return count([](const ConnectionEvent& e) { return e.to == ConnectionState::gone; });
+  }
   bool saw(TransitionCause cause) const {
     return any([cause](const ConnectionEvent& e) { return e.cause == cause; });
   }

@@ -1,7 +1,10 @@
 // The HID transport (hidapi on hidraw) against a testbed (hid_testbed.hpp):
 // two identical gloves told apart by serial, report descriptor, output and
-// feature reports, streams, malformed reports, removal and re-adding, the
-// watchdog. Linked into the umockdev tier and the virtual-kernel tier.
+// feature reports, streams, malformed reports, removal and re-adding, a
+// hotplug storm, the watchdog. Linked into the umockdev tier and the
+// virtual-kernel tier.
+#include <chrono>
+#include <cstdio>
 #include <map>
 #include <string>
 
@@ -10,6 +13,7 @@
 #include "drivers/hid_transport.hpp"
 #include "tests/drivers/connection_test_support.hpp"
 #include "tests/drivers/hid_testbed.hpp"
+#include "tests/drivers/process_resources.hpp"
 
 namespace demtrack::drivers::test_support {
 namespace {
@@ -243,6 +247,67 @@ TEST_P(HidTransport, RemovalMidStreamThenReaddingReopensWithNothingDuplicated) {
   }
   EXPECT_TRUE(log.saw_removal()) << log.dump();
   EXPECT_TRUE(log.saw(TransitionCause::reopened)) << log.dump();
+}
+
+// The glove unplugged and plugged back 100 times: every cycle is seen as
+// a removal, reopens under the same stable id, and reaches `streaming`
+// with the next report (seq counting on); after the storm the process
+// holds as many fds and threads as before it, in the same phase.
+TEST_P(HidTransport, HotplugStormKeepsTheIdAndLeaksNoFdOrThread) {
+  constexpr std::size_t kCycles = 100;
+  EmulatedHid& a = tb().add(glove("A1", "1-2"));
+  auto be = std::make_shared<HidBackend>();
+  EventLog log;
+  Connection c(be, glove_options(tb(), "A1"), log.callback());
+  const auto t0 = std::chrono::steady_clock::now();
+  c.start();
+  // Cycle n: the (n+1)-th open, then one report through to the queue. The
+  // kernel buffers reports only for a hidraw node someone has open.
+  const auto stream_once = [&](std::size_t n) {
+    ASSERT_TRUE(eventually([&] { return c.stats().opens == n + 1; }))
+        << "cycle " << n << ": not reopened\n"
+        << log.dump();
+    ASSERT_TRUE(a.send_input(report(static_cast<std::uint8_t>(n))));
+    const auto got = drain(c, 1);
+    ASSERT_EQ(got.size(), 1U) << "cycle " << n << ": no report\n" << log.dump();
+    EXPECT_EQ(got[0].seq, n) << "cycle " << n;
+    EXPECT_EQ(got[0].bytes.at(1), static_cast<std::uint8_t>(n)) << "cycle " << n;
+    EXPECT_EQ(got[0].device_id, glove_id(tb(), "A1")) << "cycle " << n;
+    // The packet is queued after its transition was reported: this open
+    // has reached `streaming` (the watchdog may call it stalled since).
+    EXPECT_EQ(log.count(TransitionCause::first_packet), n + 1) << "cycle " << n;
+  };
+  stream_once(0);
+  if (HasFatalFailure()) return;
+  const HarnessFds harness = [this] { return tb().harness_fds(); };
+  const ProcessResources before = settled_process_resources(harness);
+  const auto fds_before = open_fd_targets();
+  for (std::size_t n = 1; n <= kCycles; ++n) {
+    a.unplug();
+    ASSERT_TRUE(eventually([&] { return log.losses() == n; }))
+        << "cycle " << n << ": the removal was not seen\n"
+        << log.dump();
+    a.replug();
+    stream_once(n);
+    if (HasFatalFailure()) return;
+  }
+  const ProcessResources after = settled_process_resources(harness);
+  const auto fds_after = open_fd_targets();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  c.stop();
+  std::printf(
+      "hotplug storm (%s): %zu cycles in %.1f s; before: %zu fds, %zu threads; after: %zu fds, "
+      "%zu threads (not counting the testbed's own fds: %zu before, %zu after)\n",
+      GetParam().name.c_str(), kCycles, seconds, before.fds, before.threads, after.fds,
+      after.threads, before.harness_fds, after.harness_fds);
+  RecordProperty("storm_cycles", static_cast<int>(kCycles));
+  EXPECT_EQ(after, before) << "fds or threads left behind by " << kCycles
+                           << " unplugs; fds changed: " << fd_target_changes(fds_before, fds_after);
+  EXPECT_EQ(log.count(TransitionCause::removed), kCycles) << log.dump();
+  EXPECT_EQ(log.count(TransitionCause::reopened), kCycles);
+  EXPECT_EQ(log.count(TransitionCause::first_packet), kCycles + 1);
+  EXPECT_EQ(c.stats().opens, kCycles + 1);
 }
 
 TEST_P(HidTransport, StalledDeviceIsReportedAndRecovers) {

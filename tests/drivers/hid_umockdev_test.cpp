@@ -60,12 +60,14 @@ class MockHid : public test_support::EmulatedHid {
   UmockdevHidTestbed& tb_;
   HidDeviceSpec spec;
   std::string node_name;  // "hidraw0"
+  std::string home_port;  // where it was first plugged
   mutable std::mutex m;
   std::deque<Bytes> inputs;
   std::vector<Bytes> written;
   std::vector<Bytes> set_features;
   bool unplugged = false;  // reads fail with EIO, as hidraw does after disconnect
   UMockdevIoctlBase* handler = nullptr;
+  bool attached = false;  // handler attached to node() (by the first plug())
 };
 
 gboolean on_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer user) {
@@ -184,6 +186,7 @@ class UmockdevHidTestbed : public test_support::HidTestbed {
     return test_support::quick_options(std::move(name), std::move(matcher), 80ms);
   }
   std::chrono::milliseconds short_watchdog() const override { return 80ms; }
+  std::size_t harness_fds() const override { return test::umockdev_ioctl_connection_fds(); }
 
   // (Re-)adds the sysfs chain and node; the ioctl handler must be attached
   // before the node exists.
@@ -200,8 +203,11 @@ class UmockdevHidTestbed : public test_support::HidTestbed {
     }
     GError* err = nullptr;
     const std::string devnode = dev.node();
-    ASSERT_TRUE(umockdev_testbed_attach_ioctl(tb_, devnode.c_str(), dev.handler, &err))
-        << (err ? err->message : "");
+    if (!dev.attached) {
+      ASSERT_TRUE(umockdev_testbed_attach_ioctl(tb_, devnode.c_str(), dev.handler, &err))
+          << (err ? err->message : "");
+      dev.attached = true;
+    }
     const std::string& node = dev.node_name;
     const std::string& port = dev.spec.port;
     const std::string minor = node.substr(6);
@@ -230,17 +236,15 @@ class UmockdevHidTestbed : public test_support::HidTestbed {
   }
 
   // Removes the device the way a replug does: reads fail, the node and the
-  // sysfs entries go away.
+  // sysfs entries go away. The ioctl handler stays attached (answering
+  // EIO while unplugged) for the testbed's life: attached once, before the
+  // node first exists, as umockdev wants.
   void unplug(MockHid& dev) {
     {
       std::lock_guard lock(dev.m);
       dev.unplugged = true;
     }
     for (const auto& p : paths_[&dev]) umockdev_testbed_remove_device(tb_, p.c_str());
-
-    GError* err = nullptr;
-    umockdev_testbed_detach_ioctl(tb_, dev.node().c_str(), &err);
-    if (err) g_error_free(err);
   }
 
  private:
@@ -251,9 +255,11 @@ class UmockdevHidTestbed : public test_support::HidTestbed {
 
 void MockHid::unplug() { tb_.unplug(*this); }
 
-// Back on another port (below a hub): only the serial names the glove.
+// Back on another port (below a hub, then back where it was, and so on):
+// only the serial names the glove.
 void MockHid::replug() {
-  spec.port += ".1";
+  if (home_port.empty()) home_port = spec.port;
+  spec.port = spec.port == home_port ? home_port + ".1" : home_port;
   tb_.plug(*this);
 }
 

@@ -37,6 +37,10 @@ class TransportTestbed {
   /// A watchdog that fires quickly when no data comes, yet never between
   /// two reports or transfers the device sends back to back here.
   virtual std::chrono::milliseconds short_watchdog() const = 0;
+  /// File descriptors this process holds for the testbed's own machinery
+  /// (a mock's connections), not for the code under test: resource counts
+  /// subtract them.
+  virtual std::size_t harness_fds() const { return 0; }
 };
 
 /// A testbed by name (the parameter of a shared suite).

@@ -9,9 +9,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <set>
+#include <sstream>
 #include <string>
+#include <string_view>
+#include <system_error>
 #include <vector>
 
 namespace demtrack::test {
@@ -38,10 +43,12 @@ std::string find_loaded(const char* needle) {
   return found;
 }
 
-// Runs before main() (and before GoogleTest lists tests for ctest).
+// Runs before main() (and before GoogleTest lists tests for ctest), while
+// the process has one thread: the environment functions are safe here.
+// NOLINTBEGIN(concurrency-mt-unsafe)
 __attribute__((constructor)) void reexec_under_umockdev() {
   if (umockdev_preloaded()) return;
-  if (std::getenv(kMarker)) {
+  if (std::getenv(kMarker) != nullptr) {
     std::fprintf(stderr, "umockdev_env: re-exec did not preload libumockdev-preload.so.0\n");
     return;
   }
@@ -49,7 +56,8 @@ __attribute__((constructor)) void reexec_under_umockdev() {
   const std::string asan = find_loaded("libasan");
   if (!asan.empty()) {
     preload = asan + ":";
-    std::string opts = std::getenv("ASAN_OPTIONS") ? std::getenv("ASAN_OPTIONS") : "";
+    const char* old_opts = std::getenv("ASAN_OPTIONS");
+    std::string opts = old_opts != nullptr ? old_opts : "";
     opts += (opts.empty() ? "" : ":");
     opts += "verify_asan_link_order=0";
     setenv("ASAN_OPTIONS", opts.c_str(), 1);
@@ -69,15 +77,18 @@ __attribute__((constructor)) void reexec_under_umockdev() {
     start = end + 1;
   }
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   execv("/proc/self/exe", argv.data());
   std::perror("umockdev_env: execv");
 }
+// NOLINTEND(concurrency-mt-unsafe)
 
 }  // namespace
 
 bool umockdev_preloaded() {
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): nothing in the tests sets the environment
   const char* p = std::getenv("LD_PRELOAD");
   return p && std::strstr(p, "libumockdev-preload") && !find_loaded("libumockdev-preload").empty();
 }
@@ -92,6 +103,7 @@ using fstat64_fn = int (*)(int, struct stat64*);
 // For an fd that resolves into $UMOCKDEV_DIR/dev/..., the logical path
 // ("/dev/hidraw0") whose stat() umockdev does fake; empty otherwise.
 std::string logical_dev_path(int fd) {
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): nothing in the tests sets the environment
   const char* root = std::getenv("UMOCKDEV_DIR");
   if (!root || !*root) return {};
   char link[64];
@@ -139,6 +151,39 @@ extern "C" int fstat64(int fd, struct stat64* st) noexcept {
 }
 
 namespace demtrack::test {
+
+std::size_t umockdev_ioctl_connection_fds() {
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): nothing in the tests sets the environment
+  const char* root = std::getenv("UMOCKDEV_DIR");
+  if (!root || !*root) return 0;
+  const std::string prefix = std::string(root) + "/ioctl/";
+  // Inodes of connected sockets bound under $UMOCKDEV_DIR/ioctl/: the
+  // server ends (accepted sockets carry their listener's path).
+  std::set<unsigned long> server_ends;
+  std::ifstream unix_sockets("/proc/net/unix");
+  std::string line;
+  std::getline(unix_sockets, line);  // header
+  while (std::getline(unix_sockets, line)) {
+    std::istringstream in(line);
+    std::string num, refs, protocol, flags, type, state, path;
+    unsigned long inode = 0;
+    in >> num >> refs >> protocol >> flags >> type >> state >> inode >> path;
+    if (state == "03" && path.compare(0, prefix.size(), prefix) == 0) server_ends.insert(inode);
+  }
+  std::size_t servers = 0;
+  std::error_code ec;
+  for (std::filesystem::directory_iterator it("/proc/self/fd", ec), end; !ec && it != end;
+       it.increment(ec)) {
+    std::error_code link_ec;
+    const std::string target = std::filesystem::read_symlink(it->path(), link_ec).string();
+    constexpr std::string_view kSocket = "socket:[";
+    if (link_ec || target.compare(0, kSocket.size(), kSocket) != 0) continue;
+    const unsigned long inode = std::strtoul(target.c_str() + kSocket.size(), nullptr, 10);
+    if (server_ends.count(inode) != 0) ++servers;
+  }
+  // Each server end held here has its client end here too.
+  return 2 * servers;
+}
 
 std::string umockdev_hex(const std::vector<std::uint8_t>& bytes) {
   static constexpr char kDigits[] = "0123456789ABCDEF";

@@ -8,6 +8,7 @@
 //    uses, so fds on emulated nodes report the emulated st_mode/st_rdev.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -16,6 +17,14 @@ namespace demtrack::test {
 
 /// True when the process runs under libumockdev-preload.
 bool umockdev_preloaded();
+
+/// File descriptors of this process that are umockdev's ioctl connections:
+/// the preload's client socket and the testbed's accepted server socket of
+/// each (both ends live in the test process). umockdev 0.17 sometimes
+/// keeps such a pair open after the emulated node's fd was closed, so a
+/// hotplug storm subtracts them: the code under test holds none of them,
+/// and what it does hold (the node's fd itself) is still counted.
+std::size_t umockdev_ioctl_connection_fds();
 
 /// Upper-case hex without separators, as umockdev's device-description
 /// format ("H: descriptors=...") wants binary attributes.

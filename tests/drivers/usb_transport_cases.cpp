@@ -1,16 +1,19 @@
 // The USB transport (libusb) against a testbed (usb_testbed.hpp):
 // enumeration by serial, claim and endpoint discovery, bulk streaming in
 // order, bulk OUT and vendor control transfers, removal and re-adding with
-// nothing duplicated, the watchdog, hotplug. Linked into the umockdev tier
-// and the virtual-kernel tier.
+// nothing duplicated, a hotplug storm, the watchdog, hotplug. Linked into
+// the umockdev tier and the virtual-kernel tier.
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <cstdio>
 #include <string>
 
 #include "drivers/acceptor.hpp"
 #include "drivers/connection.hpp"
 #include "drivers/usb_transport.hpp"
 #include "tests/drivers/connection_test_support.hpp"
+#include "tests/drivers/process_resources.hpp"
 #include "tests/drivers/usb_testbed.hpp"
 
 namespace demtrack::drivers::test_support {
@@ -175,6 +178,68 @@ TEST_P(UsbTransport, RemovalMidStreamThenReaddingReopensWithNothingDuplicated) {
   EXPECT_TRUE(log.saw_removal()) << log.dump();
   // Departure and arrival came through libusb hotplug (udev's monitor).
   EXPECT_GE(be->hotplug_events(), hotplug_before + 2);
+}
+
+// The tracker unplugged and plugged back 100 times (a new address each
+// time): every cycle is seen as a removal, reopens under the same stable
+// id and reaches `streaming` with the next transfer (seq counting on);
+// after the storm the process holds as many fds and threads as before it
+// (libusb's event thread and the reader included), in the same phase.
+TEST_P(UsbTransport, HotplugStormKeepsTheIdAndLeaksNoFdOrThread) {
+  constexpr std::size_t kCycles = 100;
+  EmulatedUsb& dev = tb().add("00A1");
+  auto be = UsbBackend::create();
+  ASSERT_TRUE(eventually([&] { return listed(*be); }));
+  EventLog log;
+  Connection c(be, imu_options(tb()), log.callback());
+  const auto t0 = std::chrono::steady_clock::now();
+  c.start();
+  // Cycle n: the (n+1)-th open, then one transfer through to the queue.
+  const auto stream_once = [&](std::size_t n) {
+    ASSERT_TRUE(eventually([&] { return c.stats().opens == n + 1; }))
+        << "cycle " << n << ": not reopened\n"
+        << log.dump();
+    dev.send_bulk_in(mti_packets(static_cast<std::uint8_t>(n), 1));
+    const auto got = drain(c, 1);
+    ASSERT_EQ(got.size(), 1U) << "cycle " << n << ": no transfer\n" << log.dump();
+    EXPECT_EQ(got[0].seq, n) << "cycle " << n;
+    EXPECT_EQ(got[0].bytes.at(2), static_cast<std::uint8_t>(n)) << "cycle " << n;
+    EXPECT_EQ(got[0].device_id, kMtiId) << "cycle " << n;
+    // The packet is queued after its transition was reported: this open
+    // has reached `streaming` (the watchdog may call it stalled since).
+    EXPECT_EQ(log.count(TransitionCause::first_packet), n + 1) << "cycle " << n;
+  };
+  stream_once(0);
+  if (HasFatalFailure()) return;
+  const HarnessFds harness = [this] { return tb().harness_fds(); };
+  const ProcessResources before = settled_process_resources(harness);
+  const auto fds_before = open_fd_targets();
+  for (std::size_t n = 1; n <= kCycles; ++n) {
+    dev.unplug();
+    ASSERT_TRUE(eventually([&] { return log.losses() == n; }))
+        << "cycle " << n << ": the removal was not seen\n"
+        << log.dump();
+    dev.replug();
+    stream_once(n);
+    if (HasFatalFailure()) return;
+  }
+  const ProcessResources after = settled_process_resources(harness);
+  const auto fds_after = open_fd_targets();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  c.stop();
+  std::printf(
+      "hotplug storm (%s): %zu cycles in %.1f s; before: %zu fds, %zu threads; after: %zu fds, "
+      "%zu threads (not counting the testbed's own fds: %zu before, %zu after)\n",
+      GetParam().name.c_str(), kCycles, seconds, before.fds, before.threads, after.fds,
+      after.threads, before.harness_fds, after.harness_fds);
+  RecordProperty("storm_cycles", static_cast<int>(kCycles));
+  EXPECT_EQ(after, before) << "fds or threads left behind by " << kCycles
+                           << " unplugs; fds changed: " << fd_target_changes(fds_before, fds_after);
+  EXPECT_EQ(log.count(TransitionCause::removed), kCycles) << log.dump();
+  EXPECT_EQ(log.count(TransitionCause::reopened), kCycles);
+  EXPECT_EQ(log.count(TransitionCause::first_packet), kCycles + 1);
+  EXPECT_EQ(c.stats().opens, kCycles + 1);
 }
 
 TEST_P(UsbTransport, StalledStreamTriggersWatchdogAndRecovers) {

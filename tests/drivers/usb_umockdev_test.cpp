@@ -249,7 +249,7 @@ gboolean on_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer user
       UMockdevIoctlData* slot = umockdev_ioctl_data_resolve(arg, 0, sizeof(void*), &err);
       if (!slot) return FALSE;
       // Write status back (update() also marks the block for flushing).
-      usbdevfs_urb copy;
+      usbdevfs_urb copy{};
       std::memcpy(&copy, rec.urb->data, sizeof copy);
       copy.status = status;
       umockdev_ioctl_data_update(rec.urb, 0, reinterpret_cast<guint8*>(&copy),
@@ -311,6 +311,7 @@ class UmockdevUsbTestbed : public test_support::UsbTestbed {
     return test_support::quick_options(std::move(name), std::move(matcher), 100ms);
   }
   std::chrono::milliseconds short_watchdog() const override { return 100ms; }
+  std::size_t harness_fds() const override { return test::umockdev_ioctl_connection_fds(); }
 
   void plug(MockUsb& d) {
     if (!d.handler) {
@@ -331,6 +332,13 @@ class UmockdevUsbTestbed : public test_support::UsbTestbed {
     std::snprintf(num, sizeof num, "%03d", d.devnum);
     const std::string node = std::string("/dev/bus/usb/001/") + num;
     GError* err = nullptr;
+    // The node of the previous plug kept answering ENODEV to the client
+    // that still had it open; that client is gone now. Each attached node
+    // holds a listening socket: detach it, so replugs do not pile them up.
+    if (const auto old = node_.find(&d); old != node_.end()) {
+      umockdev_testbed_detach_ioctl(tb_, old->second.c_str(), &err);
+      if (err) g_clear_error(&err);
+    }
     ASSERT_TRUE(umockdev_testbed_attach_ioctl(tb_, node.c_str(), d.handler, &err))
         << (err ? err->message : "");
     const std::string sys = "/devices/pci0000:00/0000:00:14.0/usb1/" + d.name;
@@ -371,9 +379,11 @@ class UmockdevUsbTestbed : public test_support::UsbTestbed {
 
 void MockUsb::unplug() { tb.unplug(*this); }
 
-// Another port, another address: same serial, same id.
+// Another port, another address: same serial, same id. Addresses wrap
+// below 128 as the kernel's do, so a storm of replugs stays valid.
 void MockUsb::replug() {
   devnum += 10;
+  if (devnum > 127) devnum -= 120;
   name = "1-" + std::to_string(devnum);
   tb.plug(*this);
 }

@@ -15,9 +15,40 @@ if(Python3_Interpreter_FOUND)
 endif()
 add_test(NAME packaging_systemd_unit
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-systemd-unit ${packaging}/systemd/demtrackd.service)
+# The drop-in packaging/README.md gives operators whose output goes beyond loopback.
+add_test(NAME packaging_systemd_unit_lan_drop_in
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-systemd-unit ${packaging}/systemd/demtrackd.service
+          ${packaging}/systemd/lan-receiver.conf)
 add_test(NAME packaging_systemd_unit_rejects_bad
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-systemd-unit ${CMAKE_CURRENT_SOURCE_DIR}/bad/bad.service)
 set_tests_properties(packaging_systemd_unit_rejects_bad PROPERTIES
   PASS_REGULAR_EXPRESSION "bad.service:6: Failed to parse protect system value.*bad.service:7: Unknown key 'NoSuchDirective'")
-set_tests_properties(packaging_systemd_unit packaging_systemd_unit_rejects_bad PROPERTIES
-  LABELS packaging SKIP_RETURN_CODE 77)
+set_tests_properties(packaging_systemd_unit packaging_systemd_unit_lan_drop_in
+  packaging_systemd_unit_rejects_bad PROPERTIES LABELS packaging SKIP_RETURN_CODE 77)
+if(Python3_Interpreter_FOUND)
+  # Supervision and confinement the daemon relies on (Type=notify,
+  # WatchdogSec=, Restart=, IP only to loopback), and the shipped
+  # configurations fit that confinement.
+  set(check_supervision ${CMAKE_CURRENT_SOURCE_DIR}/check-systemd-supervision)
+  set(unit ${packaging}/systemd/demtrackd.service)
+  set(configs ${PROJECT_SOURCE_DIR}/daemon/config)
+  add_test(NAME packaging_systemd_supervision
+    COMMAND ${Python3_EXECUTABLE} ${check_supervision} ${unit}
+            ${configs}/demtrackd.toml ${configs}/example-live.toml ${configs}/example-replay.toml)
+  add_test(NAME packaging_systemd_supervision_lan_drop_in
+    COMMAND ${Python3_EXECUTABLE} ${check_supervision} ${unit}
+            ${packaging}/systemd/lan-receiver.conf ${CMAKE_CURRENT_SOURCE_DIR}/bad/lan-output.toml)
+  add_test(NAME packaging_systemd_supervision_rejects_unsupervised
+    COMMAND ${Python3_EXECUTABLE} ${check_supervision}
+            ${CMAKE_CURRENT_SOURCE_DIR}/bad/unsupervised.service)
+  set_tests_properties(packaging_systemd_supervision_rejects_unsupervised PROPERTIES
+    PASS_REGULAR_EXPRESSION "unsupervised.service:5: Type=simple.*NotifyAccess=.*unsupervised.service:7: WatchdogSec=0.*unsupervised.service:8: Restart=no.*no IPAddressDeny=any.*does not cover loopback")
+  add_test(NAME packaging_systemd_supervision_rejects_lan_output
+    COMMAND ${Python3_EXECUTABLE} ${check_supervision} ${unit}
+            ${CMAKE_CURRENT_SOURCE_DIR}/bad/lan-output.toml)
+  set_tests_properties(packaging_systemd_supervision_rejects_lan_output PROPERTIES
+    PASS_REGULAR_EXPRESSION "lan-output.toml:0: output.vmc\\[0\\].address = \"192.168.1.20\" is not allowed by IPAddressAllow=")
+  set_tests_properties(packaging_systemd_supervision packaging_systemd_supervision_lan_drop_in
+    packaging_systemd_supervision_rejects_unsupervised packaging_systemd_supervision_rejects_lan_output
+    PROPERTIES LABELS packaging)
+endif()
