@@ -1,9 +1,11 @@
 // A bounded multi-producer/multi-consumer queue between reader threads and
 // the pipeline. When full, push() drops the *oldest* item (fresh tracking
 // data is worth more than stale) and counts it; it never blocks the
-// reader.
+// reader. The counters are read without the lock: a status reader never
+// waits for a consumer that was descheduled while holding it.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
@@ -34,11 +36,11 @@ class BoundedQueue {
         evicted.emplace(std::move(ring_[head_]));
         head_ = (head_ + 1) % ring_.size();
         --size_;
-        ++dropped_;
+        dropped_.fetch_add(1, std::memory_order_relaxed);
       }
       ring_[(head_ + size_) % ring_.size()] = std::move(item);
       ++size_;
-      ++pushed_;
+      pushed_.fetch_add(1, std::memory_order_relaxed);
     }
     ready_.notify_one();
     return evicted;
@@ -72,14 +74,8 @@ class BoundedQueue {
   }
   std::size_t capacity() const { return ring_.size(); }
   /// Items dropped (oldest-first) because the queue was full.
-  std::uint64_t dropped() const {
-    std::lock_guard lock(mutex_);
-    return dropped_;
-  }
-  std::uint64_t pushed() const {
-    std::lock_guard lock(mutex_);
-    return pushed_;
-  }
+  std::uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
+  std::uint64_t pushed() const { return pushed_.load(std::memory_order_relaxed); }
 
  private:
   std::optional<T> pop_locked() {
@@ -95,8 +91,9 @@ class BoundedQueue {
   std::vector<T> ring_;
   std::size_t head_ = 0;
   std::size_t size_ = 0;
-  std::uint64_t dropped_ = 0;
-  std::uint64_t pushed_ = 0;
+  // Written under mutex_, read without it.
+  std::atomic<std::uint64_t> dropped_{0};
+  std::atomic<std::uint64_t> pushed_{0};
   bool closed_ = false;
 };
 

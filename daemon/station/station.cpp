@@ -10,6 +10,7 @@
 
 #include "daemon/config/config_loader.hpp"
 #include "daemon/outputs/vmc/vmc_sink.hpp"
+#include "daemon/process/thread_name.hpp"
 #include "daemon/process/thread_priority.hpp"
 #include "daemon/station/config_pipeline.hpp"
 #include "daemon/station/live_source.hpp"
@@ -332,6 +333,7 @@ std::int64_t Station::now_ns() const {
 }
 
 void Station::pipeline_thread() {
+  name_this_thread(kPipelineThreadName);
   if (options_.realtime_priority > 0) {
     if (auto why = make_this_thread_realtime(options_.realtime_priority))
       spdlog::warn("pipeline thread: {}", *why);

@@ -13,14 +13,15 @@ set_tests_properties(vmc_osc_conformance PROPERTIES LABELS "daemon;conformance" 
 
 # Suites that read what the VMC output sent do so with liblo
 # (liblo_osc_reader.hpp), a third-party OSC reader.
-foreach(t osc_liblo_conformance_test osc_message_test vmc_sink_test e2e_vmc_test)
+foreach(t osc_liblo_conformance_test osc_message_test vmc_sink_test e2e_vmc_test
+          demtrackd_stall_test)
   target_link_libraries(${t} PRIVATE PkgConfig::LIBLO)
 endforeach()
 
 # Process-level suites run the real programs: their paths as compile
 # definitions, and the programs built first.
 foreach(t sigkill_recording_test demtrackd_config_errors_test sigpipe_test
-          demtrackd_notify_test)
+          demtrackd_notify_test demtrackd_stall_test)
   if(TARGET ${t})
     target_compile_definitions(${t} PRIVATE DEMTRACK_CLI_PATH="$<TARGET_FILE:demtrack>"
                                             DEMTRACKD_PATH="$<TARGET_FILE:demtrackd>")
