@@ -125,6 +125,49 @@ TEST(DemtrackdConfigFile, AStatusSocketPathLongerThanSunPathIsAnError) {
                        file + "\n");
 }
 
+TEST(DemtrackdConfigFile, AFileOverTheCapIsRefusedWithoutReadingIt) {
+  const fs::path dir = fs::temp_directory_path() / ("demtrackd-huge-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string file = (dir / "huge.toml").string();
+  // Valid TOML (a comment) one byte over 1 MiB.
+  std::ofstream(file) << "#" << std::string((1U << 20U) - 1, 'x') << "\n";
+  const auto r =
+      test::run_program({DEMTRACKD_PATH, "-c", file, "--no-status-view", "--duration", "0.5"});
+  fs::remove_all(dir);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err, file + ":0:0: larger than 1 MiB (1048577 bytes)\ndemtrackd: 1 error(s) in " +
+                       file + "\n");
+}
+
+// The same drills through `demtrack check-config`, which used to say
+// "ok ... 0 outputs" for a directory and pass a socket path sun_path
+// cannot hold.
+TEST(DemtrackCheckConfig, ADirectoryADeviceAndALongSocketPathAreErrors) {
+  const auto dir_result = test::run_program({DEMTRACK_CLI_PATH, "check-config", "/tmp"});
+  EXPECT_EQ(dir_result.code, 1);
+  EXPECT_EQ(dir_result.out.find("ok"), std::string::npos) << dir_result.out;
+  EXPECT_NE(dir_result.err.find("/tmp:0:0: not a regular file (a directory)"), std::string::npos)
+      << dir_result.err;
+
+  const auto dev_result = test::run_program({DEMTRACK_CLI_PATH, "check-config", "/dev/zero"});
+  EXPECT_EQ(dev_result.code, 1);
+  EXPECT_NE(dev_result.err.find("/dev/zero:0:0: not a regular file (a character device)"),
+            std::string::npos)
+      << dev_result.err;
+
+  const fs::path dir = fs::temp_directory_path() / ("demtrack-check-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string file = (dir / "socket.toml").string();
+  std::ofstream(file) << "[status]\nsocket = \"/tmp/" << std::string(295, 's') << "\"\n";
+  const auto sock_result = test::run_program({DEMTRACK_CLI_PATH, "check-config", file});
+  fs::remove_all(dir);
+  EXPECT_EQ(sock_result.code, 1);
+  EXPECT_NE(sock_result.err.find(file + ":2:10: key 'status.socket': expected a Unix socket path "
+                                        "of at most 107 bytes (sun_path), found 300 bytes"),
+            std::string::npos)
+      << sock_result.err;
+}
+
 TEST(DemtrackdGoodConfig, RunsForTheDurationAndExitsZero) {
   const fs::path dir = fs::temp_directory_path() / ("demtrackd-good-" + std::to_string(::getpid()));
   fs::create_directories(dir);

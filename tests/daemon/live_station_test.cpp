@@ -8,6 +8,9 @@
 
 #include <atomic>
 #include <cmath>
+#include <filesystem>
+#include <iterator>
+#include <utility>
 
 #include "daemon/station/station.hpp"
 #include "live_test_support.hpp"
@@ -15,6 +18,7 @@
 namespace demtrack::daemon {
 namespace {
 
+namespace fs = std::filesystem;
 using test::Fakes;
 using test::glove_spec;
 using test::wait_for;
@@ -132,6 +136,41 @@ TEST_F(LiveStation, UnplugOneDeviceTheOtherKeepsStreamingReplugResumes) {
     return state_is("right_glove", "streaming") && packets("right_glove") > glove_before + 10;
   }));
   EXPECT_EQ(device("right_glove")->device_id, glove_id);
+  EXPECT_EQ(non_finite_.load(), 0u);
+}
+
+// The slot's side of a hotplug storm (the transports' own storms are in
+// tests/drivers/*_transport_cases.cpp): the glove unplugged and replugged
+// again and again; every cycle the slot's status goes to "searching" and
+// back to "streaming" under the same device id with new packets, the
+// tracker streams throughout, and the station ends with the threads and
+// fds it had before.
+TEST_F(LiveStation, HotplugStormEveryCycleTheSlotStreamsAgainUnderTheSameId) {
+  constexpr int kCycles = 20;  // each waits for status snapshots (10 a second)
+  const std::string glove_id = fakes_.hid->add(glove_spec("G1"));
+  fakes_.usb->add(xsens_spec("03880001"));
+  start(fakes_.factory());
+  ASSERT_TRUE(wait_for([&] {
+    return state_is("right_glove", "streaming") && state_is("right_hand_imu", "streaming");
+  }));
+  const auto census = [] {
+    return std::pair{std::distance(fs::directory_iterator("/proc/self/fd"), {}),
+                     std::distance(fs::directory_iterator("/proc/self/task"), {})};
+  };
+  const auto before = census();
+  for (int n = 0; n < kCycles; ++n) {
+    fakes_.hid->unplug(glove_id);
+    ASSERT_TRUE(wait_for([&] { return state_is("right_glove", "searching"); })) << "cycle " << n;
+    const auto glove_before = packets("right_glove");
+    fakes_.hid->replug(glove_id);
+    ASSERT_TRUE(wait_for([&] {
+      return state_is("right_glove", "streaming") && packets("right_glove") > glove_before;
+    })) << "cycle "
+        << n;
+    EXPECT_EQ(device("right_glove")->device_id, glove_id) << "cycle " << n;
+  }
+  EXPECT_TRUE(state_is("right_hand_imu", "streaming"));
+  EXPECT_EQ(census(), before) << "(fds, threads) before the storm and after it";
   EXPECT_EQ(non_finite_.load(), 0u);
 }
 

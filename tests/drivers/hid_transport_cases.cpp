@@ -249,12 +249,13 @@ TEST_P(HidTransport, RemovalMidStreamThenReaddingReopensWithNothingDuplicated) {
   EXPECT_TRUE(log.saw(TransitionCause::reopened)) << log.dump();
 }
 
-// The glove unplugged and plugged back 100 times: every cycle is seen as
-// a removal, reopens under the same stable id, and reaches `streaming`
-// with the next report (seq counting on); after the storm the process
-// holds as many fds and threads as before it, in the same phase.
+// The glove unplugged and plugged back 100 times (storm_cycles()): every
+// cycle is seen as a removal, reopens under the same stable id, and
+// reaches `streaming` with the next report (seq counting on); after the
+// storm the process holds as many fds and threads as before it, in the
+// same phase.
 TEST_P(HidTransport, HotplugStormKeepsTheIdAndLeaksNoFdOrThread) {
-  constexpr std::size_t kCycles = 100;
+  const std::size_t cycles = storm_cycles(tb());  // 100 where a cycle is cheap
   EmulatedHid& a = tb().add(glove("A1", "1-2"));
   auto be = std::make_shared<HidBackend>();
   EventLog log;
@@ -282,32 +283,43 @@ TEST_P(HidTransport, HotplugStormKeepsTheIdAndLeaksNoFdOrThread) {
   const HarnessFds harness = [this] { return tb().harness_fds(); };
   const ProcessResources before = settled_process_resources(harness);
   const auto fds_before = open_fd_targets();
-  for (std::size_t n = 1; n <= kCycles; ++n) {
+  // Where a cycle's time goes (for the figures printed below, not asserted).
+  StormPhases phases;
+  for (std::size_t n = 1; n <= cycles; ++n) {
+    const std::int64_t t0_ns = monotonic_ns();
     a.unplug();
     ASSERT_TRUE(eventually([&] { return log.losses() == n; }))
         << "cycle " << n << ": the removal was not seen\n"
         << log.dump();
+    const std::int64_t t1_ns = monotonic_ns();
     a.replug();
+    const std::int64_t t2_ns = monotonic_ns();
     stream_once(n);
     if (HasFatalFailure()) return;
+    phases.add(t0_ns, t1_ns, t2_ns, monotonic_ns());
   }
   const ProcessResources after = settled_process_resources(harness);
   const auto fds_after = open_fd_targets();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   c.stop();
+  const std::int64_t settle_from_ns = monotonic_ns();
+  tb().settle();
+  const double settle_s = static_cast<double>(monotonic_ns() - settle_from_ns) * 1e-9;
   std::printf(
       "hotplug storm (%s): %zu cycles in %.1f s; before: %zu fds, %zu threads; after: %zu fds, "
       "%zu threads (not counting the testbed's own fds: %zu before, %zu after)\n",
-      GetParam().name.c_str(), kCycles, seconds, before.fds, before.threads, after.fds,
+      GetParam().name.c_str(), cycles, seconds, before.fds, before.threads, after.fds,
       after.threads, before.harness_fds, after.harness_fds);
-  RecordProperty("storm_cycles", static_cast<int>(kCycles));
-  EXPECT_EQ(after, before) << "fds or threads left behind by " << kCycles
+  std::printf("hotplug storm (%s): per cycle %s; settled in %.1f s after it\n",
+              GetParam().name.c_str(), phases.summary().c_str(), settle_s);
+  RecordProperty("storm_cycles", static_cast<int>(cycles));
+  EXPECT_EQ(after, before) << "fds or threads left behind by " << cycles
                            << " unplugs; fds changed: " << fd_target_changes(fds_before, fds_after);
-  EXPECT_EQ(log.count(TransitionCause::removed), kCycles) << log.dump();
-  EXPECT_EQ(log.count(TransitionCause::reopened), kCycles);
-  EXPECT_EQ(log.count(TransitionCause::first_packet), kCycles + 1);
-  EXPECT_EQ(c.stats().opens, kCycles + 1);
+  EXPECT_EQ(log.count(TransitionCause::removed), cycles) << log.dump();
+  EXPECT_EQ(log.count(TransitionCause::reopened), cycles);
+  EXPECT_EQ(log.count(TransitionCause::first_packet), cycles + 1);
+  EXPECT_EQ(c.stats().opens, cycles + 1);
 }
 
 TEST_P(HidTransport, StalledDeviceIsReportedAndRecovers) {

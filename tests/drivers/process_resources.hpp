@@ -8,6 +8,8 @@
 
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -83,6 +85,38 @@ inline std::string fd_target_changes(const std::map<std::string, std::size_t>& b
   }
   return out.empty() ? "none" : out;
 }
+
+/// Mean time of a hotplug storm cycle's phases, for its printed figures:
+/// unplug until the loss is seen, the replug itself, reopen until the
+/// first packet.
+class StormPhases {
+ public:
+  void add(std::int64_t unplugged_ns, std::int64_t lost_ns, std::int64_t replugged_ns,
+           std::int64_t streaming_ns) {
+    loss_ns_ += lost_ns - unplugged_ns;
+    replug_ns_ += replugged_ns - lost_ns;
+    reopen_ns_ += streaming_ns - replugged_ns;
+    ++cycles_;
+  }
+  /// "unplug→loss 12.3 ms, replug 4.5 ms, reopen→streaming 30.1 ms".
+  std::string summary() const {
+    const auto ms = [this](std::int64_t ns) {
+      char b[32];
+      std::snprintf(
+          b, sizeof b, "%.1f ms",
+          cycles_ == 0 ? 0.0 : static_cast<double>(ns) / 1e6 / static_cast<double>(cycles_));
+      return std::string(b);
+    };
+    return "unplug->loss " + ms(loss_ns_) + ", replug " + ms(replug_ns_) + ", reopen->streaming " +
+           ms(reopen_ns_);
+  }
+
+ private:
+  std::int64_t loss_ns_ = 0;
+  std::int64_t replug_ns_ = 0;
+  std::int64_t reopen_ns_ = 0;
+  std::size_t cycles_ = 0;
+};
 
 /// The counts once they stop moving: the same value seen three times in a
 /// row, 10 ms apart (a device-side helper thread may still be finishing,

@@ -14,6 +14,8 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstddef>
+#include <cstdlib>
 #include <memory>
 #include <ostream>
 #include <string>
@@ -41,7 +43,27 @@ class TransportTestbed {
   /// (a mock's connections), not for the code under test: resource counts
   /// subtract them.
   virtual std::size_t harness_fds() const { return 0; }
+  /// Unplug/replug cycles of the hotplug storm on this testbed: 100, unless
+  /// a cycle costs so much here that 100 would not fit the tier's time.
+  virtual std::size_t storm_cycles() const { return 100; }
+  /// After a storm: waits until the system has handled the events the
+  /// storm caused (the VM tier's udevd), so the cases after it do not wait
+  /// behind them.
+  virtual void settle() {}
 };
+
+/// The storm's cycles: DEMTRACK_STORM_CYCLES when set (the long form, e.g.
+/// DEMTRACK_VM_GUEST_ENV=DEMTRACK_STORM_CYCLES=100 scripts/tiers/vm), else
+/// the testbed's own count.
+inline std::size_t storm_cycles(const TransportTestbed& tb) {
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): nothing in the tests sets the environment
+  const char* env = std::getenv("DEMTRACK_STORM_CYCLES");
+  if (env != nullptr && *env != '\0') {
+    const unsigned long n = std::strtoul(env, nullptr, 10);
+    if (n > 0) return n;
+  }
+  return tb.storm_cycles();
+}
 
 /// A testbed by name (the parameter of a shared suite).
 template <class Testbed>

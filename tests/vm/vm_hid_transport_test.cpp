@@ -92,6 +92,12 @@ class UhidTestbed : public HidTestbed {
     return guest_options(std::move(name), std::move(matcher));
   }
   std::chrono::milliseconds short_watchdog() const override { return 300ms; }
+  // A uhid cycle itself is quick (100 cycles measured 14 s), but each one
+  // gives udevd a handful of events whose rules run programs on the
+  // emulated CPU: after 100 cycles udevd was still busy more than 30 s
+  // later. The tier runs 25; DEMTRACK_STORM_CYCLES=100 runs the full storm.
+  std::size_t storm_cycles() const override { return 25; }
+  void settle() override { settle_udev(); }
 
  private:
   std::vector<std::unique_ptr<UhidGlove>> devs_;

@@ -53,8 +53,11 @@ class GadgetMti : public EmulatedUsb {
   std::string path() const override {
     const std::string dev = "/sys/bus/usb/devices/" + bus_path();
     char p[16];
-    std::snprintf(p, sizeof p, "%03d:%03d", std::atoi(read_file(dev + "/busnum").c_str()),
-                  std::atoi(read_file(dev + "/devnum").c_str()));
+    const auto number = [](const std::string& text) {
+      return static_cast<int>(std::strtol(text.c_str(), nullptr, 10));
+    };
+    std::snprintf(p, sizeof p, "%03d:%03d", number(read_file(dev + "/busnum")),
+                  number(read_file(dev + "/devnum")));
     return p;
   }
   // A write on the IN endpoint blocks until the host reads: a thread
@@ -113,6 +116,13 @@ class GadgetTestbed : public UsbTestbed {
     return guest_options(std::move(name), std::move(matcher));
   }
   std::chrono::milliseconds short_watchdog() const override { return 300ms; }
+  // Every replug is a full enumeration by the guest's hub driver (the
+  // port's 100 ms debounce, dummy_hcd's 50 ms reset, the configuration,
+  // udevd's event for libusb's hotplug) on an emulated CPU: about 0.7 s a
+  // cycle (100 cycles measured 74 s), so the tier runs 25 (about 18 s);
+  // DEMTRACK_STORM_CYCLES=100 runs the full storm.
+  std::size_t storm_cycles() const override { return 25; }
+  void settle() override { settle_udev(); }
 
  private:
   std::unique_ptr<GadgetMti> dev_;
