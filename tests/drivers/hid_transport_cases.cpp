@@ -289,7 +289,8 @@ TEST_P(HidTransport, HotplugStormKeepsTheIdAndLeaksNoFdOrThread) {
     const std::int64_t t0_ns = monotonic_ns();
     a.unplug();
     ASSERT_TRUE(eventually([&] { return log.losses() == n; }))
-        << "cycle " << n << ": the removal was not seen\n"
+        << "cycle " << n << ": the removal was not seen (state " << to_string(c.state()) << ", "
+        << c.stats().packets << " packets)\n"
         << log.dump();
     const std::int64_t t1_ns = monotonic_ns();
     a.replug();

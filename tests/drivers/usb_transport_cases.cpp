@@ -221,7 +221,8 @@ TEST_P(UsbTransport, HotplugStormKeepsTheIdAndLeaksNoFdOrThread) {
     const std::int64_t t0_ns = monotonic_ns();
     dev.unplug();
     ASSERT_TRUE(eventually([&] { return log.losses() == n; }))
-        << "cycle " << n << ": the removal was not seen\n"
+        << "cycle " << n << ": the removal was not seen (state " << to_string(c.state()) << ", "
+        << c.stats().packets << " packets)\n"
         << log.dump();
     const std::int64_t t1_ns = monotonic_ns();
     dev.replug();
