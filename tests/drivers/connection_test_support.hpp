@@ -90,6 +90,13 @@ class EventLog {
   std::vector<ConnectionEvent> events_;
 };
 
+/// The connection holds an open device (open, streaming or stalled).
+inline bool connected(const Connection& c) {
+  const ConnectionState s = c.state();
+  return s == ConnectionState::open || s == ConnectionState::streaming ||
+         s == ConnectionState::stalled;
+}
+
 /// Pops up to `n` packets, waiting at most `timeout` overall.
 inline std::vector<Packet> drain(Connection& c, std::size_t n,
                                  std::chrono::milliseconds timeout = 20s) {

@@ -264,8 +264,9 @@ TEST_P(HidTransport, HotplugStormKeepsTheIdAndLeaksNoFdOrThread) {
   c.start();
   // Cycle n: the (n+1)-th open, then one report through to the queue. The
   // kernel buffers reports only for a hidraw node someone has open.
+  std::uint64_t opens_before = 0;  // before this cycle's unplug
   const auto stream_once = [&](std::size_t n) {
-    ASSERT_TRUE(eventually([&] { return c.stats().opens == n + 1; }))
+    ASSERT_TRUE(eventually([&] { return connected(c) && c.stats().opens > opens_before; }))
         << "cycle " << n << ": not reopened\n"
         << log.dump();
     ASSERT_TRUE(a.send_input(report(static_cast<std::uint8_t>(n))));
@@ -287,8 +288,12 @@ TEST_P(HidTransport, HotplugStormKeepsTheIdAndLeaksNoFdOrThread) {
   StormPhases phases;
   for (std::size_t n = 1; n <= cycles; ++n) {
     const std::int64_t t0_ns = monotonic_ns();
+    // A loss may come twice: a reader that sees the failed read before the
+    // node is gone can reopen the device once more on its way out.
+    const std::size_t losses_before = log.losses();
+    opens_before = c.stats().opens;
     a.unplug();
-    ASSERT_TRUE(eventually([&] { return log.losses() == n; }))
+    ASSERT_TRUE(eventually([&] { return log.losses() > losses_before; }))
         << "cycle " << n << ": the removal was not seen (state " << to_string(c.state()) << ", "
         << c.stats().packets << " packets)\n"
         << log.dump();
@@ -312,15 +317,19 @@ TEST_P(HidTransport, HotplugStormKeepsTheIdAndLeaksNoFdOrThread) {
       "%zu threads (not counting the testbed's own fds: %zu before, %zu after)\n",
       GetParam().name.c_str(), cycles, seconds, before.fds, before.threads, after.fds,
       after.threads, before.harness_fds, after.harness_fds);
-  std::printf("hotplug storm (%s): per cycle %s; settled in %.1f s after it\n",
-              GetParam().name.c_str(), phases.summary().c_str(), settle_s);
+  std::printf("hotplug storm (%s): per cycle %s; settled in %.1f s after it; %llu opens\n",
+              GetParam().name.c_str(), phases.summary().c_str(), settle_s,
+              static_cast<unsigned long long>(c.stats().opens));
   RecordProperty("storm_cycles", static_cast<int>(cycles));
   EXPECT_EQ(after, before) << "fds or threads left behind by " << cycles
                            << " unplugs; fds changed: " << fd_target_changes(fds_before, fds_after);
-  EXPECT_EQ(log.count(TransitionCause::removed), cycles) << log.dump();
-  EXPECT_EQ(log.count(TransitionCause::reopened), cycles);
+  // Every cycle streamed once; reopens of a device on its way out add
+  // opens and removals, never packets.
   EXPECT_EQ(log.count(TransitionCause::first_packet), cycles + 1);
-  EXPECT_EQ(c.stats().opens, cycles + 1);
+  EXPECT_GE(log.count(TransitionCause::removed), cycles) << log.dump();
+  EXPECT_EQ(log.count(TransitionCause::reopened) + 1, c.stats().opens);
+  EXPECT_EQ(log.count(TransitionCause::read_failed), 0U) << log.dump();
+  EXPECT_GE(c.stats().opens, cycles + 1);
 }
 
 TEST_P(HidTransport, StalledDeviceIsReportedAndRecovers) {

@@ -67,7 +67,6 @@ class MockHid : public test_support::EmulatedHid {
   std::vector<Bytes> set_features;
   bool unplugged = false;  // reads fail with EIO, as hidraw does after disconnect
   UMockdevIoctlBase* handler = nullptr;
-  bool attached = false;  // handler attached to node() (by the first plug())
 };
 
 gboolean on_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer user) {
@@ -203,11 +202,8 @@ class UmockdevHidTestbed : public test_support::HidTestbed {
     }
     GError* err = nullptr;
     const std::string devnode = dev.node();
-    if (!dev.attached) {
-      ASSERT_TRUE(umockdev_testbed_attach_ioctl(tb_, devnode.c_str(), dev.handler, &err))
-          << (err ? err->message : "");
-      dev.attached = true;
-    }
+    ASSERT_TRUE(umockdev_testbed_attach_ioctl(tb_, devnode.c_str(), dev.handler, &err))
+        << (err ? err->message : "");
     const std::string& node = dev.node_name;
     const std::string& port = dev.spec.port;
     const std::string minor = node.substr(6);
@@ -236,15 +232,17 @@ class UmockdevHidTestbed : public test_support::HidTestbed {
   }
 
   // Removes the device the way a replug does: reads fail, the node and the
-  // sysfs entries go away. The ioctl handler stays attached (answering
-  // EIO while unplugged) for the testbed's life: attached once, before the
-  // node first exists, as umockdev wants.
+  // sysfs entries go away.
   void unplug(MockHid& dev) {
     {
       std::lock_guard lock(dev.m);
       dev.unplugged = true;
     }
     for (const auto& p : paths_[&dev]) umockdev_testbed_remove_device(tb_, p.c_str());
+
+    GError* err = nullptr;
+    umockdev_testbed_detach_ioctl(tb_, dev.node().c_str(), &err);
+    if (err) g_error_free(err);
   }
 
  private:
