@@ -344,7 +344,11 @@ TEST(DemtrackdStall, StatusStaysLiveWatchdogStopsAndNoStaleBurstFollows) {
   // frame. A replay of the stalled window would put frames a whole stall
   // behind; the maximum age keeps every one within about 100 ms.
   const auto frames = vmc_frames(vmc.items());
-  ASSERT_GT(frames.size(), 60U);
+  // Frames from before the stall and from after it, to compare.
+  ASSERT_TRUE(std::any_of(frames.begin(), frames.end(),
+                          [&](const auto& f) { return f.first < stop.stopped_at_ns(); }));
+  ASSERT_TRUE(std::any_of(frames.begin(), frames.end(),
+                          [&](const auto& f) { return f.first > released_at; }));
   std::int64_t offset = std::numeric_limits<std::int64_t>::max();
   for (const auto& [at, t] : frames)
     offset = std::min(offset, at - static_cast<std::int64_t>(t * 1e9));
