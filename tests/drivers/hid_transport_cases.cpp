@@ -1,7 +1,10 @@
 // The HID transport (hidapi on hidraw) against a testbed (hid_testbed.hpp):
 // two identical gloves told apart by serial, report descriptor, output and
-// feature reports, streams, malformed reports, removal and re-adding, the
-// watchdog. Linked into the umockdev tier and the virtual-kernel tier.
+// feature reports, streams, malformed reports, removal and re-adding, a
+// hotplug storm, the watchdog. Linked into the umockdev tier and the
+// virtual-kernel tier.
+#include <chrono>
+#include <cstdio>
 #include <map>
 #include <string>
 
@@ -10,6 +13,7 @@
 #include "drivers/hid_transport.hpp"
 #include "tests/drivers/connection_test_support.hpp"
 #include "tests/drivers/hid_testbed.hpp"
+#include "tests/drivers/process_resources.hpp"
 
 namespace demtrack::drivers::test_support {
 namespace {
@@ -243,6 +247,89 @@ TEST_P(HidTransport, RemovalMidStreamThenReaddingReopensWithNothingDuplicated) {
   }
   EXPECT_TRUE(log.saw_removal()) << log.dump();
   EXPECT_TRUE(log.saw(TransitionCause::reopened)) << log.dump();
+}
+
+// The glove unplugged and plugged back 100 times (storm_cycles()): every
+// cycle is seen as a removal, reopens under the same stable id, and
+// reaches `streaming` with the next report (seq counting on); after the
+// storm the process holds as many fds and threads as before it, in the
+// same phase.
+TEST_P(HidTransport, HotplugStormKeepsTheIdAndLeaksNoFdOrThread) {
+  const std::size_t cycles = storm_cycles(tb());  // 100 where a cycle is cheap
+  EmulatedHid& a = tb().add(glove("A1", "1-2"));
+  auto be = std::make_shared<HidBackend>();
+  EventLog log;
+  Connection c(be, glove_options(tb(), "A1"), log.callback());
+  const auto t0 = std::chrono::steady_clock::now();
+  c.start();
+  // Cycle n: the (n+1)-th open, then one report through to the queue. The
+  // kernel buffers reports only for a hidraw node someone has open.
+  std::uint64_t opens_before = 0;  // before this cycle's unplug
+  const auto stream_once = [&](std::size_t n) {
+    ASSERT_TRUE(eventually([&] { return connected(c) && c.stats().opens > opens_before; }))
+        << "cycle " << n << ": not reopened\n"
+        << log.dump();
+    ASSERT_TRUE(a.send_input(report(static_cast<std::uint8_t>(n))));
+    const auto got = drain(c, 1);
+    ASSERT_EQ(got.size(), 1U) << "cycle " << n << ": no report\n" << log.dump();
+    EXPECT_EQ(got[0].seq, n) << "cycle " << n;
+    EXPECT_EQ(got[0].bytes.at(1), static_cast<std::uint8_t>(n)) << "cycle " << n;
+    EXPECT_EQ(got[0].device_id, glove_id(tb(), "A1")) << "cycle " << n;
+    // The packet is queued after its transition was reported: this open
+    // has reached `streaming` (the watchdog may call it stalled since).
+    EXPECT_EQ(log.count(TransitionCause::first_packet), n + 1) << "cycle " << n;
+  };
+  stream_once(0);
+  if (HasFatalFailure()) return;
+  const HarnessFds harness = [this] { return tb().harness_fds(); };
+  const ProcessResources before = settled_process_resources(harness);
+  const auto fds_before = open_fd_targets();
+  // Where a cycle's time goes (for the figures printed below, not asserted).
+  StormPhases phases;
+  for (std::size_t n = 1; n <= cycles; ++n) {
+    const std::int64_t t0_ns = monotonic_ns();
+    // A loss may come twice: a reader that sees the failed read before the
+    // node is gone can reopen the device once more on its way out.
+    const std::size_t losses_before = log.losses();
+    opens_before = c.stats().opens;
+    a.unplug();
+    ASSERT_TRUE(eventually([&] { return log.losses() > losses_before; }))
+        << "cycle " << n << ": the removal was not seen (state " << to_string(c.state()) << ", "
+        << c.stats().packets << " packets)\n"
+        << log.dump();
+    const std::int64_t t1_ns = monotonic_ns();
+    a.replug();
+    const std::int64_t t2_ns = monotonic_ns();
+    stream_once(n);
+    if (HasFatalFailure()) return;
+    phases.add(t0_ns, t1_ns, t2_ns, monotonic_ns());
+  }
+  const ProcessResources after = settled_process_resources(harness);
+  const auto fds_after = open_fd_targets();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  c.stop();
+  const std::int64_t settle_from_ns = monotonic_ns();
+  tb().settle();
+  const double settle_s = static_cast<double>(monotonic_ns() - settle_from_ns) * 1e-9;
+  std::printf(
+      "hotplug storm (%s): %zu cycles in %.1f s; before: %zu fds, %zu threads; after: %zu fds, "
+      "%zu threads (not counting the testbed's own fds: %zu before, %zu after)\n",
+      GetParam().name.c_str(), cycles, seconds, before.fds, before.threads, after.fds,
+      after.threads, before.harness_fds, after.harness_fds);
+  std::printf("hotplug storm (%s): per cycle %s; settled in %.1f s after it; %llu opens\n",
+              GetParam().name.c_str(), phases.summary().c_str(), settle_s,
+              static_cast<unsigned long long>(c.stats().opens));
+  RecordProperty("storm_cycles", static_cast<int>(cycles));
+  EXPECT_EQ(after, before) << "fds or threads left behind by " << cycles
+                           << " unplugs; fds changed: " << fd_target_changes(fds_before, fds_after);
+  // Every cycle streamed once; reopens of a device on its way out add
+  // opens and removals, never packets.
+  EXPECT_EQ(log.count(TransitionCause::first_packet), cycles + 1);
+  EXPECT_GE(log.count(TransitionCause::removed), cycles) << log.dump();
+  EXPECT_EQ(log.count(TransitionCause::reopened) + 1, c.stats().opens);
+  EXPECT_EQ(log.count(TransitionCause::read_failed), 0U) << log.dump();
+  EXPECT_GE(c.stats().opens, cycles + 1);
 }
 
 TEST_P(HidTransport, StalledDeviceIsReportedAndRecovers) {

@@ -60,6 +60,7 @@ class MockHid : public test_support::EmulatedHid {
   UmockdevHidTestbed& tb_;
   HidDeviceSpec spec;
   std::string node_name;  // "hidraw0"
+  std::string home_port;  // where it was first plugged
   mutable std::mutex m;
   std::deque<Bytes> inputs;
   std::vector<Bytes> written;
@@ -184,6 +185,7 @@ class UmockdevHidTestbed : public test_support::HidTestbed {
     return test_support::quick_options(std::move(name), std::move(matcher), 80ms);
   }
   std::chrono::milliseconds short_watchdog() const override { return 80ms; }
+  std::size_t harness_fds() const override { return test::umockdev_ioctl_connection_fds(); }
 
   // (Re-)adds the sysfs chain and node; the ioctl handler must be attached
   // before the node exists.
@@ -251,9 +253,11 @@ class UmockdevHidTestbed : public test_support::HidTestbed {
 
 void MockHid::unplug() { tb_.unplug(*this); }
 
-// Back on another port (below a hub): only the serial names the glove.
+// Back on another port (below a hub, then back where it was, and so on):
+// only the serial names the glove.
 void MockHid::replug() {
-  spec.port += ".1";
+  if (home_port.empty()) home_port = spec.port;
+  spec.port = spec.port == home_port ? home_port + ".1" : home_port;
   tb_.plug(*this);
 }
 

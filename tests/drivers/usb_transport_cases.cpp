@@ -1,16 +1,19 @@
 // The USB transport (libusb) against a testbed (usb_testbed.hpp):
 // enumeration by serial, claim and endpoint discovery, bulk streaming in
 // order, bulk OUT and vendor control transfers, removal and re-adding with
-// nothing duplicated, the watchdog, hotplug. Linked into the umockdev tier
-// and the virtual-kernel tier.
+// nothing duplicated, a hotplug storm, the watchdog, hotplug. Linked into
+// the umockdev tier and the virtual-kernel tier.
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <cstdio>
 #include <string>
 
 #include "drivers/acceptor.hpp"
 #include "drivers/connection.hpp"
 #include "drivers/usb_transport.hpp"
 #include "tests/drivers/connection_test_support.hpp"
+#include "tests/drivers/process_resources.hpp"
 #include "tests/drivers/usb_testbed.hpp"
 
 namespace demtrack::drivers::test_support {
@@ -175,6 +178,90 @@ TEST_P(UsbTransport, RemovalMidStreamThenReaddingReopensWithNothingDuplicated) {
   EXPECT_TRUE(log.saw_removal()) << log.dump();
   // Departure and arrival came through libusb hotplug (udev's monitor).
   EXPECT_GE(be->hotplug_events(), hotplug_before + 2);
+}
+
+// The tracker unplugged and plugged back 100 times (storm_cycles(): fewer
+// where each replug is a slow full enumeration), at a new address each
+// time: every cycle is seen as a removal, reopens under the same stable id
+// and reaches `streaming` with the next transfer (seq counting on); after
+// the storm the process holds as many fds and threads as before it
+// (libusb's event thread and the reader included), in the same phase.
+TEST_P(UsbTransport, HotplugStormKeepsTheIdAndLeaksNoFdOrThread) {
+  const std::size_t cycles = storm_cycles(tb());  // 100 where a cycle is cheap
+  EmulatedUsb& dev = tb().add("00A1");
+  auto be = UsbBackend::create();
+  ASSERT_TRUE(eventually([&] { return listed(*be); }));
+  EventLog log;
+  Connection c(be, imu_options(tb()), log.callback());
+  const auto t0 = std::chrono::steady_clock::now();
+  c.start();
+  // Cycle n: the (n+1)-th open, then one transfer through to the queue.
+  std::uint64_t opens_before = 0;  // before this cycle's unplug
+  const auto stream_once = [&](std::size_t n) {
+    ASSERT_TRUE(eventually([&] { return connected(c) && c.stats().opens > opens_before; }))
+        << "cycle " << n << ": not reopened\n"
+        << log.dump();
+    dev.send_bulk_in(mti_packets(static_cast<std::uint8_t>(n), 1));
+    const auto got = drain(c, 1);
+    ASSERT_EQ(got.size(), 1U) << "cycle " << n << ": no transfer\n" << log.dump();
+    EXPECT_EQ(got[0].seq, n) << "cycle " << n;
+    EXPECT_EQ(got[0].bytes.at(2), static_cast<std::uint8_t>(n)) << "cycle " << n;
+    EXPECT_EQ(got[0].device_id, kMtiId) << "cycle " << n;
+    // The packet is queued after its transition was reported: this open
+    // has reached `streaming` (the watchdog may call it stalled since).
+    EXPECT_EQ(log.count(TransitionCause::first_packet), n + 1) << "cycle " << n;
+  };
+  stream_once(0);
+  if (HasFatalFailure()) return;
+  const HarnessFds harness = [this] { return tb().harness_fds(); };
+  const ProcessResources before = settled_process_resources(harness);
+  const auto fds_before = open_fd_targets();
+  // Where a cycle's time goes (for the figures printed below, not asserted).
+  StormPhases phases;
+  for (std::size_t n = 1; n <= cycles; ++n) {
+    const std::int64_t t0_ns = monotonic_ns();
+    // A loss may come twice: a reader that sees the failed read before the
+    // node is gone can reopen the device once more on its way out.
+    const std::size_t losses_before = log.losses();
+    opens_before = c.stats().opens;
+    dev.unplug();
+    ASSERT_TRUE(eventually([&] { return log.losses() > losses_before; }))
+        << "cycle " << n << ": the removal was not seen (state " << to_string(c.state()) << ", "
+        << c.stats().packets << " packets)\n"
+        << log.dump();
+    const std::int64_t t1_ns = monotonic_ns();
+    dev.replug();
+    const std::int64_t t2_ns = monotonic_ns();
+    stream_once(n);
+    if (HasFatalFailure()) return;
+    phases.add(t0_ns, t1_ns, t2_ns, monotonic_ns());
+  }
+  const ProcessResources after = settled_process_resources(harness);
+  const auto fds_after = open_fd_targets();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  c.stop();
+  const std::int64_t settle_from_ns = monotonic_ns();
+  tb().settle();
+  const double settle_s = static_cast<double>(monotonic_ns() - settle_from_ns) * 1e-9;
+  std::printf(
+      "hotplug storm (%s): %zu cycles in %.1f s; before: %zu fds, %zu threads; after: %zu fds, "
+      "%zu threads (not counting the testbed's own fds: %zu before, %zu after)\n",
+      GetParam().name.c_str(), cycles, seconds, before.fds, before.threads, after.fds,
+      after.threads, before.harness_fds, after.harness_fds);
+  std::printf("hotplug storm (%s): per cycle %s; settled in %.1f s after it; %llu opens\n",
+              GetParam().name.c_str(), phases.summary().c_str(), settle_s,
+              static_cast<unsigned long long>(c.stats().opens));
+  RecordProperty("storm_cycles", static_cast<int>(cycles));
+  EXPECT_EQ(after, before) << "fds or threads left behind by " << cycles
+                           << " unplugs; fds changed: " << fd_target_changes(fds_before, fds_after);
+  // Every cycle streamed once; reopens of a device on its way out add
+  // opens and removals, never packets.
+  EXPECT_EQ(log.count(TransitionCause::first_packet), cycles + 1);
+  EXPECT_GE(log.count(TransitionCause::removed), cycles) << log.dump();
+  EXPECT_EQ(log.count(TransitionCause::reopened) + 1, c.stats().opens);
+  EXPECT_EQ(log.count(TransitionCause::read_failed), 0U) << log.dump();
+  EXPECT_GE(c.stats().opens, cycles + 1);
 }
 
 TEST_P(UsbTransport, StalledStreamTriggersWatchdogAndRecovers) {
