@@ -83,7 +83,7 @@ int run_record_command(const RecordCommandOptions& o, std::ostream& out, std::os
   ro.record_frames = config->recording.record_frames;
   auto recording = RecordingSink::open(ro, station->skeleton(), error);
   if (!recording) {
-    err << me << ": " << o.output << ": " << error << "\n";
+    err << me << ": " << error << "\n";
     return kExitRuntimeError;
   }
   RecordingSink* rec = recording.get();
@@ -104,7 +104,7 @@ int run_record_command(const RecordCommandOptions& o, std::ostream& out, std::os
   }
   const std::int64_t t0 = station->start_ns();
   // Scripts (and the crash test) read this line to know the file is live.
-  out << me << ": recording " << o.output << " from t=" << t0 << " ns ("
+  out << me << ": recording " << rec->path() << " from t=" << t0 << " ns ("
       << (o.duration_s > 0 ? seconds_text(o.duration_s) : std::string("until SIGINT/SIGTERM"))
       << ")" << std::endl;
 
@@ -127,7 +127,7 @@ int run_record_command(const RecordCommandOptions& o, std::ostream& out, std::os
     const RecordingStatus st = rec->status();
     const std::int64_t t = drivers::monotonic_ns();
     if (!st.error.empty()) {
-      err << me << ": " << o.output << ": recording stopped: " << st.error << "\n";
+      err << me << ": " << rec->path() << ": recording stopped: " << st.error << "\n";
       code = kExitRuntimeError;
       break;
     }
@@ -146,10 +146,10 @@ int run_record_command(const RecordCommandOptions& o, std::ostream& out, std::os
   if (o.progress == 1) err << "\n";
   const RecordingStatus st = rec->status();
   if (!st.error.empty() && code == kExitOk) {
-    err << me << ": " << o.output << ": " << st.error << "\n";
+    err << me << ": " << rec->path() << ": " << st.error << "\n";
     code = kExitRuntimeError;
   }
-  out << me << ": " << o.output << ": " << st.messages << " messages, " << st.bytes << " bytes, "
+  out << me << ": " << rec->path() << ": " << st.messages << " messages, " << st.bytes << " bytes, "
       << seconds_text(recorded_s);
   if (st.dropped > 0) out << ", " << st.dropped << " records dropped";
   out << "\n";

@@ -31,7 +31,7 @@ int run_recover(const RecoverOptions& o, std::ostream& out, std::ostream& err) {
     return 1;
   }
   std::string why;
-  auto file = FileOutput::open(output, why);
+  auto file = FileOutput::open(output, why, OpenMode::create_new);
   if (!file) {
     err << output << ": " << why << "\n";
     return 1;
@@ -65,7 +65,7 @@ void add_recover_command(CLI::App& app, int& exit_code) {
       "Rebuild the index of a cut or damaged recording; says how many messages were saved and "
       "where the input stopped.\n"
       "Exit codes: 0 rebuilt, 1 nothing rebuilt (unreadable input, not MCAP, output not "
-      "writable).");
+      "writable, or it exists: recover never overwrites a file).");
   cmd->add_option("FILE", opts->input, "damaged MCAP recording")->required();
   cmd->add_option("-o,--output", opts->output, "rebuilt file (default FILE.recovered.mcap)");
   cmd->callback([opts, &exit_code] {

@@ -216,6 +216,7 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
   RecordingOptions ro;
   ro.path = o.output;
   ro.chunk_age_on_record_time = true;  // same seed, same bytes, on any machine at any load
+  ro.replace_existing = true;          // generated again from its seed, nothing recorded is lost
   auto recording = RecordingSink::open(ro, trainee->skeleton(), error);
   if (!recording || !recording->write_header(*pc, attached, {}, {}, kStartNs, error)) {
     err << "demtrack sim: " << o.output << ": " << error << '\n';

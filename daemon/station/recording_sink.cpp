@@ -10,6 +10,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "daemon/station/recording_files.hpp"
 #include "devices/text_file.hpp"
 #include "drivers/transport.hpp"
 #include "sim/recording/recorded_pipeline.hpp"
@@ -99,12 +100,30 @@ std::unique_ptr<RecordingSink> RecordingSink::open(const RecordingOptions& optio
   wo.profile = "demtrack";
   wo.compression = *compression;
   wo.max_chunk_age_ns = options.max_chunk_age_ns;
-  auto recorder = mcap::Recorder::open_file(options.path, wo);
+  RecordingOptions opened = options;
+  std::unique_ptr<mcap::FileOutput> file;
+  if (options.replace_existing) {
+    file = mcap::FileOutput::open(options.path, error);
+    if (!file) return nullptr;
+  } else {
+    const std::int64_t wall_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                     std::chrono::system_clock::now().time_since_epoch())
+                                     .count();
+    OpenedRecordingFile f = open_recording_file(
+        options.path, options.station.empty() ? station_name() : options.station, wall_ns);
+    if (!f.output) {
+      error = std::move(f.error);
+      return nullptr;
+    }
+    file = std::move(f.output);
+    opened.path = f.path;
+  }
+  auto recorder = std::make_unique<mcap::Recorder>(std::move(file), wo);
   if (!recorder->recording()) {
-    error = options.path + ": " + recorder->error().message;
+    error = opened.path + ": " + recorder->error().message;
     return nullptr;
   }
-  return std::unique_ptr<RecordingSink>(new RecordingSink(options, skeleton, std::move(recorder)));
+  return std::unique_ptr<RecordingSink>(new RecordingSink(opened, skeleton, std::move(recorder)));
 }
 
 RecordingSink::~RecordingSink() { close(); }
@@ -131,7 +150,10 @@ bool RecordingSink::write_header(const PipelineConfig& config,
     if (auto text = read_text_file(d.profile.file, kMaxSettingsFileBytes, why))
       profile_texts[d.profile.name] = std::move(*text);
   }
-  if (!sim::record_pipeline(*recorder_, config, attached, profile_texts, t_ns, error)) return false;
+  if (!sim::record_pipeline(*recorder_, config, attached, profile_texts, t_ns, error)) {
+    fail(error);
+    return false;
+  }
   for (const auto& [name, text] : config_files) {
     recorder_->attach_configuration(name, "application/toml", text, t_ns);
   }
@@ -142,10 +164,18 @@ bool RecordingSink::write_header(const PipelineConfig& config,
                           {{"started_ns", std::to_string(t_ns)}, {"writer", "demtrackd"}});
   if (!recorder_->recording()) {
     error = recorder_->error().message;
+    fail(error);
     return false;
   }
   thread_ = std::thread([this] { run(); });
   return true;
+}
+
+void RecordingSink::fail(const std::string& why) {
+  closed_.store(true);  // nothing is queued for a thread that never starts
+  std::lock_guard lock(status_mutex_);
+  status_.active = false;
+  status_.error = why;
 }
 
 void RecordingSink::push(Item item) {

@@ -34,7 +34,15 @@
 namespace demtrack::daemon {
 
 struct RecordingOptions {
-  std::string path;                  ///< the .mcap file to write
+  /// The .mcap file to write, or a folder for a file per session
+  /// (station/recording_files.hpp: an existing file is never truncated,
+  /// a taken name gets "-1", "-2", ...).
+  std::string path;
+  /// A file generated again from its inputs (`demtrack sim`): replace
+  /// what is at `path` instead of choosing a new name.
+  bool replace_existing = false;
+  /// Session file names in a folder: "<station>-<UTC time>.mcap"; "" = the host name.
+  std::string station;
   std::string compression = "zstd";  ///< "none", "zstd", "lz4"
   bool record_samples = true;
   bool record_frames = true;
@@ -65,7 +73,8 @@ std::vector<mcap::Transform> frame_transforms(const fusion::Frame& frame,
 
 class RecordingSink : public SampleSink {
  public:
-  /// Opens the file. nullptr with `error` when it cannot be created.
+  /// Opens the file. nullptr with `error` (naming the OS error) when it
+  /// cannot be created.
   static std::unique_ptr<RecordingSink> open(const RecordingOptions& options,
                                              const skel::Skeleton& skeleton, std::string& error);
   ~RecordingSink() override;  ///< close()
@@ -74,7 +83,9 @@ class RecordingSink : public SampleSink {
 
   /// Before the first packet (caller's thread): the pipeline configuration
   /// (metadata + profile/descriptor attachments), the slot → device id
-  /// map, and files to attach: "config/<name>" → text, etc.
+  /// map, and files to attach: "config/<name>" → text, etc. False with
+  /// `error` when it cannot be written: the recording is stopped and
+  /// status() says why.
   bool write_header(const PipelineConfig& config,
                     const std::map<std::string, std::string>& attached,
                     const std::map<std::string, std::string>& config_files,
@@ -91,6 +102,7 @@ class RecordingSink : public SampleSink {
   /// Writes what is queued, finishes the file (summary, footer). Idempotent.
   void close();
   RecordingStatus status() const;
+  /// The file written (for a folder, the session's file in it).
   const std::string& path() const { return options_.path; }
   /// Records queued and not yet written (an offline producer such as
   /// `demtrack sim` waits on this instead of letting the queue drop).
@@ -113,6 +125,8 @@ class RecordingSink : public SampleSink {
   RecordingSink(const RecordingOptions& options, const skel::Skeleton& skeleton,
                 std::unique_ptr<mcap::Recorder> recorder);
   void run();
+  /// write_header failed: the recording is stopped, status() says why.
+  void fail(const std::string& why);
   void write(Item& item, std::int64_t now_ns);
   /// The `now` a chunk's age is measured on for `item` (nullptr: no record).
   std::int64_t chunk_clock(const Item* item);

@@ -13,6 +13,7 @@
 #include "daemon/process/thread_priority.hpp"
 #include "daemon/station/config_pipeline.hpp"
 #include "daemon/station/live_source.hpp"
+#include "daemon/station/recording_files.hpp"
 #include "daemon/station/sim_source.hpp"
 #include "devices/pipeline/calibration_file.hpp"
 #include "devices/pipeline/pipeline_config.hpp"
@@ -222,6 +223,20 @@ bool Station::build_outputs(const DaemonConfig& config,
   return true;
 }
 
+void Station::recover_unfinished_recordings(const std::string& configured) {
+  for (const UnfinishedRecording& u : recover_unfinished(configured, station_name())) {
+    if (u.recovered) {
+      spdlog::warn(
+          "recording: {} ({} bytes) was never finished (the daemon was killed or the power "
+          "lost); recovered {} messages in {} chunks to {}, the original kept",
+          u.path, u.bytes, u.messages, u.chunks, u.recovered_path);
+    } else {
+      spdlog::error("recording: {} ({} bytes) was never finished and could not be recovered: {}",
+                    u.path, u.bytes, u.error);
+    }
+  }
+}
+
 bool Station::start(std::string& error) {
   if (started_) return true;
   std::vector<std::unique_ptr<SinkRunner>> runners;
@@ -239,10 +254,13 @@ bool Station::start(std::string& error) {
     ro.compression = config_.recording.compression;
     ro.record_samples = config_.recording.record_samples;
     ro.record_frames = config_.recording.record_frames;
-    recording_ = RecordingSink::open(ro, skeleton_, error);
+    recover_unfinished_recordings(ro.path);
+    std::string why;
+    recording_ = RecordingSink::open(ro, skeleton_, why);
     if (!recording_) {
-      error = "recording: " + error;
-      return false;
+      // Tracking goes on without a recording; the log and the status say why.
+      spdlog::error("recording: {}", why);
+      recording_failure_ = why;
     }
   }
 
@@ -266,13 +284,16 @@ bool Station::start(std::string& error) {
       calibrations[base_name(*config_.user.calibration_file)] =
           read_text(*config_.user.calibration_file);
     }
-    if (!recording_->write_header(pipeline_config_, attached, configs, calibrations, start_ns_,
-                                  error)) {
-      error = "recording: " + error;
-      return false;
+    std::string why;
+    if (recording_->write_header(pipeline_config_, attached, configs, calibrations, start_ns_,
+                                 why)) {
+      pipeline_->set_sample_observer(recording_.get());
+      spdlog::info("recording to {}", recording_->path());
+    } else {
+      // As an open failure: the session runs on, unrecorded, and the
+      // recording's status says why (write_header stopped it).
+      spdlog::error("recording: {}: {}", recording_->path(), why);
     }
-    pipeline_->set_sample_observer(recording_.get());
-    spdlog::info("recording to {}", recording_->path());
   }
 
   {
@@ -564,7 +585,12 @@ void Station::refresh_snapshot(std::int64_t now, bool force) {
     std::lock_guard lock(sinks_mutex_);
     for (const auto& r : runners_) s.outputs.push_back(r->status());
   }
-  if (recording_) s.recording = recording_->status();
+  if (recording_) {
+    s.recording = recording_->status();
+  } else if (!recording_failure_.empty()) {
+    s.recording.path = config_.recording.path;
+    s.recording.error = recording_failure_;
+  }
   if (const auto* c = pipeline_->calibration()) {
     s.calibration.state = std::string(to_string(c->status()));
     if (c->step() < c->plan().steps.size()) {

@@ -114,7 +114,10 @@ class Station {
   void set_frame_observer(std::function<void(const fusion::Frame&)> observer);
 
   /// Attaches the devices, writes the recording's header, builds the
-  /// configured outputs and (realtime) starts the threads.
+  /// configured outputs and (realtime) starts the threads. The configured
+  /// recording first recovers what a crash left unfinished; a recording
+  /// that cannot be opened or started is logged at error level and shown
+  /// in status() (with the OS error), and the session runs unrecorded.
   bool start(std::string& error);
   /// Clean stop: sources stopped, pipeline drained, sinks flushed and
   /// stopped, recording closed. Idempotent.
@@ -174,6 +177,9 @@ class Station {
   void load_calibration_file(const DaemonConfig& config);
   // The calibration event a replay starts the same plan from.
   void record_calibration_start(std::int64_t t_ns, const fusion::CalibrationPlan& plan);
+  /// At start: rebuilds what a crash left unfinished where the recording
+  /// goes (station/recording_files.hpp) and logs it.
+  void recover_unfinished_recordings(const std::string& configured);
   void log_event(const SourceEvent& e);
   // At most every kDropLogPeriodNs: what was dropped since the last line, and why.
   void log_drops(std::int64_t now, const StationStatus& s);
@@ -187,6 +193,8 @@ class Station {
   SimSource* sim_ = nullptr;
   std::unique_ptr<Inbox> inbox_;
   std::unique_ptr<RecordingSink> recording_;
+  /// Why the configured recording could not be opened ("" = it was, or none).
+  std::string recording_failure_;
   std::function<void(const fusion::Frame&)> frame_observer_;
   std::vector<std::unique_ptr<FrameSink>> extra_sinks_;
 

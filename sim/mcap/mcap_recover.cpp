@@ -1,7 +1,15 @@
 #include "sim/mcap/mcap_recover.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <array>
+#include <cerrno>
 #include <map>
+
+#include "sim/mcap/mcap_bytes.hpp"
 
 namespace demtrack::mcap {
 
@@ -14,7 +22,60 @@ std::optional<Compression> compression_named(const std::string& name) {
   return std::nullopt;
 }
 
+bool read_at(int fd, std::uint8_t* out, std::size_t n, std::uint64_t offset) {
+  std::size_t done = 0;
+  while (done < n) {
+    const ssize_t r = ::pread(fd, out + done, n - done, static_cast<off_t>(offset + done));
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return false;
+    done += static_cast<std::size_t>(r);
+  }
+  return true;
+}
+
 }  // namespace
+
+FileEnds inspect_file_ends(const std::string& path) {
+  FileEnds ends;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    ends.error = errno_text(errno);
+    return ends;
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    ends.error = errno_text(errno);
+    ::close(fd);
+    return ends;
+  }
+  ends.readable = true;
+  ends.size = static_cast<std::uint64_t>(st.st_size);
+  // magic, Header opcode and length, the profile's length and up to 256 of its bytes
+  std::array<std::uint8_t, kMagic.size() + kRecordPrefixSize + 4 + 256> head{};
+  const std::size_t head_n =
+      static_cast<std::size_t>(std::min<std::uint64_t>(ends.size, head.size()));
+  if (read_at(fd, head.data(), head_n, 0) && head_n >= kMagic.size() + kRecordPrefixSize + 4 &&
+      std::equal(kMagic.begin(), kMagic.end(), head.begin()) &&
+      head[kMagic.size()] == static_cast<std::uint8_t>(Opcode::header)) {
+    ends.mcap = true;
+    bytes::In in(std::span<const std::uint8_t>(head.data(), head_n)
+                     .subspan(kMagic.size() + kRecordPrefixSize));
+    std::string profile;
+    if (in.str(profile)) ends.profile = std::move(profile);
+  }
+  std::array<std::uint8_t, kFooterTailSize> tail{};
+  if (ends.size >= kMagic.size() + kFooterTailSize &&
+      read_at(fd, tail.data(), tail.size(), ends.size - kFooterTailSize)) {
+    std::uint64_t length = 0;
+    bytes::In in(std::span<const std::uint8_t>(tail).subspan(1, 8));
+    (void)in.u64(length);
+    ends.finished = tail[0] == static_cast<std::uint8_t>(Opcode::footer) &&
+                    length == kFooterContentSize &&
+                    std::equal(kMagic.begin(), kMagic.end(), tail.end() - kMagic.size());
+  }
+  ::close(fd);
+  return ends;
+}
 
 RecoverReport recover(const Reader& in, Output& out, const RecoverOptions& options) {
   RecoverReport report;
@@ -133,7 +194,7 @@ RecoverReport recover_file(const std::string& in_path, const std::string& out_pa
   }
   const Reader in = Reader::open_file(in_path, options.reader);
   std::string err;
-  auto out = FileOutput::open(out_path, err);
+  auto out = FileOutput::open(out_path, err, OpenMode::create_new);
   if (!out) {
     RecoverReport r;
     r.input_errors = in.errors();

@@ -41,9 +41,23 @@ struct RecoverReport {
   std::vector<ReadError> input_errors;  ///< what the reader found in the input
 };
 
+/// What the two ends of a file say, read without loading it: whether it
+/// starts as MCAP, its Header's profile, and whether it ends with a footer
+/// and the closing magic (a writer that was killed leaves neither).
+struct FileEnds {
+  bool readable = false;  ///< the file could be opened and read
+  std::string error;      ///< why not (errno_text)
+  bool mcap = false;      ///< starts with the magic and a Header record
+  std::string profile;    ///< the Header's profile
+  bool finished = false;  ///< ends with Footer + magic
+  std::uint64_t size = 0;
+};
+FileEnds inspect_file_ends(const std::string& path);
+
 /// Rebuilds from an already opened reader into `out`.
 RecoverReport recover(const Reader& in, Output& out, const RecoverOptions& options = {});
-/// Rebuilds file `in_path` into `out_path` (which must differ).
+/// Rebuilds file `in_path` into `out_path` (which must differ and must
+/// not exist: recovery never overwrites a file).
 RecoverReport recover_file(const std::string& in_path, const std::string& out_path,
                            const RecoverOptions& options = {});
 

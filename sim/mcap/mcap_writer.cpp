@@ -1,6 +1,8 @@
 #include "sim/mcap/mcap_writer.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,20 +15,55 @@
 
 namespace demtrack::mcap {
 
+std::string errno_text(int e) {
+  const char* name = ::strerrorname_np(e);
+  return std::string(std::generic_category().message(e)) + " (" +
+         (name != nullptr ? std::string(name) : "errno " + std::to_string(e)) + ")";
+}
+
+// ---------------------------------------------------------------- outputs
+
 namespace {
 
-std::string errno_text(int e) {
-  return std::string(std::generic_category().message(e)) + " (errno " + std::to_string(e) + ")";
+// create_new: O_EXCL for a new file; an existing FIFO or device as it is.
+int open_new(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd >= 0) {
+    // Nobody else has the file yet, so this cannot block; a failure (a
+    // filesystem without locks) only loses the in-use hint.
+    (void)::flock(fd, LOCK_EX | LOCK_NB);
+    return fd;
+  }
+  if (errno != EEXIST) return -1;
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return -1;
+  if (!S_ISFIFO(st.st_mode) && !S_ISCHR(st.st_mode)) {
+    errno = EEXIST;
+    return -1;
+  }
+  return ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
 }
 
 }  // namespace
 
-// ---------------------------------------------------------------- outputs
+bool file_in_use(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool busy = ::flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+  ::close(fd);
+  return busy;
+}
 
-std::unique_ptr<FileOutput> FileOutput::open(const std::string& path, std::string& error) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+std::unique_ptr<FileOutput> FileOutput::open(const std::string& path, std::string& error,
+                                             OpenMode mode, int* sys_errno) {
+  const int fd = mode == OpenMode::create_new
+                     ? open_new(path)
+                     : ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) {
-    error = "cannot open " + path + " for writing: " + errno_text(errno);
+    const int e = errno;
+    error = "cannot open " + path + " for writing: " + errno_text(e);
+    if (e == EEXIST) error += "; an existing file is never overwritten";
+    if (sys_errno != nullptr) *sys_errno = e;
     return nullptr;
   }
   return std::unique_ptr<FileOutput>(new FileOutput(fd));
@@ -104,6 +141,12 @@ std::unique_ptr<Writer> Writer::open_file(const std::string& path, WriterOptions
   auto w = std::make_unique<Writer>(std::move(file), std::move(options));
   if (!err.empty()) w->error_.message = err;
   return w;
+}
+
+void Writer::set_open_error(std::string message, int sys_errno) {
+  if (out_ != nullptr) return;
+  error_.message = std::move(message);
+  error_.sys_errno = sys_errno;
 }
 
 Writer::~Writer() { close(); }

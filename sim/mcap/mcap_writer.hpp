@@ -59,11 +59,34 @@ class Output {
   virtual int truncate(std::uint64_t size) = 0;
 };
 
-/// A file opened with open(2) (O_CREAT | O_TRUNC, mode 0644).
+/// "No such file or directory (ENOENT)": the OS's text and errno's name,
+/// what every open and write failure reports.
+std::string errno_text(int e);
+
+/// How FileOutput::open treats what is already at the path.
+enum class OpenMode : std::uint8_t {
+  /// O_CREAT | O_TRUNC: an existing file is replaced (generated files).
+  replace = 0,
+  /// A regular file must not exist yet (O_EXCL: never truncates what is
+  /// there; EEXIST otherwise). An existing FIFO or character device is
+  /// opened for writing as it is (there is nothing to truncate). A new
+  /// file is held with flock(LOCK_EX) while open, so a reader can tell a
+  /// recording in progress (file_in_use()) from one cut by a crash.
+  create_new = 1,
+};
+
+/// True when another open file description holds the flock of a
+/// create_new FileOutput on `path` (a recording being written).
+bool file_in_use(const std::string& path);
+
+/// A file opened with open(2) (mode 0644).
 class FileOutput final : public Output {
  public:
-  /// Opens `path`; on failure returns nullptr and sets `error` (with errno text).
-  static std::unique_ptr<FileOutput> open(const std::string& path, std::string& error);
+  /// Opens `path`; on failure returns nullptr and sets `error` (with
+  /// errno_text()); `sys_errno`, when given, receives the errno.
+  static std::unique_ptr<FileOutput> open(const std::string& path, std::string& error,
+                                          OpenMode mode = OpenMode::replace,
+                                          int* sys_errno = nullptr);
   ~FileOutput() override;
   FileOutput(const FileOutput&) = delete;
   FileOutput& operator=(const FileOutput&) = delete;
@@ -131,6 +154,9 @@ class Writer {
   /// Convenience: a writer on FileOutput::open(path). Never null; on an
   /// open failure the writer is failed() with the reason in error().
   static std::unique_ptr<Writer> open_file(const std::string& path, WriterOptions options);
+  /// For a writer made without output (the open failed): the reason, so
+  /// error() tells it instead of "no output".
+  void set_open_error(std::string message, int sys_errno);
   /// Closes (writes the summary) if close() was not called.
   ~Writer();
   Writer(const Writer&) = delete;

@@ -452,8 +452,10 @@ Recorder::Recorder(std::unique_ptr<Output> out, WriterOptions options)
 
 std::unique_ptr<Recorder> Recorder::open_file(const std::string& path, WriterOptions options) {
   std::string err;
-  auto file = FileOutput::open(path, err);
+  int e = 0;
+  auto file = FileOutput::open(path, err, OpenMode::replace, &e);
   auto r = std::make_unique<Recorder>(std::move(file), std::move(options));
+  if (!err.empty()) r->writer_.set_open_error(err, e);
   return r;
 }
 

@@ -56,8 +56,9 @@ TEST(ConfigLoader, LiveExampleResolvesProfilesAndNarrowsMatches) {
   EXPECT_EQ(imu.match.vid, 0x2639);
   EXPECT_EQ(imu.match.serial, "03880006");
   EXPECT_EQ(imu.segment, "right_hand");
-  // Relative paths are anchored at the config file's folder.
-  EXPECT_EQ(c.recording.path, kConfigDir + "recordings");
+  // Relative paths are anchored at the config file's folder (the
+  // trailing "/" kept: it makes the path a folder).
+  EXPECT_EQ(c.recording.path, kConfigDir + "recordings/");
   EXPECT_EQ(c.user.calibration_file, kConfigDir + "trainee-1.calibration.toml");
   EXPECT_DOUBLE_EQ(c.user.body.height, 1.80);
   EXPECT_DOUBLE_EQ(c.simulation.trainee.body.height, 1.80);

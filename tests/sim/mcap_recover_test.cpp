@@ -2,6 +2,8 @@
 // keeps every complete chunk and message.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <fstream>
 
 #include "sim/mcap/mcap_reader.hpp"
@@ -86,8 +88,12 @@ TEST(McapRecover, FilesOnDisk) {
     f.write(reinterpret_cast<const char*>(w.bytes.data()),
             static_cast<std::streamsize>(w.bytes.size() / 2));
   }
+  std::remove(outp.c_str());  // an earlier run's output: recovery never overwrites
   const auto report = recover_file(in, outp);
   ASSERT_TRUE(report.ok) << report.error;
+  const auto again = recover_file(in, outp);
+  EXPECT_FALSE(again.ok);
+  EXPECT_NE(again.error.find("File exists (EEXIST)"), std::string::npos) << again.error;
   const Reader r = Reader::open_file(outp);
   EXPECT_TRUE(r.ok()) << r.first_error();
   EXPECT_EQ(r.read_all().size(), report.messages);
