@@ -1,11 +1,14 @@
 #include "daemon/cli/recover_command.hpp"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <iostream>
 #include <ostream>
 #include <sstream>
 
+#include "daemon/cli/progress_bar.hpp"
 #include "sim/mcap/mcap_recover.hpp"
 
 namespace demtrack::daemon {
@@ -36,7 +39,16 @@ int run_recover(const RecoverOptions& o, std::ostream& out, std::ostream& err) {
     err << output << ": " << why << "\n";
     return 1;
   }
-  const RecoverReport rep = recover(in, *file);
+  mcap::RecoverOptions ro;
+  const InterruptRequest interrupt;
+  ProgressBar bar(err, "recover", o.progress);
+  ro.progress = [&](std::uint64_t at, std::uint64_t size) {
+    bar.update(static_cast<double>(at) / static_cast<double>(std::max<std::uint64_t>(1, size)),
+               std::to_string(at / 1'000'000) + " / " + std::to_string(size / 1'000'000) + " MB");
+    return !InterruptRequest::requested();
+  };
+  const RecoverReport rep = recover(in, *file, ro);
+  bar.finish(rep.stopped ? 0.0 : 1.0, rep.stopped ? "interrupted" : "done");
   file.reset();
   if (!rep.ok) {
     err << "recover: " << rep.error << "\n";
@@ -48,6 +60,11 @@ int run_recover(const RecoverOptions& o, std::ostream& out, std::ostream& err) {
       << "\n";
   if (rep.chunks_dropped > 0) out << "dropped " << rep.chunks_dropped << " damaged chunk(s)\n";
   if (rep.ids_renumbered) out << "channel/schema ids renumbered\n";
+  if (rep.stopped) {
+    err << "recover: interrupted; " << output << " is a valid file with the first " << rep.messages
+        << " messages only\n";
+    return kExitInterrupted;
+  }
   if (in.ok()) {
     out << "input was intact (" << in.file_size() << " bytes)\n";
   } else {
@@ -65,15 +82,17 @@ void add_recover_command(CLI::App& app, int& exit_code) {
       "Rebuild the index of a cut or damaged recording; says how many messages were saved and "
       "where the input stopped.\n"
       "Exit codes: 0 rebuilt, 1 nothing rebuilt (unreadable input, not MCAP, output not "
-      "writable, or it exists: recover never overwrites a file).");
+      "writable, or it exists: recover never overwrites a file), 130 interrupted (Ctrl-C or "
+      "SIGTERM; the output is valid but holds only what was rebuilt by then).\n"
+      "Progress on stderr when it is a terminal.");
   cmd->add_option("FILE", opts->input, "damaged MCAP recording")->required();
   cmd->add_option("-o,--output", opts->output, "rebuilt file (default FILE.recovered.mcap)");
   cmd->callback([opts, &exit_code] {
     std::ostringstream out;
-    std::ostringstream err;
-    exit_code = run_recover(*opts, out, err);
+    opts->progress = stderr_is_terminal();
+    // stderr directly: the progress bar must show while it runs.
+    exit_code = run_recover(*opts, out, std::cerr);
     std::fputs(out.str().c_str(), stdout);
-    std::fputs(err.str().c_str(), stderr);
   });
 }
 

@@ -19,7 +19,8 @@ namespace demtrack::daemon {
 
 struct RecoverOptions {
   std::string input;
-  std::string output;  ///< "" = default (see above)
+  std::string output;     ///< "" = default (see above)
+  bool progress = false;  ///< a progress bar on `err` (the CLI: when stderr is a terminal)
 };
 
 /// The default output path for `input`.

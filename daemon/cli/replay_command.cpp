@@ -3,12 +3,14 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iostream>
 #include <memory>
 #include <vector>
 
+#include "daemon/cli/progress_bar.hpp"
 #include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
 #include "daemon/outputs/vmc/vmc_sink.hpp"
 #include "daemon/station/sink_runner.hpp"
@@ -60,27 +62,44 @@ int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::os
   const std::int64_t seek_ns = static_cast<std::int64_t>(std::llround(o.seek_s * 1e9));
   if (seek_ns > 0) src->seek(src->start_ns() + seek_ns);
 
-  const double span_s = static_cast<double>(src->end_ns() - src->start_ns()) * 1e-9;
-  auto last_print = std::chrono::steady_clock::now();
+  const std::int64_t span_ns = std::max<std::int64_t>(1, src->end_ns() - src->start_ns());
+  const std::int64_t lap_ns = src->lap() > 0 ? src->lap() : span_ns;
   std::uint64_t frames = 0;
+  std::size_t pass = 0;
+  std::int64_t last_t = src->start_ns();
+  const InterruptRequest interrupt;
+  auto bar = std::make_unique<ProgressBar>(err, "replay", o.progress);
+  const auto detail = [&](std::int64_t at_ns) {
+    return seconds_of(at_ns) + " / " + seconds_of(span_ns) + ", " + std::to_string(frames) +
+           " frames" + (o.loop ? ", pass " + std::to_string(pass + 1) : std::string());
+  };
   const auto on_frame = [&](const fusion::Frame& f) {
     auto shared = std::make_shared<const fusion::Frame>(f);
     for (auto& r : runners) r->offer(shared);
     ++frames;
+    last_t = f.t_ns;
+    if (InterruptRequest::requested()) src->pause();  // run() returns after this entry
     if (!o.progress) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (now - last_print < std::chrono::milliseconds(250)) return;
-    last_print = now;
-    const double at = static_cast<double>(f.t_ns - src->start_ns()) * 1e-9;
-    const double frac = span_s > 0 ? std::clamp(at / span_s, 0.0, 1.0) : 1.0;
-    const int filled = static_cast<int>(frac * 30);
-    err << "\r[" << std::string(static_cast<std::size_t>(filled), '#')
-        << std::string(static_cast<std::size_t>(30 - filled), '.') << "] " << static_cast<int>(at)
-        << " / " << static_cast<int>(span_s) << " s, " << frames << " frames" << std::flush;
+    const std::int64_t since = f.t_ns - src->start_ns();
+    const auto this_pass = static_cast<std::size_t>(std::max<std::int64_t>(0, since) / lap_ns);
+    if (this_pass != pass) {
+      // --loop: each pass ends on a full bar, the next starts a new line.
+      bar->finish(1.0, detail(span_ns));
+      pass = this_pass;
+      bar = std::make_unique<ProgressBar>(err, "replay", o.progress);
+    }
+    const std::int64_t at = since - static_cast<std::int64_t>(pass) * lap_ns;
+    bar->update(static_cast<double>(at) / static_cast<double>(span_ns), detail(at));
   };
   src->run(on_frame);
+  const bool interrupted = InterruptRequest::requested();
+  const std::int64_t reached = last_t - src->start_ns() - static_cast<std::int64_t>(pass) * lap_ns;
+  if (interrupted) {
+    bar->finish(static_cast<double>(reached) / static_cast<double>(span_ns), detail(reached));
+  } else {
+    bar->finish(1.0, detail(span_ns));  // the true end, whatever the last redraw showed
+  }
   for (auto& r : runners) r->stop();
-  if (o.progress) err << '\n';
   out << "demtrack replay: " << o.file << ": " << src->packets() << " packets, " << frames
       << " frames";
   for (const auto& r : runners) {
@@ -89,6 +108,12 @@ int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::os
     if (s.errors > 0) out << ", " << s.errors << " send errors";
   }
   out << '\n';
+  if (interrupted) {
+    err << "demtrack replay: interrupted at " << seconds_of(std::max<std::int64_t>(0, reached))
+        << " of " << seconds_of(span_ns) << (o.loop ? " in pass " + std::to_string(pass + 1) : "")
+        << "\n";
+    return kExitInterrupted;
+  }
   if (src->reader_error_count() > 0) {
     err << "demtrack replay: " << o.file << ": damaged (" << src->reader_error_count()
         << " errors), played up to the damage\n";
@@ -110,10 +135,12 @@ void add_replay_command(CLI::App& app, int& exit_code) {
   cmd->add_flag("!--no-vmc", opts->vmc, "no VMC output");
   cmd->add_option("--dem-port", opts->dem_port, "also send the native DEM stream to this UDP port");
   cmd->footer(
+      "Progress on stderr when it is a terminal (with --loop, one bar per pass).\n"
       "Exit codes: 0 played to the end; 1 bad arguments, unreadable recording or output; "
-      "2 played, but the recording was damaged.");
+      "2 played, but the recording was damaged; 130 interrupted (Ctrl-C or SIGTERM), after "
+      "the summary of what was played.");
   cmd->callback([opts, &exit_code] {
-    opts->progress = ::isatty(STDERR_FILENO) != 0;
+    opts->progress = stderr_is_terminal();
     exit_code = run_replay_command(*opts, std::cout, std::cerr);
   });
 }

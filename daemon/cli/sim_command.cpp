@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "daemon/cli/progress_bar.hpp"
 #include "daemon/config/daemon_config.hpp"
 #include "daemon/station/recording_sink.hpp"
 #include "daemon/station/sim_source.hpp"
@@ -251,7 +252,18 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
     ++frames;
   };
   std::vector<Packet> batch;
+  ProgressBar bar(err, "demtrack sim", stderr_is_terminal());
+  const InterruptRequest interrupt;
+  const auto simulated = [&](std::int64_t t) {
+    return seconds_of(t - kStartNs) + " / " + seconds_of(end_ns - kStartNs) + " simulated, " +
+           std::to_string(frames) + " frames";
+  };
+  std::int64_t reached = kStartNs;
   for (std::int64_t t = kStartNs; t <= end_ns; t += kStepNs) {
+    if (InterruptRequest::requested()) break;
+    reached = t;
+    bar.update(static_cast<double>(t - kStartNs) / static_cast<double>(end_ns - kStartNs),
+               simulated(t));
     // Offline: wait for the writer rather than let the bounded queue drop.
     while (recording->backlog() > recording->capacity() / 2) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -266,15 +278,25 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
   }
   // No final advance_to(): replay emits the ticks before its last packet
   // only, and the recorded /frames must be exactly what replay gives.
-  recording->close();
+  const bool interrupted = InterruptRequest::requested();
+  bar.finish(static_cast<double>(reached - kStartNs) / static_cast<double>(end_ns - kStartNs),
+             simulated(reached));
+  recording->close();  // a finished, valid file also when interrupted
   const RecordingStatus st = recording->status();
   if (!st.error.empty()) {
     err << "demtrack sim: " << o.output << ": " << st.error << '\n';
     return 1;
   }
-  out << "demtrack sim: " << packets << " packets, " << frames << " frames (" << end_s
-      << " s simulated, seed " << o.seed << ") to " << o.output << '\n';
+  out << "demtrack sim: " << packets << " packets, " << frames << " frames ("
+      << (interrupted ? seconds_of(reached - kStartNs) + " of " : std::string()) << end_s
+      << " s simulated, seed " << o.seed << ") to " << o.output << ": " << st.messages
+      << " messages, " << st.bytes << " bytes\n";
   if (st.dropped > 0) out << "  " << st.dropped << " records dropped by the recording queue\n";
+  if (interrupted) {
+    err << "demtrack sim: interrupted (signal " << InterruptRequest::signal_number()
+        << "); the file holds the session up to then\n";
+    return kExitInterrupted;
+  }
   return 0;
 }
 
@@ -302,8 +324,11 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--joint-map", opts->joint_map,
                   "'bvh_joint = our_joint' lines replacing the automatic joint mapping");
   cmd->footer(
+      "Progress on stderr when it is a terminal.\n"
       "Exit codes: 0 written; 1 bad arguments, an unreadable or malformed BVH or joint map (the "
-      "message names the line), or the file could not be written.");
+      "message names the line), or the file could not be written; 130 interrupted (Ctrl-C or "
+      "SIGTERM): the file is finished with the session up to then and the summary says how "
+      "far it got.");
   cmd->callback([opts, &exit_code] { exit_code = run_sim_command(*opts, std::cout, std::cerr); });
 }
 

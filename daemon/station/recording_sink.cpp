@@ -275,6 +275,7 @@ void RecordingSink::close() {
   std::lock_guard lock(status_mutex_);
   status_.active = false;
   status_.bytes = recorder_->writer().bytes_written();
+  status_.messages = recorder_->writer().statistics().message_count;
   if (!recorder_->error().message.empty() && status_.error.empty()) {
     status_.error = recorder_->error().message;
   }

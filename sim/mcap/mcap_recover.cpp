@@ -167,6 +167,10 @@ RecoverReport recover(const Reader& in, Output& out, const RecoverOptions& optio
       writing = writing && w.flush();
       emit_items_before(m.record_offset);
       current_group = m.record_offset;
+      if (options.progress && !options.progress(m.record_offset, in.file_size())) {
+        report.stopped = true;
+        return false;
+      }
     }
     if (!writing) return false;
     writing = w.write_message(channel_ids[m.channel_id], m.sequence, m.log_time, m.publish_time,

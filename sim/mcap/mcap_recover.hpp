@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -26,6 +27,10 @@ struct RecoverOptions {
   /// Compression of the rebuilt chunks; unset = that of the first chunk read.
   std::optional<Compression> compression;
   ReaderOptions reader;
+  /// Called at every chunk with the input offset reached and the input's
+  /// size (may be empty); returning false stops the recovery there (the
+  /// output is finished with what was written: RecoverReport::stopped).
+  std::function<bool(std::uint64_t offset, std::uint64_t size)> progress;
 };
 
 struct RecoverReport {
@@ -38,6 +43,7 @@ struct RecoverReport {
   std::uint64_t metadata = 0;
   bool ids_renumbered = false;
   bool input_had_summary = false;
+  bool stopped = false;                 ///< options.progress asked to stop before the end
   std::vector<ReadError> input_errors;  ///< what the reader found in the input
 };
 

@@ -24,8 +24,11 @@ TEST_F(ExportBvhCommand, WritesTheRecordedMotion) {
   o.progress = true;
   std::ostringstream out, err;
   ASSERT_EQ(run_export_bvh(o, out, err), 0) << err.str();
-  EXPECT_NE(out.str().find("101 frames over 1 s at 25 Hz"), std::string::npos) << out.str();
-  EXPECT_NE(err.str().find("] 26/26\n"), std::string::npos) << err.str();  // progress bar
+  // The BVH's own frame count (26 at 25 Hz over 1 s), then what it came from.
+  EXPECT_NE(out.str().find("26 frames over 1 s at 25 Hz (from 101 recorded frames)"),
+            std::string::npos)
+      << out.str();
+  EXPECT_NE(err.str().find("] 100%  26/26 BVH frames"), std::string::npos) << err.str();
 
   sim::BvhError e;
   const auto f = sim::parse_bvh(read(o.output), e);
