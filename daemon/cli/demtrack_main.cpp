@@ -10,6 +10,7 @@
 #include "daemon/cli/config_command.hpp"
 #include "daemon/cli/devices_command.hpp"
 #include "daemon/cli/export_bvh_command.hpp"
+#include "daemon/cli/export_csv_command.hpp"
 #include "daemon/cli/imu_filter_command.hpp"
 #include "daemon/cli/info_command.hpp"
 #include "daemon/cli/record_command.hpp"
@@ -35,6 +36,7 @@ int main(int argc, char** argv) try {
   demtrack::daemon::add_info_command(app, exit_code);
   demtrack::daemon::add_recover_command(app, exit_code);
   demtrack::daemon::add_export_bvh_command(app, exit_code);
+  demtrack::daemon::add_export_csv_command(app, exit_code);
   demtrack::daemon::add_check_config_command(app, exit_code);
   demtrack::daemon::add_status_command(app, exit_code);
   demtrack::daemon::add_devices_command(app, exit_code);

@@ -28,3 +28,12 @@ foreach(t sigkill_recording_test demtrackd_config_errors_test sigpipe_test
   endif()
 endforeach()
 
+# `demtrack export-csv` read back by python's csv module, an independent
+# parser (python3 is in scripts/install-deps).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME export_csv_python_check
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/export-csv-check.py
+            $<TARGET_FILE:demtrack> ${CMAKE_CURRENT_BINARY_DIR}/export-csv-check)
+  set_tests_properties(export_csv_python_check PROPERTIES LABELS daemon TIMEOUT 120)
+endif()
