@@ -11,7 +11,8 @@
 namespace demtrack::mcap {
 
 ChunkPrefetch::ChunkPrefetch(std::span<const std::uint8_t> data, unsigned threads,
-                             std::uint64_t max_chunk_bytes, std::uint64_t budget, bool crcs)
+                             std::uint64_t max_chunk_bytes, std::uint64_t budget, bool crcs,
+                             bool data_crc)
     : data_(data), max_chunk_bytes_(max_chunk_bytes), crcs_(crcs) {
   // The records as the scan will meet them when nothing is damaged; the
   // first anomaly ends the walk (the scan handles whatever follows).
@@ -24,7 +25,7 @@ ChunkPrefetch::ChunkPrefetch(std::span<const std::uint8_t> data, unsigned thread
       len |= static_cast<std::uint64_t>(data[pos + 1 + static_cast<std::uint64_t>(i)]) << (8 * i);
     if (op == 0 || len > data.size() - pos - kRecordPrefixSize) break;
     if (op == static_cast<std::uint8_t>(Opcode::data_end)) {
-      if (crcs) {
+      if (crcs && data_crc) {
         auto j = std::make_unique<Job>();
         j->pos = pos;
         j->data_crc = true;
@@ -46,6 +47,10 @@ ChunkPrefetch::ChunkPrefetch(std::span<const std::uint8_t> data, unsigned thread
         j->compression = h.compression;
         j->uncompressed_size = h.uncompressed_size;
         jobs_.push_back(std::move(j));
+      } else if (!data_crc) {
+        // The budget is spent and no DataEnd job is wanted: walking on
+        // would only page in the rest of a mapped file.
+        break;
       }
     }
     pos += kRecordPrefixSize + len;

@@ -40,9 +40,11 @@ class ChunkPrefetch {
   };
 
   /// Starts `threads` − 1 helper threads (none for fewer than two jobs).
-  /// `data` must outlive this object.
+  /// `data` must outlive this object. `data_crc` false: no DataEnd CRC job
+  /// (the reader of a mapped file computes it as it scans, so the whole
+  /// file is never paged in at once).
   ChunkPrefetch(std::span<const std::uint8_t> data, unsigned threads, std::uint64_t max_chunk_bytes,
-                std::uint64_t budget, bool crcs);
+                std::uint64_t budget, bool crcs, bool data_crc = true);
   ~ChunkPrefetch();
   ChunkPrefetch(const ChunkPrefetch&) = delete;
   ChunkPrefetch& operator=(const ChunkPrefetch&) = delete;

@@ -1,10 +1,12 @@
 #include "sim/mcap/mcap_reader.hpp"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <system_error>
@@ -14,6 +16,7 @@
 #include "sim/mcap/mcap_chunk_prefetch.hpp"
 #include "sim/mcap/mcap_compression.hpp"
 #include "sim/mcap/mcap_records.hpp"
+#include "sim/mcap/mcap_writer.hpp"
 
 namespace demtrack::mcap {
 
@@ -97,6 +100,13 @@ bool exact_record(std::uint8_t op, View content, bool validate_crcs) {
 
 // ---------------------------------------------------------------- opening
 
+namespace {
+// A mapped file's pages are released behind the scan in steps of this
+// many bytes, this far behind it (the summary at the end is read later).
+constexpr std::uint64_t kReleaseStep = 8ULL << 20;
+constexpr std::uint64_t kReleaseLag = 4ULL << 20;
+}  // namespace
+
 Reader Reader::open(std::span<const std::uint8_t> data, ReaderOptions options) {
   Reader r;
   r.data_ = data;
@@ -105,30 +115,60 @@ Reader Reader::open(std::span<const std::uint8_t> data, ReaderOptions options) {
   return r;
 }
 
+namespace {
+
+// A read-only private mapping of a whole file: the kernel pages it in as
+// it is read and may drop what the scan passed (Reader::scan advises so),
+// so a long recording costs no memory of its size.
+struct FileMapping {
+  void* base = nullptr;
+  std::size_t size = 0;
+  FileMapping(void* b, std::size_t n) : base(b), size(n) {}
+  FileMapping(const FileMapping&) = delete;
+  FileMapping& operator=(const FileMapping&) = delete;
+  ~FileMapping() { ::munmap(base, size); }
+};
+
+}  // namespace
+
 Reader Reader::open_file(const std::string& path, ReaderOptions options) {
-  auto buf = std::make_shared<std::vector<std::uint8_t>>();
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  std::string failure;
-  if (fd < 0) {
-    failure = "cannot open " + path + ": " + std::generic_category().message(errno);
-  } else {
-    struct stat st {};
-    if (::fstat(fd, &st) == 0 && st.st_size > 0) buf->reserve(static_cast<std::size_t>(st.st_size));
-    std::uint8_t block[1 << 16];
-    for (;;) {
-      const ssize_t n = ::read(fd, block, sizeof block);
-      if (n < 0) {
-        if (errno == EINTR) continue;
-        failure = "cannot read " + path + ": " + std::generic_category().message(errno);
-        break;
-      }
-      if (n == 0) break;
-      buf->insert(buf->end(), block, block + n);
-    }
-    ::close(fd);
-  }
   Reader r;
   r.options_ = options;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    r.error(ReadErrorKind::io, 0, "cannot open " + path + ": " + errno_text(errno));
+    return r;
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+    const auto size = static_cast<std::size_t>(st.st_size);
+    void* base = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+    if (base != MAP_FAILED) {
+      ::close(fd);
+      (void)::madvise(base, size, MADV_SEQUENTIAL);
+      auto mapping = std::make_shared<const FileMapping>(base, size);
+      r.data_ = std::span<const std::uint8_t>(static_cast<const std::uint8_t*>(base), size);
+      r.owned_ = mapping;
+      r.mapped_ = true;
+      r.scan();
+      return r;
+    }
+  }
+  // Not a regular file (a pipe), empty, or not mappable: read it into memory.
+  auto buf = std::make_shared<std::vector<std::uint8_t>>();
+  std::string failure;
+  std::array<std::uint8_t, 1 << 16> block{};
+  for (;;) {
+    const ssize_t n = ::read(fd, block.data(), block.size());
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      failure = "cannot read " + path + ": " + errno_text(errno);
+      break;
+    }
+    if (n == 0) break;
+    buf->insert(buf->end(), block.begin(), block.begin() + n);
+  }
+  ::close(fd);
   if (!failure.empty()) {
     r.error(ReadErrorKind::io, 0, failure);
     return r;
@@ -137,6 +177,40 @@ Reader Reader::open_file(const std::string& path, ReaderOptions options) {
   r.data_ = *buf;
   r.scan();
   return r;
+}
+
+std::uint32_t Reader::crc_to(std::uint64_t end) {
+  if (end > crc_end_ && end <= data_.size()) {
+    crc_value_ =
+        crc32(crc_value_, data_.data() + crc_end_, static_cast<std::size_t>(end - crc_end_));
+    crc_end_ = end;
+  }
+  return crc_value_;
+}
+
+void Reader::release_range(std::uint64_t offset, std::uint64_t length) const {
+  if (!mapped_ || offset >= data_.size()) return;
+  const auto page = static_cast<std::uint64_t>(::sysconf(_SC_PAGESIZE));
+  const std::uint64_t first = (offset + page - 1) / page * page;
+  const std::uint64_t end = std::min<std::uint64_t>(offset + length, data_.size()) / page * page;
+  if (end <= first) return;
+  auto* base = const_cast<std::uint8_t*>(
+      data_.data());  // NOLINT(cppcoreguidelines-pro-type-const-cast): madvise takes void*
+  (void)::madvise(base + first, static_cast<std::size_t>(end - first), MADV_DONTNEED);
+}
+
+void Reader::release_before(std::uint64_t pos) const {
+  // Pages behind the scan (and behind the chunks prefetched ahead of it)
+  // are not needed again soon; dropping them keeps the resident set small.
+  // A later read of them pages them in again from the file.
+  if (!mapped_ || data_.empty()) return;
+  const auto page = static_cast<std::uint64_t>(::sysconf(_SC_PAGESIZE));
+  const std::uint64_t end = pos / page * page;
+  if (end <= released_) return;
+  auto* base = const_cast<std::uint8_t*>(
+      data_.data());  // NOLINT(cppcoreguidelines-pro-type-const-cast): madvise takes void*
+  (void)::madvise(base + released_, static_cast<std::size_t>(end - released_), MADV_DONTNEED);
+  released_ = end;
 }
 
 std::string Reader::first_error() const {
@@ -173,7 +247,7 @@ void Reader::scan() {
   const unsigned threads =
       std::max(1U, std::min(options_.threads, std::max(1U, std::thread::hardware_concurrency())));
   ChunkPrefetch prefetch(data_, threads, options_.max_chunk_bytes, options_.retain_chunk_bytes,
-                         options_.validate_crcs);
+                         options_.validate_crcs, /*data_crc=*/!mapped_);
   prefetch_ = &prefetch;
   std::uint64_t pos = kMagic.size();
   valid_end_ = pos;
@@ -224,6 +298,10 @@ void Reader::scan() {
     pos += kRecordPrefixSize + len;
     valid_end_ = pos;
     if (!go_on) break;
+    if (mapped_ && pos >= released_ + kReleaseStep + kReleaseLag) {
+      crc_to(pos - kReleaseLag);  // the data CRC needs the bytes first
+      release_before(pos - kReleaseLag);
+    }
   }
   finish_chunk_indexes();
   prefetch_ = nullptr;
@@ -299,8 +377,10 @@ bool Reader::scan_record(std::uint64_t pos, std::uint8_t op, View content) {
       if (!records::decode_data_end(content, crc)) return bad("shorter than its 4-byte CRC"), true;
       if (options_.validate_crcs && crc != 0) {
         const auto prefetched = prefetch_ ? prefetch_->data_crc(pos) : std::nullopt;
-        const std::uint32_t computed =
-            prefetched ? *prefetched : crc32(0, data_.data(), static_cast<std::size_t>(pos));
+        const std::uint32_t computed = mapped_ ? crc_to(pos)
+                                       : prefetched
+                                           ? *prefetched
+                                           : crc32(0, data_.data(), static_cast<std::size_t>(pos));
         if (computed != crc)
           error(ReadErrorKind::bad_crc, pos,
                 "data section CRC " + hex32(crc) + ", bytes 0.." + std::to_string(pos) + " give " +
@@ -370,7 +450,7 @@ bool Reader::add_message_ref(std::uint64_t pos, std::uint16_t channel_id, std::u
                                  : " at offset " + std::to_string(offset) + " in the chunk"));
     return false;
   }
-  messages_.push_back({log_time, chunk, channel_id, 0, offset, messages_.size()});
+  messages_.push_back({log_time, offset, chunk, channel_id, 0});
   if (scanned_.message_count == 0)
     scanned_.message_start_time = scanned_.message_end_time = log_time;
   scanned_.message_start_time = std::min(scanned_.message_start_time, log_time);
@@ -403,8 +483,10 @@ bool Reader::decompress_chunk(std::size_t i, std::vector<std::uint8_t>& out, std
     err = "chunk header does not fit its length";
     return false;
   }
-  if (!decompress(h.compression, stored, h.uncompressed_size, options_.max_chunk_bytes, out, err))
-    return false;
+  const bool inflated =
+      decompress(h.compression, stored, h.uncompressed_size, options_.max_chunk_bytes, out, err);
+  release_range(c.offset, c.length);  // read once per pass: not worth keeping resident
+  if (!inflated) return false;
   if (check_crc && h.uncompressed_crc != 0) {
     const std::uint32_t crc = crc32(0, out.data(), out.size());
     if (crc != h.uncompressed_crc) {
@@ -892,21 +974,31 @@ void Reader::check_summary() {
 
 std::uint64_t Reader::for_each_message(Order order,
                                        const std::function<bool(const MessageRef&)>& fn) const {
-  std::vector<Located> seq(messages_);
+  // Recorders write nearly in time order; a log-time pass that needs
+  // sorting sorts positions into messages_ (4 bytes each), not a copy.
   const auto earlier = [](const Located& a, const Located& b) { return a.log_time < b.log_time; };
-  // Recorders write in time order, so the sort is usually a no-op: skip it.
-  if (order == Order::log_time && !std::is_sorted(seq.begin(), seq.end(), earlier))
-    std::stable_sort(seq.begin(), seq.end(), earlier);
+  std::vector<std::uint32_t> sorted;
+  if (order == Order::log_time && !std::is_sorted(messages_.begin(), messages_.end(), earlier)) {
+    sorted.resize(messages_.size());
+    for (std::size_t i = 0; i < sorted.size(); ++i) sorted[i] = static_cast<std::uint32_t>(i);
+    std::stable_sort(sorted.begin(), sorted.end(), [&](std::uint32_t a, std::uint32_t b) {
+      return messages_[a].log_time < messages_[b].log_time;
+    });
+  }
+  const auto at = [&](std::size_t i) -> const Located& {
+    return sorted.empty() ? messages_[i] : messages_[sorted[i]];
+  };
+  const std::size_t count = messages_.size();
   // Each chunk is decompressed when its first message is due and dropped
   // after its last one; non-overlapping chunks keep one in memory.
   std::vector<std::size_t> last_use(chunks_.size(), 0);
-  for (std::size_t i = 0; i < seq.size(); ++i)
-    if (seq[i].chunk != kNoChunk) last_use[seq[i].chunk] = i;
+  for (std::size_t i = 0; i < count; ++i)
+    if (at(i).chunk != kNoChunk) last_use[at(i).chunk] = i;
   std::map<std::uint32_t, std::vector<std::uint8_t>> loaded;
   std::vector<std::vector<std::uint8_t>> spare;  // dropped chunks' buffers, reused
   std::uint64_t delivered = 0;
-  for (std::size_t i = 0; i < seq.size(); ++i) {
-    const Located& m = seq[i];
+  for (std::size_t i = 0; i < count; ++i) {
+    const Located& m = at(i);
     View record;
     if (m.chunk == kNoChunk) {
       record = data_.subspan(static_cast<std::size_t>(m.offset));

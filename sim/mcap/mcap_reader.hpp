@@ -26,7 +26,10 @@
 // what the file holds, except chunk decompression, which is capped by
 // ReaderOptions::max_chunk_bytes (checked before allocating).
 //
-// Memory: open_file() reads the file into memory; the scan keeps 32 bytes
+// Memory: open_file() maps the file (read-only, private) and lets the
+// kernel drop the pages the scan has passed, so the file's size costs no
+// resident memory (a pipe or other unmappable file is read into memory);
+// the file must not shrink while a reader maps it. The scan keeps 24 bytes
 // per message (its position) and the decompressed records of valid
 // chunks up to ReaderOptions::retain_chunk_bytes in all, so iteration
 // (replay) does not decompress them a second time. Chunks past that
@@ -100,7 +103,9 @@ struct ReaderOptions {
   bool resync = true;
   /// Decompressed chunk records kept from the scan for iteration, bytes in
   /// all (0 = keep none: least memory, every chunk decompressed twice).
-  std::uint64_t retain_chunk_bytes = 256ULL << 20;
+  /// The default keeps a long recording's reader small (a few chunks'
+  /// worth); a short one is retained whole.
+  std::uint64_t retain_chunk_bytes = 16ULL << 20;
   /// Threads that decompress and CRC-check chunks while the scan parses
   /// (this one included; 1 = this thread only). The scan's results do not
   /// depend on it (sim/mcap/mcap_chunk_prefetch.hpp). Capped by the machine's
@@ -231,13 +236,12 @@ class Reader {
   std::shared_ptr<const std::vector<std::uint8_t>> retained_chunk(std::size_t i) const;
 
  private:
-  struct Located {
+  struct Located {  // 24 bytes: one per message of the file
     std::uint64_t log_time;
-    std::uint32_t chunk;  ///< index into chunks_, or kNoChunk
+    std::uint64_t offset;  ///< message record offset in the chunk's records, or in the file
+    std::uint32_t chunk;   ///< index into chunks_, or kNoChunk
     std::uint16_t channel_id;
     std::uint16_t pad;
-    std::uint64_t offset;  ///< message record offset in the chunk's records, or in the file
-    std::uint64_t file_order;
   };
   static constexpr std::uint32_t kNoChunk = 0xFFFFFFFFU;
 
@@ -257,13 +261,25 @@ class Reader {
   void check_summary();
   void error(ReadErrorKind kind, std::uint64_t offset, std::string message);
   void warning(ReadWarningKind kind, std::uint64_t offset, std::string message);
+  /// Lets the kernel drop a mapped file's pages before `pos` (see open_file).
+  void release_before(std::uint64_t pos) const;
+  /// Mapped files: the data-section CRC over [0, end), extended as the
+  /// scan goes (end only grows).
+  std::uint32_t crc_to(std::uint64_t end);
+  /// The same for the whole pages inside [offset, offset + length).
+  void release_range(std::uint64_t offset, std::uint64_t length) const;
   /// load_chunk's work; check_crc false skips the CRC (chunks the scan
   /// already checked).
   bool decompress_chunk(std::size_t i, std::vector<std::uint8_t>& out, std::string& error,
                         bool check_crc) const;
 
-  std::shared_ptr<const std::vector<std::uint8_t>> owned_;
+  /// What data_ points into when the reader owns it (a mapping or a copy).
+  std::shared_ptr<const void> owned_;
   std::span<const std::uint8_t> data_;
+  bool mapped_ = false;                 ///< data_ is a file mapping
+  mutable std::uint64_t released_ = 0;  ///< mapping pages before this were released
+  std::uint64_t crc_end_ = 0;           ///< mapped: data CRC computed over [0, crc_end_)
+  std::uint32_t crc_value_ = 0;
   ReaderOptions options_;
 
   std::vector<ReadError> errors_;
