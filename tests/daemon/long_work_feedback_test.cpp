@@ -9,6 +9,7 @@
 
 #include <csignal>
 #include <filesystem>
+#include <functional>
 #include <sstream>
 #include <string>
 
@@ -17,6 +18,7 @@
 #include "sim/mcap/mcap_reader.hpp"
 #include "sim/mcap/mcap_recover.hpp"
 #include "subprocess_test_support.hpp"
+#include "tests/daemon/output_test_support.hpp"
 #include "tests/daemon/replay_commands_fixture.hpp"
 
 #ifndef DEMTRACK_CLI_PATH
@@ -81,13 +83,17 @@ TEST_F(LongWorkFeedback, ReplayBarReachesTheTrueEnd) {
   EXPECT_NE(e.find(", " + n + " frames", last), std::string::npos) << e.substr(last);
 }
 
-// Starts `argv`, lets it work for `run_ms`, sends SIGINT, waits for it.
-test::RunResult interrupt_after(const std::vector<std::string>& argv, int run_ms) {
+// Starts `argv`, waits until `working()` says it is in its main loop
+// (its Ctrl-C handler installed; a failure guard of 60 s only), sends
+// SIGINT, waits for it.
+test::RunResult interrupt_when(const std::vector<std::string>& argv,
+                               const std::function<bool()>& working) {
   test::RunResult r;
   test::Child c(argv);
   if (!c.ok()) return r;
-  const std::int64_t until = test::monotonic_now_ns() + std::int64_t{run_ms} * 1'000'000;
-  while (test::monotonic_now_ns() < until) c.pump(20);
+  const std::int64_t guard = test::monotonic_now_ns() + 60'000'000'000;
+  while (!working() && test::monotonic_now_ns() < guard && c.pump(20)) {
+  }
   ::kill(c.pid(), SIGINT);
   r.code = c.wait();
   r.out = c.out();
@@ -98,8 +104,13 @@ test::RunResult interrupt_after(const std::vector<std::string>& argv, int run_ms
 TEST_F(LongWorkFeedback, SimInterruptedEndsWithASummaryAndAFinishedFile) {
   const std::string file = path("long.mcap");
   // Ten minutes would take far longer than the test waits.
-  const auto r = interrupt_after(
-      {DEMTRACK_CLI_PATH, "sim", "-o", file, "--duration", "600", "--no-calibration"}, 1500);
+  // The session's chunks are written in the main loop (the header alone
+  // is far smaller).
+  const auto r = interrupt_when(
+      {DEMTRACK_CLI_PATH, "sim", "-o", file, "--duration", "600", "--no-calibration"}, [&] {
+        std::error_code ec;
+        return std::filesystem::file_size(file, ec) > 2'000'000 && !ec;
+      });
   EXPECT_EQ(r.code, kExitInterrupted) << r.out << r.err;
   EXPECT_NE(r.out.find(" s of 600 s simulated"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find(" messages, "), std::string::npos) << r.out;
@@ -117,8 +128,11 @@ TEST_F(LongWorkFeedback, ReplayInterruptedEndsWithASummary) {
   so.calibration = false;
   std::ostringstream sout, serr;
   ASSERT_EQ(run_sim_command(so, sout, serr), 0) << serr.str();
-  const auto r =
-      interrupt_after({DEMTRACK_CLI_PATH, "replay", so.output, "--speed", "1", "--no-vmc"}, 1000);
+  // VMC datagrams arrive once it plays.
+  test::UdpReceiver rx;
+  const auto r = interrupt_when({DEMTRACK_CLI_PATH, "replay", so.output, "--speed", "1",
+                                 "--vmc-port", std::to_string(rx.port())},
+                                [&] { return rx.receive(20).has_value(); });
   EXPECT_EQ(r.code, kExitInterrupted) << r.out << r.err;
   EXPECT_NE(r.out.find("demtrack replay: " + so.output + ": "), std::string::npos) << r.out;
   EXPECT_NE(r.err.find("demtrack replay: interrupted at "), std::string::npos) << r.err;
