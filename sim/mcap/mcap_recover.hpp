@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -26,6 +27,10 @@ struct RecoverOptions {
   /// Compression of the rebuilt chunks; unset = that of the first chunk read.
   std::optional<Compression> compression;
   ReaderOptions reader;
+  /// Called at every chunk with the input offset reached and the input's
+  /// size (may be empty); returning false stops the recovery there (the
+  /// output is finished with what was written: RecoverReport::stopped).
+  std::function<bool(std::uint64_t offset, std::uint64_t size)> progress;
 };
 
 struct RecoverReport {
@@ -38,12 +43,27 @@ struct RecoverReport {
   std::uint64_t metadata = 0;
   bool ids_renumbered = false;
   bool input_had_summary = false;
+  bool stopped = false;                 ///< options.progress asked to stop before the end
   std::vector<ReadError> input_errors;  ///< what the reader found in the input
 };
 
+/// What the two ends of a file say, read without loading it: whether it
+/// starts as MCAP, its Header's profile, and whether it ends with a footer
+/// and the closing magic (a writer that was killed leaves neither).
+struct FileEnds {
+  bool readable = false;  ///< the file could be opened and read
+  std::string error;      ///< why not (errno_text)
+  bool mcap = false;      ///< starts with the magic and a Header record
+  std::string profile;    ///< the Header's profile
+  bool finished = false;  ///< ends with Footer + magic
+  std::uint64_t size = 0;
+};
+FileEnds inspect_file_ends(const std::string& path);
+
 /// Rebuilds from an already opened reader into `out`.
 RecoverReport recover(const Reader& in, Output& out, const RecoverOptions& options = {});
-/// Rebuilds file `in_path` into `out_path` (which must differ).
+/// Rebuilds file `in_path` into `out_path` (which must differ and must
+/// not exist: recovery never overwrites a file).
 RecoverReport recover_file(const std::string& in_path, const std::string& out_path,
                            const RecoverOptions& options = {});
 
