@@ -31,6 +31,8 @@ add_subdirectory(sim)
 # client/: the DEM stream receiver for simulators; standard library only.
 add_subdirectory(client)
 add_subdirectory(daemon)
+# packaging/: install rules and the Debian package (CPack).
+add_subdirectory(packaging)
 
 # The source tree's path for tests, benchmarks and fuzz targets that read
 # shipped files, from one translation unit (tests/source_root.hpp says why).

@@ -52,8 +52,3 @@ foreach(main ${mains})
   demtrack_defaults(${program})
   target_link_libraries(${program} PRIVATE demtrack_daemon)
 endforeach()
-# demtrackd's default configuration (daemon/cli/run_command.hpp; $DEMTRACK_CONFIG overrides).
-# On the one file that uses it: an absolute path in every file's flags would
-# make each checkout's objects differ and defeat the shared compiler cache.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cli/run_command.cpp PROPERTIES
-  COMPILE_DEFINITIONS "DEMTRACK_DEFAULT_CONFIG=\"${PROJECT_SOURCE_DIR}/daemon/config/demtrackd.toml\"")

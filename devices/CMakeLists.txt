@@ -10,7 +10,3 @@ demtrack_link(demtrack_devices demtrack_fusion)
 # do not include toml++.
 pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 target_link_libraries(demtrack_devices PUBLIC PkgConfig::TOMLPLUSPLUS)
-
-# The profiles that ship with demtrack (builtin_profiles.hpp).
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/profiles/builtin_profiles.cpp PROPERTIES
-  COMPILE_DEFINITIONS "DEMTRACK_BUILTIN_PROFILE_DIR=\"${PROJECT_SOURCE_DIR}/devices/profiles\"")

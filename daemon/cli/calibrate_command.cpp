@@ -208,8 +208,7 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       "calibrate",
       "Guided calibration: hold the poses shown, then the user's calibration file is "
       "written");
-  cmd->add_option("-c,--config", opts->config_file,
-                  "configuration file (default: $DEMTRACK_CONFIG or daemon/config/demtrackd.toml)");
+  cmd->add_option("-c,--config", opts->config_file, kConfigOptionHelp);
   cmd->add_option(
       "--plan", opts->plan,
       "full (default, 25.8 s: stand still, magnetometer rotations for gyro bias and hard "

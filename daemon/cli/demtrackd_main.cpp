@@ -23,8 +23,7 @@ int main(int argc, char** argv) try {
   }
   CLI::App app{"demtrackd: hand and arm tracking daemon"};
   demtrack::daemon::RunOptions o;
-  app.add_option("-c,--config", o.config_file,
-                 "configuration file (default: $DEMTRACK_CONFIG or daemon/config/demtrackd.toml)");
+  app.add_option("-c,--config", o.config_file, demtrack::daemon::kConfigOptionHelp);
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error, critical, off");
   app.add_flag("!--no-status-view", o.status_view, "no live status view on the terminal");
   app.add_option("--duration", o.duration_s, "stop after S seconds (0: run until SIGTERM)")

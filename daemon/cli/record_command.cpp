@@ -160,8 +160,7 @@ void add_record_command(CLI::App& app, int& exit_code) {
   auto opts = std::make_shared<RecordCommandOptions>();
   CLI::App* cmd = app.add_subcommand(
       "record", "Run the configured station in real time and record the session to an MCAP file");
-  cmd->add_option("-c,--config", opts->config_file,
-                  "configuration file (default: $DEMTRACK_CONFIG or daemon/config/demtrackd.toml)");
+  cmd->add_option("-c,--config", opts->config_file, kConfigOptionHelp);
   cmd->add_option("-o,--output", opts->output, "the .mcap file to write")->required();
   cmd->add_option("--duration", opts->duration_s,
                   "stop after S seconds (default 0: until SIGINT/SIGTERM)");

@@ -15,6 +15,7 @@
 #include "daemon/status/status_json.hpp"
 #include "daemon/status/status_server.hpp"
 #include "daemon/status/status_view.hpp"
+#include "devices/install_location.hpp"
 #include "drivers/transport.hpp"
 
 namespace demtrack::daemon {
@@ -27,7 +28,11 @@ std::string default_config_path() {
   // Read while the program starts, before any thread that could setenv().
   // NOLINTNEXTLINE(concurrency-mt-unsafe)
   if (const char* env = std::getenv("DEMTRACK_CONFIG"); env != nullptr && *env != '\0') return env;
-  return DEMTRACK_DEFAULT_CONFIG;
+  if (const auto prefix = installed_prefix()) {
+    return installed_config_dir(*prefix) + "/demtrackd.toml";
+  }
+  if (const auto tree = build_source_tree()) return *tree + "/daemon/config/demtrackd.toml";
+  return kSystemConfigPath;
 }
 
 int run_daemon(const RunOptions& options, std::ostream& err) {

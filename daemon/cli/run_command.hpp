@@ -28,7 +28,20 @@ struct RunOptions {
   int realtime_priority = 0;
 };
 
-/// $DEMTRACK_CONFIG when set, else the source tree's daemon/config/demtrackd.toml.
+/// The installed default configuration (the package's conffile).
+inline constexpr const char* kSystemConfigPath = "/etc/demtrack/demtrackd.toml";
+
+/// What --help says the default configuration is (no machine's paths).
+inline constexpr const char* kConfigOptionHelp =
+    "configuration file (default: $DEMTRACK_CONFIG, else the installation's "
+    "/etc/demtrack/demtrackd.toml; run from a build tree: the source tree's "
+    "daemon/config/demtrackd.toml)";
+
+/// $DEMTRACK_CONFIG when set; else, for an installed program
+/// (devices/install_location.hpp), its prefix's configuration
+/// (/etc/demtrack/demtrackd.toml for /usr); for a program in its build
+/// tree, the source tree's daemon/config/demtrackd.toml; else
+/// kSystemConfigPath.
 std::string default_config_path();
 
 /// Runs demtrackd until a stop signal; messages on `err`.

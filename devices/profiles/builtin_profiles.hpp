@@ -8,8 +8,9 @@
 namespace demtrack {
 
 /// The built-in profile folder: $DEMTRACK_PROFILE_DIR if set and not
-/// empty, else the source tree's devices/profiles (a compile definition
-/// in devices/CMakeLists.txt).
+/// empty, else PREFIX/share/demtrack/profiles of an installed program,
+/// else the source tree's devices/profiles for a program in its build
+/// tree (devices/install_location.hpp), else /usr/share/demtrack/profiles.
 std::string builtin_profile_dir();
 
 }  // namespace demtrack

@@ -21,3 +21,9 @@ set_tests_properties(packaging_systemd_unit_rejects_bad PROPERTIES
   PASS_REGULAR_EXPRESSION "bad.service:6: Failed to parse protect system value.*bad.service:7: Unknown key 'NoSuchDirective'")
 set_tests_properties(packaging_systemd_unit packaging_systemd_unit_rejects_bad PROPERTIES
   LABELS packaging SKIP_RETURN_CODE 77)
+
+# The installed tree (DESTDIR install, prefix /usr), run away from the
+# source and build trees; scripts/tiers/package does the same for the .deb.
+add_test(NAME packaging_install_tree
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-package --install ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(packaging_install_tree PROPERTIES LABELS packaging)
