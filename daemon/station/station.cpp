@@ -13,6 +13,7 @@
 #include "daemon/process/thread_priority.hpp"
 #include "daemon/station/config_pipeline.hpp"
 #include "daemon/station/live_source.hpp"
+#include "daemon/station/replay_station_source.hpp"
 #include "daemon/station/sim_source.hpp"
 #include "devices/pipeline/calibration_file.hpp"
 #include "devices/pipeline/pipeline_config.hpp"
@@ -134,9 +135,18 @@ std::unique_ptr<Station> Station::create(const DaemonConfig& config, StationOpti
       s->source_ = std::move(src);
       break;
     }
-    case SourceKind::replay:
-      error = "source = \"replay\": use `demtrack replay FILE`";
-      return nullptr;
+    case SourceKind::replay: {
+      // The recording's own pipeline: its profiles, rates and calibration.
+      auto src = ReplayStationSource::open(config.replay, error);
+      if (!src) return nullptr;
+      s->pipeline_config_ = src->recorded().config;
+      src->set_start_ns(s->start_ns_);
+      spdlog::info("replay of {}: {} packets, {:.1f} s{}", config.replay.file, src->packets(),
+                   static_cast<double>(src->span_ns()) / 1e9,
+                   config.replay.loop ? ", looping" : "");
+      s->source_ = std::move(src);
+      break;
+    }
   }
   s->load_calibration_file(config);
   s->pipeline_ = Pipeline::create(s->pipeline_config_, error);
@@ -408,6 +418,13 @@ void Station::drain_events() {
 }
 
 void Station::apply_event(SourceEvent& e) {
+  if (e.calibration) {
+    spdlog::info("calibration started ({} plan, {} steps, {:.1f} s): {}", e.calibration->name,
+                 e.calibration->steps.size(), e.calibration->duration_s(), e.reason);
+    record_calibration_start(e.t_ns, *e.calibration);
+    pipeline_->start_calibration(std::move(*e.calibration), e.t_ns);
+    return;
+  }
   if (e.action == SourceEvent::Action::attach) {
     auto why = e.report_descriptor.empty()
                    ? pipeline_->attach(e.slot, e.device_id)

@@ -4,12 +4,14 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
 
 #include "drivers/packet.hpp"
+#include "fusion/calibration_procedure.hpp"
 
 namespace demtrack::daemon {
 
@@ -29,6 +31,9 @@ struct SourceEvent {
   bool logged = false;
   /// HID devices: the report descriptor read at open (attach only).
   std::vector<std::uint8_t> report_descriptor;
+  /// A calibration plan that starts at t_ns (a replayed recording's
+  /// calibration event); slot and device_id are then not a device's.
+  std::optional<fusion::CalibrationPlan> calibration;
 };
 
 /// Where a source delivers. Called from the source's threads (realtime)
@@ -43,7 +48,7 @@ class SourceOutput {
 class StationSource {
  public:
   virtual ~StationSource() = default;
-  /// "simulated", "live" (StationStatus::source).
+  /// "simulated", "live", "replay" (StationStatus::source).
   virtual std::string_view kind() const = 0;
   /// slot → device id to attach before the first packet.
   virtual std::vector<std::pair<std::string, std::string>> initial_attachments() const = 0;
