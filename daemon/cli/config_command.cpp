@@ -51,6 +51,9 @@ void add_check_config_command(CLI::App& app, int& exit_code) {
   cmd->add_option("FILE", opts->file, "configuration file (TOML, daemon/config/README.md)")
       ->required();
   cmd->add_flag("-q,--quiet", opts->quiet, "print nothing when the file is valid");
+  cmd->footer(
+      "Exit codes: 0 valid; 1 the file has errors (each printed as FILE:LINE:COLUMN: key: what "
+      "is wrong) or cannot be read.");
   cmd->callback([opts, &exit_code] { exit_code = run_check_config(*opts, std::cout, std::cerr); });
 }
 

@@ -30,6 +30,7 @@ int main(int argc, char** argv) try {
   }
   CLI::App app{"demtrack: hand and arm tracking tools"};
   app.require_subcommand(1);
+  app.footer("Each subcommand's --help lists its exit codes (demtrack SUBCOMMAND --help).");
   int exit_code = 0;
   demtrack::daemon::add_imu_filter_command(app, exit_code);
   demtrack::daemon::add_info_command(app, exit_code);

@@ -31,6 +31,7 @@ int main(int argc, char** argv) try {
   app.add_option("--realtime-priority", o.realtime_priority,
                  "SCHED_FIFO priority (1-40) of the pipeline and output threads; 0: normal")
       ->check(CLI::Range(0, demtrack::daemon::kMaxRealtimePriority));
+  app.footer(demtrack::daemon::kDaemonExitCodesHelp);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -64,9 +64,45 @@ std::vector<ListedDevice> classify_devices(std::vector<drivers::DeviceInfo> devi
   return out;
 }
 
-void print_devices(const std::vector<ListedDevice>& devices, std::ostream& out) {
+namespace {
+
+void print_none_found(const ProfileCatalog& catalog, const DevicesOptions& looked,
+                      std::ostream& out) {
+  std::string where;
+  std::string skipped;
+  const auto add = [](std::string& list, std::string_view what) {
+    list += (list.empty() ? "" : ", ") + std::string(what);
+  };
+  (looked.hid ? add(where, "HID") : add(skipped, "HID (--no-hid)"));
+  (looked.usb ? add(where, "USB") : add(skipped, "USB (--no-usb)"));
+  (looked.can ? add(where, "CAN") : add(skipped, "CAN (--no-can)"));
+  out << "no devices found on " << (where.empty() ? "no transport" : where);
+  if (!skipped.empty()) out << " (not looked at: " << skipped << ")";
+  out << "\nWhat to check:\n"
+      << "  - the device is plugged in and powered: `lsusb` lists USB devices (gloves and\n"
+      << "    Xsens trackers), `ip link` CAN interfaces (bring one up with\n"
+      << "    `sudo ip link set can0 up type can bitrate 1000000`)\n"
+      << "  - permissions, so demtrackd may open it once it appears: the udev rules\n"
+      << "    /usr/lib/udev/rules.d/70-demtrack.rules (installed by the package; from a\n"
+      << "    source tree: packaging/udev/70-demtrack.rules), then\n"
+      << "    `sudo udevadm control --reload && sudo udevadm trigger`, and group demtrack:\n"
+      << "    `sudo usermod -aG demtrack $USER` (log in again)\n"
+      << "  - it is a device demtrack has a profile for:\n";
+  if (catalog.profiles.empty()) out << "      (no profiles loaded)\n";
+  for (const auto& p : catalog.profiles) {
+    out << "      " << p.name << ": " << match_in_words(p, p.match, std::nullopt) << '\n';
+  }
+  out << "    (profile folders: ";
+  for (std::size_t i = 0; i < catalog.dirs.size(); ++i) out << (i ? ", " : "") << catalog.dirs[i];
+  out << "; --profile-dir adds one)\n";
+}
+
+}  // namespace
+
+void print_devices(const std::vector<ListedDevice>& devices, const ProfileCatalog& catalog,
+                   const DevicesOptions& looked, std::ostream& out) {
   if (devices.empty()) {
-    out << "no devices found\n";
+    print_none_found(catalog, looked, out);
     return;
   }
   for (const auto& l : devices) {
@@ -119,7 +155,7 @@ int run_devices_command(const DevicesOptions& options, std::ostream& out, std::o
   }
   if (options.can) add(drivers::CanBackend().enumerate());
   const auto listed = classify_devices(std::move(all), catalog, probe_access);
-  print_devices(listed, out);
+  print_devices(listed, catalog, options, out);
   const bool problems = std::any_of(listed.begin(), listed.end(),
                                     [](const auto& l) { return l.problem.has_value(); });
   return problems ? 2 : 0;
@@ -132,6 +168,10 @@ void add_devices_command(CLI::App& app, int& exit_code) {
   auto no_can = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand(
       "devices", "List attached HID, USB and CAN devices, their ids and matching profiles");
+  cmd->footer(
+      "With none found it says what to check (cabling, udev rules and group, the known "
+      "devices).\nExit codes: 0 listed (also when none is found); 2 a device is present but "
+      "cannot be opened (its line says why and how to fix it).");
   cmd->add_option("--profile-dir", opts->profile_dirs,
                   "extra profile folder, searched before the built-in profiles (repeatable)");
   cmd->add_flag("--no-hid", *no_hid, "skip HID devices");

@@ -41,13 +41,16 @@ int probe_access(const std::string& node);
 std::vector<ListedDevice> classify_devices(std::vector<drivers::DeviceInfo> devices,
                                            const ProfileCatalog& catalog, const AccessProbe& probe);
 
-/// The listing as text: one block per device, or "no devices found".
-void print_devices(const std::vector<ListedDevice>& devices, std::ostream& out);
-
 struct DevicesOptions {
   std::vector<std::string> profile_dirs;  ///< searched before the built-in profiles
   bool hid = true, usb = true, can = true;
 };
+
+/// The listing as text: one block per device; with none, where it looked
+/// and what to check next (cabling and `lsusb`/`ip link`, the udev rules
+/// and group, the devices the catalogue's profiles describe).
+void print_devices(const std::vector<ListedDevice>& devices, const ProfileCatalog& catalog,
+                   const DevicesOptions& looked, std::ostream& out);
 
 /// Enumerates the real backends and prints the listing. Exit code 0, or
 /// 2 when some device has a permission problem (so scripts notice).

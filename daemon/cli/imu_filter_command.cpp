@@ -220,6 +220,9 @@ void add_imu_filter_command(CLI::App& app, int& exit_code) {
       ->required();
   cmd->add_option("OUT", opts->output, "output CSV: t,qw,qx,qy,qz (sensor -> ENU)")->required();
   cmd->add_flag("--no-mag", opts->no_mag, "ignore the magnetometer (6D orientation)");
+  cmd->footer(
+      "Exit codes: 0 written; 1 bad arguments, an unreadable or malformed input CSV, or an "
+      "output that cannot be written.");
   CLI::Option* rate_opt =
       cmd->add_option("--rate", *rate, "sample rate in Hz (overrides the rate derived from t)")
           ->check(CLI::Validator(

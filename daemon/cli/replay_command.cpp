@@ -11,7 +11,9 @@
 
 #include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
 #include "daemon/outputs/vmc/vmc_sink.hpp"
+#include "daemon/station/replay_station_source.hpp"
 #include "daemon/station/sink_runner.hpp"
+#include "sim/mcap/mcap_reader.hpp"
 #include "sim/recording/replay_source.hpp"
 
 namespace demtrack::daemon {
@@ -29,9 +31,16 @@ int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::os
   ro.speed = o.speed;
   ro.loop = o.loop;
   std::string error;
-  auto src = sim::ReplaySource::open_file(o.file, ro, error);
+  // Opened here, not by open_file(): a file that is not MCAP at all is
+  // said to be so, not reported as lacking the pipeline's metadata.
+  const mcap::Reader reader = mcap::Reader::open_file(o.file, ro.reader);
+  if (!reader.readable()) {
+    err << "demtrack replay: " << o.file << ": " << unreadable_recording_reason(reader) << '\n';
+    return 1;
+  }
+  auto src = sim::ReplaySource::open(reader, ro, error);
   if (!src) {
-    err << "demtrack replay: " << error << '\n';
+    err << "demtrack replay: " << o.file << ": " << error << '\n';
     return 1;
   }
   const skel::Skeleton& skeleton = src->pipeline().fuser().skeleton();

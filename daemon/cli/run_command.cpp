@@ -57,6 +57,19 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
   DaemonConfig config = std::move(*loaded.config);
   config.file = path;
 
+  // A second daemon with the same status socket would stream to the same
+  // outputs and devices: refuse before opening anything.
+  const std::string socket_path =
+      config.status.socket_path.empty() ? default_status_socket_path() : config.status.socket_path;
+  if (StatusServer::served(socket_path)) {
+    err << "demtrackd: another demtrackd is already running: it serves status at " << socket_path
+        << " and streams to the same outputs. Stop it first (`sudo systemctl stop demtrackd`, "
+           "or Ctrl-C where it runs; `demtrack status` shows it), or give this one its own "
+           "[status] socket and output ports in "
+        << path << "\n";
+    return kExitRuntimeError;
+  }
+
   std::string error;
   StationOptions station_options;
   station_options.realtime_priority = options.realtime_priority;
@@ -74,8 +87,6 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
   }
   spdlog::info("demtrackd running: {} source, config {}", to_string(config.source), path);
 
-  const std::string socket_path =
-      config.status.socket_path.empty() ? default_status_socket_path() : config.status.socket_path;
   auto server = StatusServer::start(socket_path, error);
   if (!server) {
     spdlog::warn("status socket {}: {} (status not served)", socket_path, error);

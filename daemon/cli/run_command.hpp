@@ -28,6 +28,12 @@ struct RunOptions {
   int realtime_priority = 0;
 };
 
+/// demtrackd --help's footer.
+inline constexpr const char* kDaemonExitCodesHelp =
+    "Exit codes: 0 clean shutdown (SIGTERM, SIGINT, --duration); 1 configuration error (the "
+    "message names file:line:column and key); 2 runtime error (an output, the recording or a "
+    "device could not be opened, or another demtrackd serves the same status socket).";
+
 /// The installed default configuration (the package's conffile).
 inline constexpr const char* kSystemConfigPath = "/etc/demtrack/demtrackd.toml";
 

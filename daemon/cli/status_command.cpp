@@ -53,6 +53,9 @@ void add_status_command(CLI::App& app, int& exit_code) {
                   "status socket (default: $XDG_RUNTIME_DIR/demtrackd.sock, then "
                   "/run/demtrackd/demtrackd.sock, then /tmp/demtrackd-<uid>.sock)");
   cmd->add_flag("--json", opts->json, "print the raw JSON document");
+  cmd->footer(
+      "Exit codes: 0 shown; 1 no demtrackd answered (not running, or the socket is not "
+      "readable: join group demtrack) or its answer could not be read.");
   cmd->callback(
       [opts, &exit_code] { exit_code = run_status_command(*opts, std::cout, std::cerr); });
 }

@@ -36,11 +36,15 @@ class DatagramFrameSender {
     stats_.bytes += r.bytes;
     stats_.errors += r.failed;
     if (r.failed > 0) stats_.last_error = error_scratch_;
+    stats_.refused += r.refused;
+    if (r.refused > 0) last_refused_frame_ = stats_.frames;
   }
 
   SinkStats stats() const {
     std::lock_guard lock(mutex_);
-    return stats_;
+    SinkStats s = stats_;
+    s.not_listening = s.refused > 0 && s.frames - last_refused_frame_ < kReceiverWindowFrames;
+    return s;
   }
 
  private:
@@ -49,6 +53,7 @@ class DatagramFrameSender {
   std::vector<std::span<const std::uint8_t>> parts_;
   mutable std::mutex mutex_;
   SinkStats stats_;
+  std::uint64_t last_refused_frame_ = 0;
 };
 
 }  // namespace demtrack::daemon

@@ -115,8 +115,13 @@ DatagramSocket::BatchResult DatagramSocket::send_batch(
         ::sendmmsg(fd_, &b.headers[i], static_cast<unsigned>(n - i), MSG_DONTWAIT | MSG_NOSIGNAL);
     if (done < 0) {
       // Datagram i failed: count it, go on with the next.
-      error = "send to " + peer_ + ": " + std::generic_category().message(errno);
-      ++r.failed;
+      const int e = errno;
+      if (e == ECONNREFUSED || (!connected_ && e == ENOENT)) {
+        ++r.refused;
+      } else {
+        error = "send to " + peer_ + ": " + std::generic_category().message(e);
+        ++r.failed;
+      }
       ++i;
       continue;
     }

@@ -28,7 +28,12 @@ class DatagramSocket {
   struct BatchResult {
     std::size_t sent = 0;    ///< datagrams sent whole
     std::size_t bytes = 0;   ///< their bytes
-    std::size_t failed = 0;  ///< datagrams not sent (or cut short)
+    std::size_t failed = 0;  ///< datagrams not sent (or cut short), for another reason than:
+    /// Datagrams refused because nothing listens at the destination
+    /// (ECONNREFUSED from the ICMP port-unreachable of an earlier one; a
+    /// Unix socket path without a receiver): a normal state while the
+    /// receiver is not started, not an error.
+    std::size_t refused = 0;
   };
   /// Sends every datagram of `datagrams` in order without blocking, with
   /// as few system calls as the kernel allows (sendmmsg: one for a whole

@@ -22,7 +22,17 @@ struct SinkStats {
   std::uint64_t bytes = 0;
   std::uint64_t errors = 0;  ///< failed sends (the sink goes on)
   std::string last_error;    ///< the newest error's text, "" if none
+  /// Datagram outputs: sends refused because no receiver listens (not
+  /// errors), and whether one was refused within the last
+  /// kReceiverWindowFrames frames: the receiver is "not listening".
+  std::uint64_t refused = 0;
+  bool not_listening = false;
 };
+
+/// Frames after the last refused send until a datagram output counts its
+/// receiver as listening again (ICMP refusals come for every other send
+/// at most, so one clean frame is not yet proof).
+inline constexpr std::uint64_t kReceiverWindowFrames = 30;
 
 class FrameSink {
  public:

@@ -107,6 +107,7 @@ class LiveSource::SlotBackend final : public drivers::DeviceBackend {
 struct LiveSource::Device {
   std::string slot;
   std::string matcher;
+  std::string words;        ///< the match in words (profile_match.hpp)
   std::string unavailable;  ///< why its transport has no backend ("" = it has one)
   std::shared_ptr<SlotBackend> backend;
   std::unique_ptr<drivers::Connection> connection;
@@ -164,6 +165,7 @@ std::unique_ptr<LiveSource> LiveSource::create(const std::vector<LiveDeviceConfi
     drivers::DeviceMatcher matcher{acceptor_for(pd->profile.match), 0};
     if (cfg.path) matcher.accept = matcher.accept & accept_port(*cfg.path);
     dev->matcher = matcher.accept.description();
+    dev->words = match_in_words(pd->profile, pd->profile.match, cfg.path);
     const Transport t = pd->profile.match.transport;
     const auto b = backends.find(t);
     if (b == backends.end()) {
@@ -213,7 +215,7 @@ void LiveSource::start(SourceOutput& out, std::int64_t /*start_ns*/) {
       out.event(std::move(e));
       continue;
     }
-    spdlog::info("{}: looking for {}", d->slot, d->matcher);
+    spdlog::info("{}: looking for a {} ({})", d->slot, d->words, d->matcher);
     d->connection->start();
     Device* raw = d.get();
     d->pump = std::thread([this, raw] { pump(*raw); });
@@ -362,8 +364,10 @@ void LiveSource::on_connection_event(Device& d, const drivers::ConnectionEvent& 
       break;
     case TransitionCause::open_failed:
       // The device was found but would not open (permission, busy, ...);
-      // a missing device is just "searching".
-      if (const auto kind = d.backend->last_error()) {
+      // a missing device is just "searching", said in words.
+      if (!d.backend->last_error()) {
+        e.reason = "no " + d.words + " found (`demtrack devices` lists what is attached)";
+      } else if (const auto kind = d.backend->last_error()) {
         e.error = true;
         if (*kind == drivers::ErrorKind::permission_denied) {
           if (!d.permission_logged) spdlog::error("{}: {}", d.slot, ev.detail);

@@ -68,4 +68,21 @@ std::vector<std::string> matching_profiles(const ProfileCatalog& catalog,
   return out;
 }
 
+std::string match_in_words(const DeviceProfile& profile, const DeviceMatch& match,
+                           const std::optional<std::string>& port) {
+  std::string s = profile.description.empty() ? "device of profile '" + profile.name + "'"
+                                              : profile.description;
+  if (match.serial) s += " with serial " + *match.serial;
+  if (match.interface) s += " on interface " + std::to_string(*match.interface);
+  if (port) s += " at port " + *port;
+  switch (match.transport) {
+    case Transport::hid: s += " on HID"; break;
+    case Transport::usb: s += " on USB"; break;
+    case Transport::can:
+      s += match.can_interface ? " on CAN interface " + *match.can_interface : " on CAN";
+      break;
+  }
+  return s;
+}
+
 }  // namespace demtrack::daemon

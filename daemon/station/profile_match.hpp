@@ -4,6 +4,7 @@
 // so what the listing says matches is what the daemon attaches.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,13 @@ namespace demtrack::daemon {
 /// product substrings, CAN interface name. CAN id filters apply to frames,
 /// not devices, and are not part of it.
 drivers::Acceptor acceptor_for(const DeviceMatch& match);
+
+/// What a slot looks for, in words, for its status and log: the
+/// profile's description and the narrowing (serial, interface, bus port,
+/// CAN interface), then the transport: "5DT Data Glove Ultra 14, right
+/// hand with serial A1 on HID".
+std::string match_in_words(const DeviceProfile& profile, const DeviceMatch& match,
+                           const std::optional<std::string>& port);
 
 /// Names of the catalogue's profiles whose match accepts `device`, in
 /// catalogue order.

@@ -37,6 +37,11 @@ void sleep_until_ns(std::int64_t t_ns) {
 
 }  // namespace
 
+std::string unreadable_recording_reason(const mcap::Reader& reader) {
+  if (reader.error_count(mcap::ReadErrorKind::io) > 0) return reader.first_error();
+  return "not an MCAP file (" + reader.first_error() + ")";
+}
+
 std::unique_ptr<ReplayStationSource> ReplayStationSource::open(const ReplayConfig& replay,
                                                                std::string& error) {
   std::unique_ptr<ReplayStationSource> s(new ReplayStationSource());
@@ -49,10 +54,7 @@ std::unique_ptr<ReplayStationSource> ReplayStationSource::open(const ReplayConfi
   }
   const mcap::Reader reader = mcap::Reader::open_file(replay.file);
   if (!reader.readable()) {
-    error = "replay.file " + replay.file + ": " +
-            (reader.error_count(mcap::ReadErrorKind::io) > 0
-                 ? reader.first_error()
-                 : "not an MCAP file (" + reader.first_error() + ")");
+    error = "replay.file " + replay.file + ": " + unreadable_recording_reason(reader);
     return nullptr;
   }
   auto recorded = sim::read_pipeline(reader, error);

@@ -36,7 +36,16 @@
 #include "daemon/station/station_source.hpp"
 #include "sim/recording/recorded_pipeline.hpp"
 
+namespace demtrack::mcap {
+class Reader;
+}
+
 namespace demtrack::daemon {
+
+/// Why a reader that is not readable() could not be used, for the user:
+/// the OS error ("No such file or directory"), or "not an MCAP file (…)"
+/// for a file that is something else.
+std::string unreadable_recording_reason(const mcap::Reader& reader);
 
 class ReplayStationSource final : public StationSource {
  public:

@@ -117,6 +117,8 @@ OutputStatus SinkRunner::status() const {
   out.dropped = queue_.dropped();
   out.errors = s.errors;
   out.last_error = s.last_error;
+  out.refused = s.refused;
+  out.receiver = s.not_listening ? "not listening" : "";
   out.stale = stale_.load();
   return out;
 }

@@ -49,6 +49,10 @@ struct OutputStatus {
   /// Not sent because older than the maximum frame age (output.max_age_ms)
   /// when their turn came: after a stall the stream resumes at the present.
   std::uint64_t stale = 0;
+  /// Datagram outputs: "not listening" while sends are refused (no
+  /// receiver at the destination: a state, not an error), else "".
+  std::string receiver;
+  std::uint64_t refused = 0;  ///< sends refused so far (not in errors)
 };
 
 struct RecordingStatus {

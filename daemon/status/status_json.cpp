@@ -66,6 +66,8 @@ void fields(V& v, S& o) {
   v("stale", o.stale);
   v("errors", o.errors);
   v("last_error", o.last_error);
+  v("receiver", o.receiver);
+  v("refused", o.refused);
 }
 template <typename V, either<RecordingStatus> S>
 void fields(V& v, S& r) {

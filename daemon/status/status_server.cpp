@@ -180,6 +180,16 @@ void StatusServer::stop() {
 
 StatusServer::~StatusServer() { stop(); }
 
+bool StatusServer::served(const std::string& path) {
+  sockaddr_un addr{};
+  std::string error;
+  if (!make_address(path, addr, error)) return false;
+  int fd = -1;
+  if (try_connect(addr, fd) != 0) return false;
+  ::close(fd);
+  return true;
+}
+
 std::optional<std::string> fetch_status(const std::string& path, std::string& error,
                                         int timeout_ms) {
   sockaddr_un addr{};

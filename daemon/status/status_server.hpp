@@ -36,6 +36,10 @@ class StatusServer {
   /// live daemon serves it, or the socket cannot be created.
   static std::unique_ptr<StatusServer> start(const std::string& path, std::string& error);
 
+  /// True when a live daemon accepts connections at `path` (another
+  /// demtrackd runs with this status socket).
+  static bool served(const std::string& path);
+
   /// The document every later connection receives (whole, never torn).
   void publish(std::string json);
 

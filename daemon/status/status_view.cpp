@@ -122,6 +122,8 @@ std::vector<std::string> render_status(const StationStatus& st, std::size_t widt
       add("output " + o.name + "  frames " + std::to_string(o.frames) + "  dropped " +
           std::to_string(o.dropped) + "  stale " + std::to_string(o.stale) + "  errors " +
           std::to_string(o.errors));
+      // A receiver that is not started yet is a state, not an error.
+      if (!o.receiver.empty()) add("  receiver " + o.receiver + " (frames go out once it runs)");
       if (!o.last_error.empty()) add("  ! " + o.last_error);
     }
   }

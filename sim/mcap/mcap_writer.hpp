@@ -170,6 +170,11 @@ class Writer {
   bool closed() const { return closed_; }
   /// The I/O error that stopped the writer, or the last rejected call.
   const WriteError& error() const { return error_; }
+  /// Without an output: why it could not be opened (the OS error), in
+  /// place of "no output".
+  void set_open_error(std::string message) {
+    if (out_ == nullptr) error_.message = std::move(message);
+  }
   /// Calls rejected for bad arguments (the writer went on).
   std::uint64_t rejected() const { return rejected_; }
   /// Bytes handed to the output so far (the file size when ok()).

@@ -454,6 +454,7 @@ std::unique_ptr<Recorder> Recorder::open_file(const std::string& path, WriterOpt
   std::string err;
   auto file = FileOutput::open(path, err);
   auto r = std::make_unique<Recorder>(std::move(file), std::move(options));
+  if (!err.empty()) r->writer_.set_open_error(err);
   return r;
 }
 

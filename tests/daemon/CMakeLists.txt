@@ -20,7 +20,7 @@ endforeach()
 # Process-level suites run the real programs: their paths as compile
 # definitions, and the programs built first.
 foreach(t sigkill_recording_test demtrackd_config_errors_test sigpipe_test
-          demtrackd_notify_test)
+          demtrackd_notify_test user_messages_test)
   if(TARGET ${t})
     target_compile_definitions(${t} PRIVATE DEMTRACK_CLI_PATH="$<TARGET_FILE:demtrack>"
                                             DEMTRACKD_PATH="$<TARGET_FILE:demtrackd>")

@@ -3,7 +3,9 @@
 // failure with the reason, and is picked up once it binds.
 #include "daemon/outputs/datagram_socket.hpp"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -84,16 +86,41 @@ TEST(DatagramSocket, NoReceiverYetIsCountedThenPickedUp) {
   const std::vector<std::uint8_t> a(10, 1), b(20, 2);
   const std::vector<std::span<const std::uint8_t>> spans = {a, b};
   const auto missing = s->send_batch(spans, error);
+  // Nobody listens yet: refused, a state rather than an error.
   EXPECT_EQ(missing.sent, 0U);
-  EXPECT_EQ(missing.failed, 2U);
-  EXPECT_NE(error.find("send to"), std::string::npos) << error;
-  EXPECT_NE(error.find(std::strerror(ENOENT)), std::string::npos) << error;
+  EXPECT_EQ(missing.refused, 2U);
+  EXPECT_EQ(missing.failed, 0U);
   Receiver rx(path);
   ASSERT_TRUE(rx.bound());
   const auto later = s->send_batch(spans, error);
   EXPECT_EQ(later.sent, 2U);
   EXPECT_EQ(rx.next(), a);
   EXPECT_EQ(rx.next(), b);
+}
+
+TEST(DatagramSocket, UdpWithoutAReceiverIsRefusedNotFailed) {
+  // A bound, then closed, port on loopback: nothing listens there.
+  const int probe = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(probe, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  socklen_t len = sizeof a;
+  ::getsockname(probe, reinterpret_cast<sockaddr*>(&a), &len);
+  ::close(probe);
+  std::string error;
+  auto s = DatagramSocket::udp("127.0.0.1", ntohs(a.sin_port), error);
+  ASSERT_TRUE(s) << error;
+  const std::vector<std::uint8_t> d(8, 7);
+  const std::vector<std::span<const std::uint8_t>> one = {d};
+  std::size_t refused = 0, failed = 0;
+  for (int i = 0; i < 10; ++i) {
+    const auto r = s->send_batch(one, error);
+    refused += r.refused;
+    failed += r.failed;
+  }
+  EXPECT_GT(refused, 0U);  // the ICMP port unreachable of an earlier send
+  EXPECT_EQ(failed, 0U) << error;
 }
 
 TEST(DatagramSocket, AnEmptyBatchSendsNothing) {

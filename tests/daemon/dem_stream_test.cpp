@@ -3,6 +3,7 @@
 // gaps, incomplete frames, duplicates, garbage and wrong versions counted.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cstring>
 #include <filesystem>
 #include <random>
@@ -111,10 +112,12 @@ TEST_F(DemStreamTest, UnixSocketDeliversWholeFrames) {
   EXPECT_EQ(rx->stats().datagrams, 1u);
   rx.reset();
   EXPECT_FALSE(std::filesystem::exists(path));
-  // No receiver any more: the send fails and is counted, nothing throws.
+  // No receiver any more: the send is refused and counted as such (the
+  // receiver is "not listening", a state, not an error); nothing throws.
   sink->write(test::random_frame(skeleton_, 43));
-  EXPECT_EQ(sink->stats().errors, 1u);
-  EXPECT_NE(sink->stats().last_error.find(path), std::string::npos) << sink->stats().last_error;
+  EXPECT_EQ(sink->stats().errors, 0u);
+  EXPECT_EQ(sink->stats().refused, 1u);
+  EXPECT_TRUE(sink->stats().not_listening);
 }
 
 TEST_F(DemStreamTest, NonFiniteJointsGoOutNeutralAndInvalid) {
@@ -199,7 +202,13 @@ TEST_F(DemStreamTest, ReassemblesPartsInAnyOrder) {
   to_stream_frame(test::random_frame(skeleton_, 0), direct);
   ASSERT_EQ(r.frame().joints.size(), direct.joints.size());
   for (std::size_t j = 0; j < direct.joints.size(); ++j) {
-    EXPECT_EQ(std::memcmp(&r.frame().joints[j].pose, &direct.joints[j].pose, 48), 0);
+    // Bit patterns as integers: bit-exact, and NaN equal to the same NaN.
+    const auto& got = r.frame().joints[j].pose;
+    const auto& want = direct.joints[j].pose;
+    for (std::size_t k = 0; k < got.size(); ++k) {
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(got[k]), std::bit_cast<std::uint64_t>(want[k]))
+          << j << " " << k;
+    }
   }
 }
 

@@ -135,7 +135,7 @@ TEST(DevicesCommand, ListingShowsIdsProfilesAndPermissionHints) {
   EXPECT_FALSE(listed[1].problem);
 
   std::ostringstream out;
-  print_devices(listed, out);
+  print_devices(listed, builtin(), DevicesOptions{}, out);
   EXPECT_EQ(out.str(),
             "hid  hid:5d70:0002:sn=G-7:if0\n"
             "    5d70:0002  5DT Data Glove Ultra\n"
@@ -160,10 +160,24 @@ TEST(DevicesCommand, OtherOpenErrorsAreNamed) {
   EXPECT_EQ(listed[0].problem, "cannot open /dev/hidraw9: No such file or directory");
 }
 
-TEST(DevicesCommand, EmptyListing) {
+TEST(DevicesCommand, NoneFoundSaysWhatToCheckNext) {
   std::ostringstream out;
-  print_devices({}, out);
-  EXPECT_EQ(out.str(), "no devices found\n");
+  DevicesOptions looked;
+  looked.can = false;
+  print_devices({}, builtin(), looked, out);
+  const std::string text = out.str();
+  EXPECT_TRUE(text.starts_with("no devices found on HID, USB (not looked at: CAN (--no-can))\n"))
+      << text;
+  // Cabling, permissions (udev rules and group), and every known device.
+  EXPECT_NE(text.find("`lsusb`"), std::string::npos) << text;
+  EXPECT_NE(text.find("/usr/lib/udev/rules.d/70-demtrack.rules"), std::string::npos) << text;
+  EXPECT_NE(text.find("sudo usermod -aG demtrack $USER"), std::string::npos) << text;
+  EXPECT_NE(text.find("5dt-ultra-14-right: 5DT Data Glove Ultra 14, right hand on HID"),
+            std::string::npos)
+      << text;
+  for (const auto& p : builtin().profiles) {
+    EXPECT_NE(text.find("      " + p.name + ": "), std::string::npos) << p.name;
+  }
 }
 
 }  // namespace

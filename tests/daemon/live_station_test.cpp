@@ -118,7 +118,9 @@ TEST_F(LiveStation, UnplugOneDeviceTheOtherKeepsStreamingReplugResumes) {
   fakes_.hid->unplug(glove_id);
   // gone, then at once (hotplug) searching again for it.
   ASSERT_TRUE(wait_for([&] { return state_is("right_glove", "searching"); }));
-  EXPECT_NE(device("right_glove")->reason.find("no device matches"), std::string::npos)
+  EXPECT_EQ(device("right_glove")->reason,
+            "no 5DT Data Glove Ultra 14, right hand on HID found (`demtrack devices` lists what "
+            "is attached)")
       << device("right_glove")->reason;
   // Detached: its later status comes from the slot, the tracker streams on.
   const auto imu_before = packets("right_hand_imu");

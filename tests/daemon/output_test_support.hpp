@@ -28,7 +28,8 @@ class UdpReceiver {
     a.sin_family = AF_INET;
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     a.sin_port = 0;
-    ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+    // A failed bind shows as port 0 below, to which every send fails.
+    (void)::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a));
     int big = 4 << 20;  // keep every datagram of a test burst
     ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &big, sizeof(big));
     socklen_t len = sizeof(a);

@@ -140,7 +140,9 @@ TEST(StatusJson, RoundTripsEveryField) {
   EXPECT_EQ(back->devices.at(0).reason, s.devices[0].reason);
   EXPECT_EQ(back->now_ns, s.now_ns);
   EXPECT_EQ(back->sides[0].joints_tracked, 18u);
-  EXPECT_EQ(back->outputs.at(1).last_error, "sendto: Connection refused");
+  EXPECT_EQ(back->outputs.at(1).last_error, "sendto: Message too long");
+  EXPECT_EQ(back->outputs.at(0).receiver, "not listening");
+  EXPECT_EQ(back->outputs.at(0).refused, 3470u);
   EXPECT_EQ(back->calibration.messages, s.calibration.messages);
 }
 

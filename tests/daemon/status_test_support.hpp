@@ -38,8 +38,8 @@ inline StationStatus sample_status() {
   s.devices = {g, imu};
   s.sides[0] = {20, 18, 31};
   s.sides[1] = {31, 31, 31};
-  s.outputs = {{"vmc 127.0.0.1:39539", 223410, 2, 0, ""},
-               {"dem_stream 127.0.0.1:39600", 372350, 0, 4, "sendto: Connection refused"}};
+  s.outputs = {{"vmc 127.0.0.1:39539", 223410, 2, 0, "", 0, "not listening", 3470},
+               {"dem_stream 127.0.0.1:39600", 372350, 0, 4, "sendto: Message too long", 0, "", 0}};
   s.recording = {
       true, "/var/lib/demtrack/recordings/2026-12-13T06-00-00.mcap", 45'600'000, 812345, 0, ""};
   s.calibration.state = "running";

@@ -250,7 +250,7 @@ TEST_F(VmcSinkTest, DecimatesToTheRateOnFrameTime) {
   EXPECT_NEAR(last_time, 0.99f, 0.011f);
 }
 
-TEST_F(VmcSinkTest, CountsSendErrorsAndGoesOn) {
+TEST_F(VmcSinkTest, ANoReceiverIsNotListeningNotAnErrorAndGoesOn) {
   // A port nobody listens on: loopback answers with ICMP port unreachable,
   // which the connected socket reports on a later send.
   std::uint16_t dead_port = 0;
@@ -267,8 +267,9 @@ TEST_F(VmcSinkTest, CountsSendErrorsAndGoesOn) {
   for (int i = 0; i < 5; ++i) sink->write(test::random_frame(skeleton_, 20 + i));
   const SinkStats s = sink->stats();
   EXPECT_EQ(s.frames, 5u);
-  EXPECT_GT(s.errors, 0u);
-  EXPECT_NE(s.last_error.find("refused"), std::string::npos) << s.last_error;
+  EXPECT_GT(s.refused, 0u);
+  EXPECT_TRUE(s.not_listening);
+  EXPECT_EQ(s.errors, 0u) << s.last_error;
 }
 
 TEST(VmcFactory, RejectsABadAddress) {
