@@ -3,7 +3,9 @@
 // lengths scaled from a few body measurements.
 //
 // Frames. The body frame B is right-handed: +x to the trainee's right,
-// +y forward, +z up, origin at the hips joint. Every joint has a frame
+// +y forward, +z up, origin at the hips joint; the calibrated world frame
+// of fusion/frame.hpp is this frame with +y the heading at calibration
+// (the hips are not position-tracked). Every joint has a frame
 // whose origin is the joint centre. In the rest pose (a T-pose: arms
 // straight out sideways, palms down, fingers straight, thumbs forward)
 // every joint frame is parallel to B, so a joint's local rotation is

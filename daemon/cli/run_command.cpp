@@ -1,6 +1,7 @@
 #include "daemon/cli/run_command.hpp"
 
 #include <spdlog/spdlog.h>
+#include <sys/ioctl.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -133,7 +134,13 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
       next_notify_ns = now + kNotifyPeriodNs;
     }
     if (view) {
-      const auto lines = render_status(status);
+      // The terminal's size now (it may have been resized): the view fits
+      // it, one row left for the cursor, so its header never scrolls away.
+      winsize ws{};
+      const bool sized = ::ioctl(STDOUT_FILENO, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0;
+      const std::size_t width = sized ? ws.ws_col : 80;
+      const std::size_t height = sized && ws.ws_row > 1 ? ws.ws_row - 1U : 0;
+      const auto lines = render_status(status, width, height);
       std::cout << redraw_sequence(drawn);
       for (const auto& l : lines) std::cout << l << "\n";
       std::cout.flush();

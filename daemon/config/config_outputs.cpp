@@ -1,5 +1,6 @@
 // [[output.vmc]], [[output.dem_stream]], [[output.dds]].
 #include <arpa/inet.h>
+#include <cctype>
 
 #include <map>
 #include <set>
@@ -109,16 +110,24 @@ void parse_outputs(Context& c, const toml::table& t, DaemonConfig& out) {
     c.check.allow_keys(v, path, {"station", "domain", "rate_hz"});
     DdsOptions o;
     if (const auto s = c.check.string(v, path, "station", false)) {
-      // The station becomes part of a DDS topic name.
+      // The station is part of the DDS topic name as written: a name the
+      // topic could not carry is an error with the rule, never rewritten.
       const bool ok = !s->empty() && s->find_first_not_of(
                                          "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijkl"
-                                         "mnopqrstuvwxyz0123456789_-") == std::string::npos;
+                                         "mnopqrstuvwxyz0123456789_") == std::string::npos;
       if (ok) {
         o.station = *s;
       } else {
-        c.check.error(
-            v.get("station")->source(), path + ".station",
-            "'" + *s + "' is not a valid station name; expected letters, digits, '_' and '-'");
+        std::string fixed = *s;
+        for (char& ch : fixed) {
+          if (std::isalnum(static_cast<unsigned char>(ch)) == 0) ch = '_';
+        }
+        c.check.error(v.get("station")->source(), path + ".station",
+                      "'" + *s +
+                          "' is not a valid station name: it is part of the DDS topic "
+                          "demtrack/<station>/joints, which takes letters, digits and '_' "
+                          "only" +
+                          (fixed.empty() ? std::string() : " (e.g. '" + fixed + "')"));
       }
     }
     // DDSI-RTPS maps domain ids 0..232 onto UDP ports.

@@ -29,7 +29,7 @@ struct DemStreamOptions {
 
 /// Cyclone DDS: one topic per station (daemon/outputs/dds/dds_sink.hpp).
 struct DdsOptions {
-  std::string station = "station-1";  ///< topic "demtrack/<station>/joints"
+  std::string station = "station_1";  ///< topic "demtrack/<station>/joints"
   std::uint32_t domain = 0;
   double rate_hz = 100;
 };

@@ -586,6 +586,8 @@ void Station::refresh_snapshot(std::int64_t now, bool force) {
     s.calibration.state = std::string(to_string(c->status()));
     if (c->step() < c->plan().steps.size()) {
       s.calibration.step = c->plan().steps[c->step()].instruction;
+      s.calibration.step_number = static_cast<std::uint32_t>(c->step() + 1);
+      s.calibration.steps = static_cast<std::uint32_t>(c->plan().steps.size());
       s.calibration.progress = c->step_progress(now);
     }
     s.calibration.messages = c->messages();

@@ -65,9 +65,11 @@ struct RecordingStatus {
 };
 
 struct CalibrationStatusView {
-  std::string state = "none";  ///< "none", "running", "done", "failed"
-  std::string step;            ///< current step's instruction
-  double progress = 0;         ///< of the current step, 0..1
+  std::string state = "none";     ///< "none", "running", "done", "failed"
+  std::string step;               ///< current step's instruction
+  double progress = 0;            ///< of the current step, 0..1
+  std::uint32_t step_number = 0;  ///< 1-based number of the current step (0 = none)
+  std::uint32_t steps = 0;        ///< steps in the plan
   std::vector<std::string> messages;
 };
 

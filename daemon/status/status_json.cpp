@@ -83,6 +83,8 @@ void fields(V& v, S& c) {
   v("state", c.state);
   v("step", c.step);
   v("progress", c.progress);
+  v("step_number", c.step_number);
+  v("steps", c.steps);
   v("messages", c.messages);
 }
 template <typename V, either<StationStatus> S>

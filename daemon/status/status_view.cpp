@@ -46,6 +46,41 @@ std::string side_line(const char* name, const SideStatus& s) {
                        s.joints_tracked);
 }
 
+// Code points of a UTF-8 string.
+std::size_t columns(const std::string& s) {
+  std::size_t n = 0;
+  for (const char c : s) n += (static_cast<unsigned char>(c) & 0xC0) != 0x80 ? 1 : 0;
+  return n;
+}
+
+// Word-wrapped to `width` columns, every line after the first indented by
+// `indent` spaces; a word longer than a line is cut.
+std::vector<std::string> wrap(const std::string& text, std::size_t width, std::size_t indent) {
+  std::vector<std::string> out;
+  std::string line;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    const std::size_t end = std::min(text.find(' ', pos), text.size());
+    const std::string word = text.substr(pos, end - pos);
+    pos = end + 1;
+    if (word.empty()) continue;
+
+    if (!line.empty() && columns(line) + 1 + columns(word) > width) {
+      out.push_back(line);
+      line.clear();
+    }
+    if (line.empty()) {
+      line.assign(out.empty() ? 0 : indent, ' ');
+    } else {
+      line += ' ';
+    }
+    line += word;
+  }
+  if (!line.empty()) out.push_back(line);
+  for (auto& l : out) l = fit(l, width);
+  return out;
+}
+
 }  // namespace
 
 std::string format_duration(double seconds) {
@@ -73,7 +108,8 @@ std::string format_bytes(std::uint64_t bytes) {
   return printf_string("%.1f %s", v, units[u]);
 }
 
-std::vector<std::string> render_status(const StationStatus& st, std::size_t width) {
+std::vector<std::string> render_status(const StationStatus& st, std::size_t width,
+                                       std::size_t height) {
   width = std::max<std::size_t>(width, 40);
   std::vector<std::string> lines;
   const auto add = [&](const std::string& s) { lines.push_back(fit(sanitize(s), width)); };
@@ -141,11 +177,42 @@ std::vector<std::string> render_status(const StationStatus& st, std::size_t widt
   std::string cal = "calibration " + c.state;
   if (c.state == "running") {
     const double pct = std::isfinite(c.progress) ? std::clamp(c.progress, 0.0, 1.0) * 100 : 0;
-    cal += " " + fixed(pct, 0) + "%  " + c.step;
+    if (c.steps > 0) {
+      cal += " step " + std::to_string(c.step_number) + "/" + std::to_string(c.steps);
+    }
+    cal += " " + fixed(pct, 0) + "%  " + sanitize(c.step);
   }
-  add(cal);
-  for (const auto& m : c.messages) add("  " + m);
-  return lines;
+  // The instruction is what the wearer reads: wrapped at words, never cut.
+  for (const auto& l : wrap(cal, width, 2)) lines.push_back(l);
+  for (const auto& m : c.messages) {
+    for (const auto& l : wrap("  " + sanitize(m), width, 4)) lines.push_back(l);
+  }
+  return fit_height(std::move(lines), height);
+}
+
+std::vector<std::string> fit_height(std::vector<std::string> lines, std::size_t height) {
+  if (height == 0 || lines.size() <= height) return lines;
+  height = std::max<std::size_t>(height, 2);
+  // The devices' reason lines go first (the header, the figures and the
+  // calibration instruction stay), then the end is cut with a pointer.
+  std::vector<std::string> kept;
+  std::size_t extra = lines.size() - height;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const bool device_detail = i > 2 && lines[i].starts_with("  ") && i + 1 < lines.size() &&
+                               !lines[i - 1].starts_with("output ") &&
+                               !lines[i - 1].starts_with("calibration");
+    if (extra > 0 && device_detail && !lines[i].starts_with("  !")) {
+      --extra;
+      continue;
+    }
+    kept.push_back(std::move(lines[i]));
+  }
+  if (kept.size() <= height) return kept;
+  const std::size_t hidden = kept.size() - (height - 1);
+  kept.resize(height - 1);
+  kept.push_back("... " + std::to_string(hidden) +
+                 " more lines (a taller terminal, or `demtrack status`)");
+  return kept;
 }
 
 std::string status_summary(const StationStatus& st) {

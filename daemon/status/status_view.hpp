@@ -1,5 +1,6 @@
 // The daemon's compact terminal status: a few lines sized for a terminal
-// of `width` columns (80 by default) — header, pipeline figures, one line
+// of `width` columns and `height` rows (demtrackd reads both from the
+// terminal at every redraw) — header, pipeline figures, one line
 // per device (slot, state, rate, drops, decode errors, latency; its last
 // error or state reason on an indented line), joints per side, outputs,
 // recording and the calibration step.
@@ -19,8 +20,16 @@
 namespace demtrack::daemon {
 
 /// The view, one string per line, none longer than `width` columns
-/// (counted in UTF-8 code points), no newlines. width ≥ 40.
-std::vector<std::string> render_status(const StationStatus& status, std::size_t width = 80);
+/// (counted in UTF-8 code points), no newlines. width ≥ 40. The
+/// calibration line shows "step n/m" and wraps its instruction at words.
+/// `height` > 0: at most that many lines (fit_height()).
+std::vector<std::string> render_status(const StationStatus& status, std::size_t width = 80,
+                                       std::size_t height = 0);
+
+/// At most `height` lines (0 = all): device reason lines are dropped
+/// first (error lines stay), then the end is cut and the last line says
+/// how many were hidden; the header always stays.
+std::vector<std::string> fit_height(std::vector<std::string> lines, std::size_t height);
 
 /// ANSI escape sequence that moves the cursor up over the `previous_lines`
 /// lines of the last render (each printed with a trailing newline) and

@@ -243,12 +243,18 @@ const Broken kBroken[] = {
       "stream goes to one of them)"}},
     {"dds_duplicate_station",
      "[[output.dds]]\ndomain = 3\n[[output.dds]]\ndomain = 3\n",
-     {"c.toml:3:1: key 'output.dds[1].station': station 'station-1' in domain 3 is already "
+     {"c.toml:3:1: key 'output.dds[1].station': station 'station_1' in domain 3 is already "
       "published by output.dds[0]"}},
     {"dds_bad_station",
      "[[output.dds]]\nstation = \"a b\"\n",
-     {"c.toml:2:11: key 'output.dds[0].station': 'a b' is not a valid station name; expected "
-      "letters, digits, '_' and '-'"}},
+     {"c.toml:2:11: key 'output.dds[0].station': 'a b' is not a valid station name: it is part "
+      "of the DDS topic demtrack/<station>/joints, which takes letters, digits and '_' only "
+      "(e.g. 'a_b')"}},
+    {"dds_station_rewritten_before",
+     "[[output.dds]]\nstation = \"bench-1\"\n",
+     {"c.toml:2:11: key 'output.dds[0].station': 'bench-1' is not a valid station name: it is "
+      "part of the DDS topic demtrack/<station>/joints, which takes letters, digits and '_' "
+      "only (e.g. 'bench_1')"}},
     {"unknown_output_kind",
      "[[output.osc]]\nport = 1\n",
      {"c.toml:1:10: key 'output.osc': unknown key; expected one of: max_age_ms, vmc, dem_stream, "

@@ -18,7 +18,9 @@ namespace {
 using client::Frame;
 using client::Reassembler;
 
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
 
 void expect_bit_exact(const fusion::Frame& sent, const Frame& got) {
   ASSERT_EQ(got.joints.size(), skel::kJointCount);

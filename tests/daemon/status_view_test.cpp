@@ -163,5 +163,51 @@ TEST(StatusView, Formatting) {
   EXPECT_EQ(format_bytes(1'200'000'000), "1.2 GB");
 }
 
+// The terminal's size: 60×20, 80×24 and 160×50 each fit, lines within the
+// width, the header kept, the calibration step n/m and its instruction
+// wrapped at words, not cut.
+TEST(StatusView, FitsTheTerminalAtEachSize) {
+  StationStatus s = test::sample_status();
+  s.calibration.step_number = 3;
+  s.calibration.steps = 9;
+  s.calibration.step =
+      "Stand in a T-pose: arms straight out to the sides, palms down, fingers together and "
+      "straight, and hold still until the bar is full.";
+  for (const auto& [w, h] : {std::pair<std::size_t, std::size_t>{60, 20}, {80, 24}, {160, 50}}) {
+    const auto lines = render_status(s, w, h - 1);
+    ASSERT_LE(lines.size(), h - 1) << w << "x" << h;
+    EXPECT_TRUE(lines.front().starts_with("demtrackd 0.3.0")) << w;
+    std::string text;
+    for (const auto& l : lines) {
+      EXPECT_LE(l.size(), w) << l;  // ASCII here: bytes are columns
+      text += l + " ";
+    }
+    EXPECT_NE(text.find("calibration running step 3/9 42%"), std::string::npos) << text;
+    // Every word of the instruction is there whole.
+    for (const char* word : {"T-pose:", "palms", "together", "straight,", "full."}) {
+      EXPECT_NE(text.find(std::string(" ") + word + " "), std::string::npos)
+          << w << "x" << h << " lost '" << word << "' in\n"
+          << text;
+    }
+  }
+}
+
+TEST(StatusView, ATooShortTerminalDropsDetailsFirstThenSaysWhatIsHidden) {
+  StationStatus s = test::sample_status();
+  const auto all = render_status(s, 80);
+  const auto fitted = render_status(s, 80, all.size() - 1);
+  ASSERT_EQ(fitted.size(), all.size() - 1);
+  EXPECT_EQ(fitted.front(), all.front());
+  // A device's reason line went, its error line stayed.
+  std::string text;
+  for (const auto& l : fitted) text += l + "\n";
+  EXPECT_NE(text.find("! short report: 12 of 30 bytes"), std::string::npos) << text;
+  const auto tiny = render_status(s, 80, 5);
+  ASSERT_EQ(tiny.size(), 5U);
+  EXPECT_EQ(tiny.front(), all.front());
+  EXPECT_TRUE(tiny.back().starts_with("... ")) << tiny.back();
+  EXPECT_NE(tiny.back().find("more lines"), std::string::npos) << tiny.back();
+}
+
 }  // namespace
 }  // namespace demtrack::daemon
