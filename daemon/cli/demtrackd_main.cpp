@@ -23,8 +23,7 @@ int main(int argc, char** argv) try {
   }
   CLI::App app{"demtrackd: hand and arm tracking daemon"};
   demtrack::daemon::RunOptions o;
-  app.add_option("-c,--config", o.config_file,
-                 "configuration file (default: $DEMTRACK_CONFIG or daemon/config/demtrackd.toml)");
+  app.add_option("-c,--config", o.config_file, demtrack::daemon::kConfigOptionHelp);
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error, critical, off");
   app.add_flag("!--no-status-view", o.status_view, "no live status view on the terminal");
   app.add_option("--duration", o.duration_s, "stop after S seconds (0: run until SIGTERM)")
@@ -32,6 +31,7 @@ int main(int argc, char** argv) try {
   app.add_option("--realtime-priority", o.realtime_priority,
                  "SCHED_FIFO priority (1-40) of the pipeline and output threads; 0: normal")
       ->check(CLI::Range(0, demtrack::daemon::kMaxRealtimePriority));
+  app.footer(demtrack::daemon::kDaemonExitCodesHelp);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,6 +1,7 @@
 #include "daemon/cli/run_command.hpp"
 
 #include <spdlog/spdlog.h>
+#include <sys/ioctl.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -15,6 +16,7 @@
 #include "daemon/status/status_json.hpp"
 #include "daemon/status/status_server.hpp"
 #include "daemon/status/status_view.hpp"
+#include "devices/install_location.hpp"
 #include "drivers/transport.hpp"
 
 namespace demtrack::daemon {
@@ -27,7 +29,11 @@ std::string default_config_path() {
   // Read while the program starts, before any thread that could setenv().
   // NOLINTNEXTLINE(concurrency-mt-unsafe)
   if (const char* env = std::getenv("DEMTRACK_CONFIG"); env != nullptr && *env != '\0') return env;
-  return DEMTRACK_DEFAULT_CONFIG;
+  if (const auto prefix = installed_prefix()) {
+    return installed_config_dir(*prefix) + "/demtrackd.toml";
+  }
+  if (const auto tree = build_source_tree()) return *tree + "/daemon/config/demtrackd.toml";
+  return kSystemConfigPath;
 }
 
 int run_daemon(const RunOptions& options, std::ostream& err) {
@@ -52,6 +58,19 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
   DaemonConfig config = std::move(*loaded.config);
   config.file = path;
 
+  // A second daemon with the same status socket would stream to the same
+  // outputs and devices: refuse before opening anything.
+  const std::string socket_path =
+      config.status.socket_path.empty() ? default_status_socket_path() : config.status.socket_path;
+  if (StatusServer::served(socket_path)) {
+    err << "demtrackd: another demtrackd is already running: it serves status at " << socket_path
+        << " and streams to the same outputs. Stop it first (`sudo systemctl stop demtrackd`, "
+           "or Ctrl-C where it runs; `demtrack status` shows it), or give this one its own "
+           "[status] socket and output ports in "
+        << path << "\n";
+    return kExitRuntimeError;
+  }
+
   std::string error;
   StationOptions station_options;
   station_options.realtime_priority = options.realtime_priority;
@@ -69,8 +88,6 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
   }
   spdlog::info("demtrackd running: {} source, config {}", to_string(config.source), path);
 
-  const std::string socket_path =
-      config.status.socket_path.empty() ? default_status_socket_path() : config.status.socket_path;
   auto server = StatusServer::start(socket_path, error);
   if (!server) {
     spdlog::warn("status socket {}: {} (status not served)", socket_path, error);
@@ -117,7 +134,13 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
       next_notify_ns = now + kNotifyPeriodNs;
     }
     if (view) {
-      const auto lines = render_status(status);
+      // The terminal's size now (it may have been resized): the view fits
+      // it, one row left for the cursor, so its header never scrolls away.
+      winsize ws{};
+      const bool sized = ::ioctl(STDOUT_FILENO, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0;
+      const std::size_t width = sized ? ws.ws_col : 80;
+      const std::size_t height = sized && ws.ws_row > 1 ? ws.ws_row - 1U : 0;
+      const auto lines = render_status(status, width, height);
       std::cout << redraw_sequence(drawn);
       for (const auto& l : lines) std::cout << l << "\n";
       std::cout.flush();

@@ -66,6 +66,8 @@ void fields(V& v, S& o) {
   v("stale", o.stale);
   v("errors", o.errors);
   v("last_error", o.last_error);
+  v("receiver", o.receiver);
+  v("refused", o.refused);
 }
 template <typename V, either<RecordingStatus> S>
 void fields(V& v, S& r) {
@@ -81,6 +83,8 @@ void fields(V& v, S& c) {
   v("state", c.state);
   v("step", c.step);
   v("progress", c.progress);
+  v("step_number", c.step_number);
+  v("steps", c.steps);
   v("messages", c.messages);
 }
 template <typename V, either<StationStatus> S>

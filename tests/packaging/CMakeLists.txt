@@ -52,3 +52,9 @@ if(Python3_Interpreter_FOUND)
     packaging_systemd_supervision_rejects_unsupervised packaging_systemd_supervision_rejects_lan_output
     PROPERTIES LABELS packaging)
 endif()
+
+# The installed tree (DESTDIR install, prefix /usr), run away from the
+# source and build trees; scripts/tiers/package does the same for the .deb.
+add_test(NAME packaging_install_tree
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-package --install ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(packaging_install_tree PROPERTIES LABELS packaging)
