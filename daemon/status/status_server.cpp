@@ -64,6 +64,8 @@ std::string user_fallback_status_socket_path() {
 }
 
 std::string default_status_socket_path() {
+  // Read while the programs start, before any thread that could setenv().
+  // NOLINTNEXTLINE(concurrency-mt-unsafe)
   const char* xdg = std::getenv("XDG_RUNTIME_DIR");
   if (xdg != nullptr && *xdg != '\0') return std::string(xdg) + "/demtrackd.sock";
   // The service's RuntimeDirectory exists only under systemd; a daemon
