@@ -12,6 +12,12 @@ namespace {
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
+// Filtered glove states kept for smoothing and interpolation (≈ 0.1 s at
+// 75 Hz), and raw samples kept for filtering again with a new mapping
+// (≈ 0.2 s: long enough for the rate filter to settle).
+constexpr std::size_t kGloveStatesKept = 8;
+constexpr std::size_t kGloveSamplesKept = 16;
+
 // The twist angle about +z of a rotation (its heading).
 double heading_of(const Quaterniond& q) { return 2.0 * std::atan2(q.z(), q.w()); }
 
@@ -87,8 +93,24 @@ void Fuser::push(const GloveSample& s) {
     return;
   }
   g.latest = s;
+  g.samples.push_back(s);
+  while (g.samples.size() > kGloveSamplesKept) g.samples.pop_front();
+  if (!g.filtered_with.maps_like(g.calibration)) {
+    refilter(g);
+    return;
+  }
   g.history.push_back(g.filter.update(s.host_ns, g.calibration.angles(s)));
-  while (g.history.size() > 8) g.history.pop_front();
+  while (g.history.size() > kGloveStatesKept) g.history.pop_front();
+}
+
+void Fuser::refilter(GloveTrack& g) {
+  g.filtered_with = g.calibration;
+  g.filter.reset();
+  g.history.clear();
+  for (const GloveSample& s : g.samples) {
+    g.history.push_back(g.filter.update(s.host_ns, g.calibration.angles(s)));
+    while (g.history.size() > kGloveStatesKept) g.history.pop_front();
+  }
 }
 
 std::optional<GloveSample> Fuser::latest_glove(skel::Side side) const {

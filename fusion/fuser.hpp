@@ -147,11 +147,18 @@ class Fuser {
  private:
   struct GloveTrack {
     GloveCalibration calibration;
+    /// The mapping `history` was filtered with: when `calibration`
+    /// changes (a fit at the end of a calibration step, a file loaded),
+    /// the kept samples are filtered again with the new one, so the
+    /// rates do not see the mapping's step as motion.
+    GloveCalibration filtered_with;
     GloveRateFilter filter;
-    std::deque<GloveState> history;  // filtered, host ns
+    std::deque<GloveSample> samples;  // the newest raw samples, host ns
+    std::deque<GloveState> history;   // filtered, host ns
     std::optional<GloveSample> latest;
     bool bound = false;
   };
+  static void refilter(GloveTrack& g);
   std::optional<std::size_t> imu_binding(const std::string& device, std::uint8_t sensor) const;
   std::optional<GloveState> glove_at(const GloveTrack& g, std::int64_t t_ns,
                                      PoseSource* source) const;

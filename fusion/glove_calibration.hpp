@@ -41,6 +41,11 @@ class GloveCalibration {
   /// open and fist; returns a message naming what is missing otherwise.
   std::optional<std::string> fit();
   bool calibrated() const { return calibrated_; }
+  /// Whether `other` maps every sample to the same angles (same curves
+  /// and coupling; the captured poses do not matter).
+  bool maps_like(const GloveCalibration& other) const {
+    return curves_ == other.curves_ && coupling_ == other.coupling_;
+  }
 
   /// Joint angles from one sample. Sensors the glove lacks leave the
   /// corresponding angles at the open-hand reference (or coupled values).

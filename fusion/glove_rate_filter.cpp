@@ -1,13 +1,14 @@
 #include "fusion/glove_rate_filter.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <optional>
 
 namespace demtrack::fusion {
 namespace {
 
-constexpr std::size_t kAngles = sizeof(anat::HandAngles) / sizeof(double);
+constexpr std::size_t kAngles = kHandAngleCount;
 static_assert(sizeof(anat::HandAngles) == kAngles * sizeof(double), "HandAngles: doubles only");
 
 using Values = std::array<double, kAngles>;
@@ -24,15 +25,10 @@ anat::HandAngles hand(const Values& v) {
   return h;
 }
 
-// A symmetric 2×2 covariance of (θ, θ̇).
-struct Cov {
-  double a00, a01, a11;
-};
-
 // P ← F P Fᵀ + Q over dt (F = [1 dt; 0 1], white acceleration of density q).
-Cov predict(const Cov& p, double dt, double q) {
-  return {p.a00 + 2 * dt * p.a01 + dt * dt * p.a11 + q * dt * dt * dt / 3,
-          p.a01 + dt * p.a11 + q * dt * dt / 2, p.a11 + q * dt};
+AngleCovariance predict(const AngleCovariance& p, double dt, double q) {
+  return {p.p00 + 2 * dt * p.p01 + dt * dt * p.p11 + q * dt * dt * dt / 3,
+          p.p01 + dt * p.p11 + q * dt * dt / 2, p.p11 + q * dt};
 }
 
 // x at `to` from x at `from` along the model (θ + θ̇ dt, θ̇).
@@ -54,36 +50,95 @@ anat::HandAngles advance(const GloveState& s, double dt_s) {
 
 GloveRateFilter::GloveRateFilter(GloveRateFilterParams params) : params_(params) {}
 
-const GloveState& GloveRateFilter::update(std::int64_t t_ns, const anat::HandAngles& measured) {
+void GloveRateFilter::restart(std::int64_t t_ns, const anat::HandAngles& measured) {
   const double r = params_.angle_noise * params_.angle_noise;
+  const AngleCovariance p0{r, 0, params_.initial_rate * params_.initial_rate};
+  started_ = true;
+  state_ = GloveState{};
+  state_.t_ns = t_ns;
+  state_.angle = measured;
+  state_.restart = true;
+  const Values z = values(measured);
+  // Start with the models' long-run shares (their dwell times).
+  const double agile = params_.agile_dwell_s / (params_.steady_dwell_s + params_.agile_dwell_s);
+  for (std::size_t i = 0; i < kAngles; ++i) {
+    models_[i].model[0] = {z[i], 0, p0};
+    models_[i].model[1] = {z[i], 0, p0};
+    models_[i].weight = {1 - agile, agile};
+    state_.covariance[i] = p0;
+    state_.step_accel_psd[i] = params_.steady_accel_psd;
+    state_.agile[i] = agile;
+  }
+}
+
+const GloveState& GloveRateFilter::update(std::int64_t t_ns, const anat::HandAngles& measured) {
   const std::int64_t gap = t_ns - state_.t_ns;
   if (!started_ || gap <= 0 || gap > params_.max_gap_ns) {
-    started_ = true;
-    state_ = GloveState{};
-    state_.t_ns = t_ns;
-    state_.angle = measured;
-    state_.p00 = r;
-    state_.p11 = params_.initial_rate * params_.initial_rate;
-    state_.restart = true;
+    restart(t_ns, measured);
     return state_;
   }
+  const double r = params_.angle_noise * params_.angle_noise;
   const double dt = static_cast<double>(gap) * 1e-9;
-  const Cov a = predict({state_.p00, state_.p01, state_.p11}, dt, params_.accel_psd);
-  // Update with θ: gain k = P Hᵀ / (H P Hᵀ + r), H = [1 0].
-  const double s = a.a00 + r;
-  const double k0 = a.a00 / s;
-  const double k1 = a.a01 / s;
-  state_.p00 = (1 - k0) * a.a00;
-  state_.p01 = (1 - k0) * a.a01;
-  state_.p11 = a.a11 - k1 * a.a01;
-  Values angle = values(state_.angle);
-  Values rate = values(state_.rate);
+  const std::array<double, 2> q{params_.steady_accel_psd, params_.agile_accel_psd};
+  // π[i][j]: from model i to model j over dt (exponential dwell times).
+  const double stay_steady = std::exp(-dt / params_.steady_dwell_s);
+  const double stay_agile = std::exp(-dt / params_.agile_dwell_s);
+  const double pi[2][2] = {{stay_steady, 1 - stay_steady}, {1 - stay_agile, stay_agile}};
+  Values angle{}, rate{};
   const Values z = values(measured);
   for (std::size_t i = 0; i < kAngles; ++i) {
-    const double predicted = angle[i] + dt * rate[i];
-    const double innovation = z[i] - predicted;
-    angle[i] = predicted + k0 * innovation;
-    rate[i] += k1 * innovation;
+    AngleModels& m = models_[i];
+    // Mixing: each model starts from the others' estimates weighted by
+    // the probability that the finger came from them.
+    std::array<ModelEstimate, 2> mixed{};
+    std::array<double, 2> prior{};
+    for (std::size_t j = 0; j < 2; ++j) {
+      prior[j] = pi[0][j] * m.weight[0] + pi[1][j] * m.weight[1];
+      const double w0 = pi[0][j] * m.weight[0] / prior[j];
+      const double w1 = 1 - w0;
+      ModelEstimate& x = mixed[j];
+      x.angle = w0 * m.model[0].angle + w1 * m.model[1].angle;
+      x.rate = w0 * m.model[0].rate + w1 * m.model[1].rate;
+      for (std::size_t k = 0; k < 2; ++k) {
+        const double wk = k == 0 ? w0 : w1;
+        const double da = m.model[k].angle - x.angle, dr = m.model[k].rate - x.rate;
+        x.p.p00 += wk * (m.model[k].p.p00 + da * da);
+        x.p.p01 += wk * (m.model[k].p.p01 + da * dr);
+        x.p.p11 += wk * (m.model[k].p.p11 + dr * dr);
+      }
+    }
+    // Each model predicts and takes the report; its likelihood re-weights it.
+    std::array<double, 2> posterior{};
+    for (std::size_t j = 0; j < 2; ++j) {
+      const AngleCovariance a = predict(mixed[j].p, dt, q[j]);
+      const double predicted = mixed[j].angle + dt * mixed[j].rate;
+      const double innovation = z[i] - predicted;
+      const double s = a.p00 + r;
+      const double k0 = a.p00 / s, k1 = a.p01 / s;
+      m.model[j] = {predicted + k0 * innovation, mixed[j].rate + k1 * innovation,
+                    {(1 - k0) * a.p00, (1 - k0) * a.p01, a.p11 - k1 * a.p01}};
+      posterior[j] = prior[j] * std::exp(-0.5 * innovation * innovation / s) / std::sqrt(s);
+    }
+    const double total = posterior[0] + posterior[1];
+    // Both likelihoods underflow only for a report far off both models:
+    // the rate has changed abruptly.
+    m.weight = total > 0 ? std::array<double, 2>{posterior[0] / total, posterior[1] / total}
+                         : std::array<double, 2>{0.0, 1.0};
+    // The combined (moment-matched) state.
+    const double w0 = m.weight[0], w1 = m.weight[1];
+    angle[i] = w0 * m.model[0].angle + w1 * m.model[1].angle;
+    rate[i] = w0 * m.model[0].rate + w1 * m.model[1].rate;
+    AngleCovariance c;
+    for (std::size_t k = 0; k < 2; ++k) {
+      const double wk = m.weight[k];
+      const double da = m.model[k].angle - angle[i], dr = m.model[k].rate - rate[i];
+      c.p00 += wk * (m.model[k].p.p00 + da * da);
+      c.p01 += wk * (m.model[k].p.p01 + da * dr);
+      c.p11 += wk * (m.model[k].p.p11 + dr * dr);
+    }
+    state_.covariance[i] = c;
+    state_.step_accel_psd[i] = w0 * q[0] + w1 * q[1];
+    state_.agile[i] = w1;
   }
   state_.angle = hand(angle);
   state_.rate = hand(rate);
@@ -119,21 +174,24 @@ std::optional<GloveState> GloveRateFilter::at(const std::deque<GloveState>& hist
   }
   Values angle = values(history[end].angle);
   Values rate = values(history[end].rate);
-  const auto smooth_step = [&](const GloveState& from, std::int64_t from_ns, const Cov& p_from,
-                               std::int64_t to_ns) {
-    // From a state at from_ns (covariance p_from) to the smoothed one at to_ns.
+  // From a state at from_ns (covariances p_from) to the smoothed one at
+  // to_ns, over a step of densities q (per angle).
+  const auto smooth_step = [&](const GloveState& from, std::int64_t from_ns,
+                               const std::array<AngleCovariance, kAngles>& p_from,
+                               const std::array<double, kAngles>& q, std::int64_t to_ns) {
     const double dt = static_cast<double>(to_ns - from_ns) * 1e-9;
-    const Cov pp = predict(p_from, dt, params_.accel_psd);
-    const double det = pp.a00 * pp.a11 - pp.a01 * pp.a01;
-    // C = P Fᵀ Pp⁻¹, with P Fᵀ = [a00 + dt a01, a01; a01 + dt a11, a11].
-    const double m00 = p_from.a00 + dt * p_from.a01, m01 = p_from.a01;
-    const double m10 = p_from.a01 + dt * p_from.a11, m11 = p_from.a11;
-    const double i00 = pp.a11 / det, i01 = -pp.a01 / det, i11 = pp.a00 / det;
-    const double c00 = m00 * i00 + m01 * i01, c01 = m00 * i01 + m01 * i11;
-    const double c10 = m10 * i00 + m11 * i01, c11 = m10 * i01 + m11 * i11;
     const Values fa = values(from.angle);
     const Values fr = values(from.rate);
     for (std::size_t i = 0; i < kAngles; ++i) {
+      const AngleCovariance& p = p_from[i];
+      const AngleCovariance pp = predict(p, dt, q[i]);
+      const double det = pp.p00 * pp.p11 - pp.p01 * pp.p01;
+      // C = P Fᵀ Pp⁻¹, with P Fᵀ = [p00 + dt p01, p01; p01 + dt p11, p11].
+      const double m00 = p.p00 + dt * p.p01, m01 = p.p01;
+      const double m10 = p.p01 + dt * p.p11, m11 = p.p11;
+      const double i00 = pp.p11 / det, i01 = -pp.p01 / det, i11 = pp.p00 / det;
+      const double c00 = m00 * i00 + m01 * i01, c01 = m00 * i01 + m01 * i11;
+      const double c10 = m10 * i00 + m11 * i01, c11 = m10 * i01 + m11 * i11;
       const double d0 = angle[i] - (fa[i] + dt * fr[i]);
       const double d1 = rate[i] - fr[i];
       angle[i] = fa[i] + c00 * d0 + c01 * d1;
@@ -142,15 +200,17 @@ std::optional<GloveState> GloveRateFilter::at(const std::deque<GloveState>& hist
   };
   for (std::size_t j = end; j > k; --j) {
     const GloveState& f = history[j - 1];
-    smooth_step(f, f.t_ns, {f.p00, f.p01, f.p11}, history[j].t_ns);
+    smooth_step(f, f.t_ns, f.covariance, history[j].step_accel_psd, history[j].t_ns);
   }
   // Now (angle, rate) is the smoothed state at history[k]; t_ns lies in
   // [before, history[k]): the model's prediction from `before` to t_ns,
   // smoothed with it.
   const double dt = static_cast<double>(t_ns - before.t_ns) * 1e-9;
-  const Cov p_t = predict({before.p00, before.p01, before.p11}, dt, params_.accel_psd);
+  std::array<AngleCovariance, kAngles> p_t{};
+  for (std::size_t i = 0; i < kAngles; ++i)
+    p_t[i] = predict(before.covariance[i], dt, history[k].step_accel_psd[i]);
   const GloveState at_t = carried(before, t_ns);
-  smooth_step(at_t, t_ns, p_t, history[k].t_ns);
+  smooth_step(at_t, t_ns, p_t, history[k].step_accel_psd, history[k].t_ns);
   GloveState out = at_t;
   out.angle = hand(angle);
   out.rate = hand(rate);

@@ -5,32 +5,51 @@
 // tenths of a degree per report; differencing two reports 13 ms apart
 // turns that into tens of °/s, as large as the fingers' own motion. So
 // each of the hand's angles is tracked by a Kalman filter with the
-// constant-velocity model of a joint driven by white angular acceleration
-// (spectral density `accel_psd`): state (θ, θ̇), one measurement of θ per
-// report with 1σ `angle_noise`. Every angle of a report shares the same
-// timing and noise, so the twenty filters of a hand share one covariance
-// and one gain (one 2×2 Riccati step per report, not twenty).
+// constant-velocity model of a joint driven by white angular acceleration.
+//
+// Fingers hold still or sweep steadily, then change their rate within a
+// report or two (a grasp, a tap, a press starting or stopping). One
+// acceleration density cannot serve both: small, and a grasp's rate lags
+// behind; large, and a still finger's rate is noise. So each angle runs
+// two such models, "steady" and "agile" (densities `steady_accel_psd` and
+// `agile_accel_psd`), combined by the interacting multiple model
+// estimator (IMM): the models' states are mixed by the probabilities of
+// staying or switching (mean dwell times), each is updated with the
+// report, and the report's likelihood under each re-weights them. Each
+// angle has its own weights (fingers move independently); what a frame
+// gets is the weighted mean state and its covariance (moment-matched).
 //
 // A frame that falls due after reports later than its own time (the
 // pipeline's output delay) gets the smoothed state instead
-// (Rauch–Tung–Striebel over the reports after it): the rate at t from
+// (Rauch–Tung–Striebel over the reports after it, on the combined state
+// with each step's weighted acceleration density): the rate at t from
 // reports on both sides of t has neither the filter's lag nor its noise.
 //
 // Units: rad, rad/s, ns on the host timeline.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <deque>
+#include <optional>
 
 #include "fusion/anatomy.hpp"
 
 namespace demtrack::fusion {
 
 struct GloveRateFilterParams {
-  /// Spectral density of the fingers' angular acceleration, rad²/s³: how
-  /// quickly a finger's rate may change between reports. Larger follows
-  /// fast grasps more closely with noisier rates.
-  double accel_psd = 5.0;
+  /// Spectral densities of a finger's angular acceleration, rad²/s³, in
+  /// the two models: how quickly its rate may change between reports
+  /// while it holds still or sweeps steadily, and while it starts, stops
+  /// or turns. (Chosen on the simulated trainee's scripted sessions and
+  /// on the dev clips together: a lower agile density follows slow hand
+  /// motion better, a higher one fast taps.)
+  double steady_accel_psd = 0.02;
+  double agile_accel_psd = 10.0;
+  /// Mean time a finger stays steady, and stays agile, s: the models'
+  /// switching probabilities per report.
+  double steady_dwell_s = 1.0;
+  double agile_dwell_s = 0.5;
   /// 1σ of one report's angle error, rad (the glove's noise after its
   /// calibration's gain; ≈ 0.2°).
   double angle_noise = 0.004;
@@ -41,13 +60,27 @@ struct GloveRateFilterParams {
   std::int64_t max_gap_ns = 250'000'000;
 };
 
+/// The number of angles in anat::HandAngles (each tracked on its own).
+inline constexpr std::size_t kHandAngleCount = sizeof(anat::HandAngles) / sizeof(double);
+
+/// The covariance of one angle's (θ, θ̇): var θ (rad²), cov θθ̇, var θ̇.
+struct AngleCovariance {
+  double p00 = 0, p01 = 0, p11 = 0;
+};
+
 /// The hand's filtered angles and rates at one report.
 struct GloveState {
   std::int64_t t_ns = 0;
   anat::HandAngles angle;  ///< rad
   anat::HandAngles rate;   ///< rad/s
-  /// The covariance every angle shares: var θ (rad²), cov θθ̇, var θ̇.
-  double p00 = 0, p01 = 0, p11 = 0;
+  /// Per angle (in HandAngles' order): the combined covariance, and the
+  /// acceleration density (rad²/s³) of the step into this report, the
+  /// models' densities weighted by their probabilities.
+  std::array<AngleCovariance, kHandAngleCount> covariance{};
+  std::array<double, kHandAngleCount> step_accel_psd{};
+  /// Per angle, the probability of the agile model: that the finger's
+  /// rate is changing quickly.
+  std::array<double, kHandAngleCount> agile{};
   /// The first report after a restart (nothing before it to smooth with).
   bool restart = true;
 };
@@ -73,9 +106,22 @@ class GloveRateFilter {
   std::optional<GloveState> at(const std::deque<GloveState>& history, std::int64_t t_ns) const;
 
  private:
+  /// One model's estimate of one angle.
+  struct ModelEstimate {
+    double angle = 0, rate = 0;
+    AngleCovariance p;
+  };
+  /// Both models of one angle, [steady, agile], with their probabilities.
+  struct AngleModels {
+    std::array<ModelEstimate, 2> model;
+    std::array<double, 2> weight{};
+  };
+  void restart(std::int64_t t_ns, const anat::HandAngles& measured);
+
   GloveRateFilterParams params_;
   bool started_ = false;
   GloveState state_;
+  std::array<AngleModels, kHandAngleCount> models_{};
 };
 
 }  // namespace demtrack::fusion

@@ -24,6 +24,7 @@ OrientationFilter::OrientationFilter(double sample_period_s, const OrientationFi
     : params_(params),
       ts_(valid_period(sample_period_s)),
       acc_lp_(butterworth_lowpass(params.tau_acc_s, ts_), params.tau_acc_s, ts_),
+      excursion_(params.acc_excursion_rewind_s, params.acc_excursion_hold_s, ts_),
       bias_(params, ts_),
       rest_(params, ts_),
       mag_dist_(params, ts_),
@@ -94,8 +95,17 @@ void OrientationFilter::step(double dt, const Eigen::Vector3d& gyro, const Eigen
              acc.squaredNorm() > params_.acc_max_m_s2 * params_.acc_max_m_s2) {
     ++counters_.implausible_acc;
     acc_ok = false;
+    if (auto before = excursion_.beyond_range()) {
+      acc_lp_ = before->acc_lp;
+      q_acc_ = before->q_acc;
+      ++counters_.acc_excursions;
+    }
+  } else if (excursion_.holding(dt)) {
+    ++counters_.acc_held;
+    acc_ok = false;
   }
   if (acc_ok) {
+    excursion_.remember({acc_lp_, q_acc_});
     const bool rest = params_.rest_bias_estimation && rest_.update(gyro, acc, dt);
     const Eigen::Vector3d rate = correct_inclination(acc, dt);
     const Eigen::Matrix3d r = orientation_6d().toRotationMatrix();

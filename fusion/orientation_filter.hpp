@@ -42,6 +42,7 @@
 #include <cstdint>
 #include <optional>
 
+#include "fusion/orientation_acc_excursion.hpp"
 #include "fusion/orientation_bias_estimator.hpp"
 #include "fusion/orientation_filter_params.hpp"
 #include "fusion/orientation_heading_gate.hpp"
@@ -58,6 +59,10 @@ struct OrientationFilterCounters {
   std::uint64_t non_finite_acc = 0;      ///< acc correction skipped: NaN/inf
   std::uint64_t zero_acc = 0;            ///< acc correction skipped: |acc| == 0
   std::uint64_t implausible_acc = 0;     ///< acc correction skipped: |acc| > acc_max_m_s2
+  /// Excursions beyond acc_max_m_s2 that rewound the inclination state.
+  std::uint64_t acc_excursions = 0;
+  /// Plausible acc samples not used: within acc_excursion_hold_s of one beyond.
+  std::uint64_t acc_held = 0;
   std::uint64_t non_finite_mag = 0;      ///< mag correction skipped: NaN/inf
   std::uint64_t zero_mag = 0;            ///< mag correction skipped: |mag| == 0
   std::uint64_t non_monotonic_time = 0;  ///< skipped: timestamp not after the previous one
@@ -165,6 +170,7 @@ class OrientationFilter {
   Eigen::Quaterniond q_acc_ = Eigen::Quaterniond::Identity();  // I -> E_i
   double delta_ = 0.0;                                         // E_i -> E, rad
   Lowpass<3> acc_lp_;                                          // acceleration in I, m/s²
+  OrientationAccExcursion excursion_;
 
   OrientationBiasEstimator bias_;
   OrientationRestDetector rest_;

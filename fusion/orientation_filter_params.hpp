@@ -99,6 +99,12 @@ struct OrientationFilterParams {
   /// of degrees). 16 g, the full scale of the consumer IMUs trackers use;
   /// 0 or less disables the check.
   double acc_max_m_s2 = 16.0 * 9.80665;
+  /// Around such a sample (orientation_acc_excursion.hpp): the inclination
+  /// state goes back by acc_excursion_rewind_s (the movement's start) and
+  /// corrections are held until acc_excursion_hold_s after the last one
+  /// (its braking), s.
+  double acc_excursion_rewind_s = 0.2;
+  double acc_excursion_hold_s = 0.3;
 
   // --- Timing robustness ----------------------------------------------------------
   /// A timestamp step longer than this is a gap: the gyro is integrated over

@@ -86,8 +86,8 @@ TEST(GloveRateFilter, SmoothingUsesTheReportsAfterTheFrame) {
     anat::HandAngles h = ramp(0, angle(t), 0);
     history.push_back(filter.update(k * kPeriod, h));
   }
-  const std::int64_t t = 45 * kPeriod;  // 0.6 s: moving at 2 rad/s for 0.1 s
-  const GloveState& filtered = history[45];
+  const std::int64_t t = 39 * kPeriod;  // 0.52 s: moving at 2 rad/s for 20 ms
+  const GloveState& filtered = history[39];
   const auto smoothed = filter.at(history, t);
   ASSERT_TRUE(smoothed);
   EXPECT_LT(std::abs(smoothed->rate.fingers[0].mcp_flexion - 2.0),
@@ -111,6 +111,43 @@ TEST(GloveRateFilter, AGapRestartsAndIsNotSmoothedAcross) {
   ASSERT_TRUE(in_gap);
   EXPECT_DOUBLE_EQ(in_gap->angle.fingers[3].spread, 0.0);
   EXPECT_DOUBLE_EQ(in_gap->rate.fingers[3].spread, 0.0);
+}
+
+TEST(GloveRateFilter, AStillFingerIsQuietAndAStartIsFollowed) {
+  // A finger held still for 2 s, then flexing at 3 rad/s: with one model
+  // at the agile density the still finger's rate would be its noise; the
+  // steady model quiets it, and the agile one takes over within a few
+  // reports when the finger starts.
+  GloveRateFilterParams one_model;
+  one_model.steady_accel_psd = one_model.agile_accel_psd;
+  GloveRateFilter both, agile_only(one_model);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, one_model.angle_noise);
+  constexpr double kRate = 3.0;  // rad/s
+  const auto angle = [](double t) { return t < 2.0 ? 0.3 : 0.3 + kRate * (t - 2.0); };
+  constexpr std::size_t kMiddleMcp = 4 + 4;  // the thumb's four angles, the index's, then this
+  double still_both = 0, still_agile = 0, most_agile_at_start = 0;
+  int still_n = 0;
+  for (int k = 0; k < 180; ++k) {
+    const double t = k * kPeriod * 1e-9;
+    anat::HandAngles z = ramp(0, angle(t), 0);
+    z.fingers[1].mcp_flexion += noise(rng);
+    const GloveState& a = both.update(k * kPeriod, z);
+    const GloveState& b = agile_only.update(k * kPeriod, z);
+    if (t > 0.5 && t < 2.0) {
+      still_both += std::pow(a.rate.fingers[1].mcp_flexion, 2);
+      still_agile += std::pow(b.rate.fingers[1].mcp_flexion, 2);
+      ++still_n;
+      EXPECT_LT(a.agile[kMiddleMcp], 0.5) << "t " << t;
+    }
+    if (t >= 2.0 && t < 2.1) most_agile_at_start = std::max(most_agile_at_start, a.agile[kMiddleMcp]);
+    if (t > 2.25) {  // after the start's overshoot
+      EXPECT_NEAR(a.rate.fingers[1].mcp_flexion, kRate, 0.1 * kRate) << "t " << t;
+    }
+  }
+  EXPECT_GT(most_agile_at_start, 0.9);
+  const double quiet = std::sqrt(still_both / still_n), noisy = std::sqrt(still_agile / still_n);
+  EXPECT_LT(quiet, noisy / 3) << "still finger: " << quiet << " vs " << noisy << " rad/s";
 }
 
 }  // namespace
