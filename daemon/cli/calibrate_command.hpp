@@ -1,9 +1,10 @@
 // `demtrack calibrate [-c FILE] [--plan NAME] [--functional] [--output CAL.toml]`:
 // the guided calibration. Runs the station of the configuration (no
-// outputs, no recording), and for each step of the plan (--plan: standard,
-// the default, N-pose and hand poses; two-pose, a T-pose first, which fixes
-// every arm IMU's mounting about the vertical; full, magnetometer rotations
-// first, which also remove each 9D IMU's hard iron; with --functional also
+// outputs, no recording), and for each step of the plan (--plan: full,
+// the default: stand still and magnetometer rotations, which also remove
+// each 9D IMU's gyro bias and hard iron, then two-pose's steps; two-pose, a
+// T-pose, which fixes every arm IMU's mounting about the vertical, then
+// standard's; standard, N-pose and hand poses; with --functional also
 // the elbow-flexion step: fusion::CalibrationPlan) tells the person what
 // to do and for how long, with a countdown on a terminal
 // (daemon/cli/calibration_prompt.hpp), while the station's pipeline runs the

@@ -7,11 +7,13 @@
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
+#include <memory>
 
 #include "daemon/config/config_loader.hpp"
 #include "daemon/process/logging.hpp"
 #include "daemon/process/service_notify.hpp"
 #include "daemon/process/signals.hpp"
+#include "daemon/process/terminal_panel.hpp"
 #include "daemon/station/station.hpp"
 #include "daemon/status/status_json.hpp"
 #include "daemon/status/status_server.hpp"
@@ -58,6 +60,16 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
   DaemonConfig config = std::move(*loaded.config);
   config.file = path;
 
+  // The view on a terminal: log lines on the same terminal go through its
+  // panel, printed above the view instead of under its next redraw. Set up
+  // before the station's threads log anything.
+  const bool view = options.status_view && config.status.terminal && isatty(STDOUT_FILENO) == 1;
+  std::shared_ptr<TerminalPanel> panel;
+  if (view) {
+    panel = std::make_shared<TerminalPanel>(STDOUT_FILENO, STDERR_FILENO);
+    if (isatty(STDERR_FILENO) == 1) (void)setup_logging(options.log_level, panel);
+  }
+
   // A second daemon with the same status socket would stream to the same
   // outputs and devices: refuse before opening anything.
   const std::string socket_path =
@@ -94,7 +106,6 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
   } else {
     spdlog::info("status at {}", socket_path);
   }
-  const bool view = options.status_view && config.status.terminal && isatty(STDOUT_FILENO) == 1;
   const auto view_period = std::chrono::milliseconds(
       config.status.terminal_rate_hz > 0 ? static_cast<int>(1000.0 / config.status.terminal_rate_hz)
                                          : 250);
@@ -104,7 +115,6 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
                  station_options.watchdog_period_ns / 1'000'000);
   }
   std::int64_t next_notify_ns = 0;
-  std::size_t drawn = 0;
   const std::int64_t deadline =
       options.duration_s > 0
           ? drivers::monotonic_ns() + static_cast<std::int64_t>(options.duration_s * 1e9)
@@ -140,11 +150,7 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
       const bool sized = ::ioctl(STDOUT_FILENO, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0;
       const std::size_t width = sized ? ws.ws_col : 80;
       const std::size_t height = sized && ws.ws_row > 1 ? ws.ws_row - 1U : 0;
-      const auto lines = render_status(status, width, height);
-      std::cout << redraw_sequence(drawn);
-      for (const auto& l : lines) std::cout << l << "\n";
-      std::cout.flush();
-      drawn = lines.size();
+      panel->draw(render_status(status, width, height));
     }
     if (deadline != 0 && drivers::monotonic_ns() >= deadline) break;
   }

@@ -231,10 +231,4 @@ std::string status_summary(const StationStatus& st) {
   return sanitize(s);
 }
 
-std::string redraw_sequence(std::size_t previous_lines) {
-  if (previous_lines == 0) return "";
-  // CSI n F: cursor to the start of the line n up; CSI J: clear to the end.
-  return "\x1b[" + std::to_string(previous_lines) + "F\x1b[J";
-}
-
 }  // namespace demtrack::daemon

@@ -6,8 +6,8 @@
 // recording and the calibration step.
 //
 // The renderer only returns lines; the caller decides whether stdout is a
-// terminal and, only then, prefixes each redraw with redraw_sequence() so
-// the view updates in place. Text from devices and files is sanitised
+// terminal and, only then, draws them in place below the log
+// (process/terminal_panel.hpp). Text from devices and files is sanitised
 // (control characters become '?') so it cannot move the cursor.
 #pragma once
 
@@ -30,11 +30,6 @@ std::vector<std::string> render_status(const StationStatus& status, std::size_t 
 /// first (error lines stay), then the end is cut and the last line says
 /// how many were hidden; the header always stays.
 std::vector<std::string> fit_height(std::vector<std::string> lines, std::size_t height);
-
-/// ANSI escape sequence that moves the cursor up over the `previous_lines`
-/// lines of the last render (each printed with a trailing newline) and
-/// clears to the end of the screen; "" when nothing was drawn yet.
-std::string redraw_sequence(std::size_t previous_lines);
 
 /// One line for systemd's STATUS= (`systemctl status demtrackd`):
 /// "pipeline stalled 2.3 s; ..." first when stalled, then frames, rate,

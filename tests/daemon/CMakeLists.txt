@@ -39,3 +39,10 @@ if(Python3_Interpreter_FOUND)
             $<TARGET_FILE:demtrack> ${CMAKE_CURRENT_BINARY_DIR}/export-csv-check)
   set_tests_properties(export_csv_python_check PROPERTIES LABELS daemon TIMEOUT 120)
 endif()
+
+# demtrackd's status view in a real terminal (tmux, scripts/install-deps):
+# it fits 60x20, 80x24 and 160x50 and log lines stay above it.
+add_test(NAME status_view_tmux
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/status-view-tmux/run.sh
+          $<TARGET_FILE:demtrackd> ${CMAKE_CURRENT_BINARY_DIR}/status-view-tmux)
+set_tests_properties(status_view_tmux PROPERTIES LABELS daemon SKIP_RETURN_CODE 77 TIMEOUT 120)

@@ -147,11 +147,6 @@ TEST(StatusView, RecordingStoppedShowsWhy) {
   EXPECT_NE(joined(render_status(s)).find("recording stopped: disk full"), std::string::npos);
 }
 
-TEST(StatusView, RedrawMovesUpOverThePreviousLines) {
-  EXPECT_EQ(redraw_sequence(0), "");
-  EXPECT_EQ(redraw_sequence(7), "\x1b[7F\x1b[J");
-}
-
 TEST(StatusView, Formatting) {
   EXPECT_EQ(format_duration(12.9), "12s");
   EXPECT_EQ(format_duration(245), "4m05s");
