@@ -13,7 +13,8 @@
 // VMC receivers and the Agent expect — is the local rotation itself.
 // The OpenXR per-joint axis convention (+Z along the bone towards the
 // wrist, +Y out of the back of the hand) is a constant rotation per joint
-// that sinks apply on output (openxr_axes()).
+// (openxr_axes()) for a consumer that wants it; no output applies it:
+// every output sends these joint frames (docs/frames.md).
 //
 // A joint's pose relative to its parent is
 //   σ_local = (translation rest_offset, rotation q_local),
