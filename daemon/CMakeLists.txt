@@ -23,13 +23,17 @@ endif()
 
 # Cyclone DDS output (daemon/outputs/dds/dds_sink.cpp): only when the package is found;
 # without it the daemon builds and make_dds_sink() says so. The IDL's
-# generated C is a library of its own, built without our warning flags.
+# generated C is a library of its own, built without our warning flags:
+# ROS 2's message types (ros2_msgs.idl) and ours beside them.
 option(DEMTRACK_WITH_DDS "Build the Cyclone DDS output when CycloneDDS is found" ON)
 if(DEMTRACK_WITH_DDS)
   find_package(CycloneDDS CONFIG QUIET)
 endif()
 if(DEMTRACK_WITH_DDS AND CycloneDDS_FOUND)
-  idlc_generate(TARGET demtrack_dds_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/outputs/dds/dds_joints.idl
+  idlc_generate(TARGET demtrack_dds_idl
+                FILES ${CMAKE_CURRENT_SOURCE_DIR}/outputs/dds/ros2_msgs.idl
+                      ${CMAKE_CURRENT_SOURCE_DIR}/outputs/dds/demtrack_msgs.idl
+                INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/outputs/dds
                 DEFAULT_EXTENSIBILITY final)
   add_library(demtrack_dds_types STATIC)
   set_target_properties(demtrack_dds_types PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -8,6 +8,7 @@
 
 #include "daemon/config/config_loader.hpp"
 #include "daemon/config/config_sections.hpp"
+#include "daemon/outputs/dds/ros2_name.hpp"
 
 namespace demtrack::daemon {
 
@@ -107,29 +108,35 @@ void parse_outputs(Context& c, const toml::table& t, DaemonConfig& out) {
     if (dds[i] == nullptr) continue;
     const toml::table& v = *dds[i];
     const std::string path = ConfigChecker::indexed("output.dds", i);
-    c.check.allow_keys(v, path, {"station", "domain", "rate_hz"});
+    c.check.allow_keys(v, path, {"station", "domain", "rate_hz", "interfaces", "lease_s"});
     DdsOptions o;
     if (const auto s = c.check.string(v, path, "station", false)) {
-      // The station is part of the DDS topic name as written: a name the
-      // topic could not carry is an error with the rule, never rewritten.
-      const bool ok = !s->empty() && s->find_first_not_of(
-                                         "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijkl"
-                                         "mnopqrstuvwxyz0123456789_") == std::string::npos;
-      if (ok) {
+      // The station is part of ROS 2 topic names and tf frame ids as
+      // written: a name they could not carry is an error with the rule,
+      // never rewritten.
+      if (is_ros2_name_token(*s)) {
         o.station = *s;
       } else {
-        std::string fixed = *s;
-        for (char& ch : fixed) {
-          if (std::isalnum(static_cast<unsigned char>(ch)) == 0) ch = '_';
+        // A suggestion: other characters as '_', no "__", a letter first.
+        std::string fixed;
+        for (const char ch : *s) {
+          const char f = std::isalnum(static_cast<unsigned char>(ch)) == 0 ? '_' : ch;
+          if (f != '_' || fixed.empty() || fixed.back() != '_') fixed += f;
         }
+        if (!fixed.empty() && std::isalpha(static_cast<unsigned char>(fixed[0])) == 0)
+          fixed.insert(0, "s");
+        if (!is_ros2_name_token(fixed)) fixed.clear();
         c.check.error(v.get("station")->source(), path + ".station",
                       "'" + *s +
-                          "' is not a valid station name: it is part of the DDS topic "
-                          "demtrack/<station>/joints, which takes letters, digits and '_' "
-                          "only" +
+                          "' is not a valid station name: it is a ROS 2 name token in the DDS "
+                          "topics rt/<station>/joint_states and the tf frames <station>/<joint>, "
+                          "which takes " +
+                          std::string(kRos2NameTokenRule) +
                           (fixed.empty() ? std::string() : " (e.g. '" + fixed + "')"));
       }
     }
+    if (const auto n = c.check.strings(v, path, "interfaces", false)) o.interfaces = *n;
+    if (const auto l = c.check.number(v, path, "lease_s", false, 1, 25)) o.lease_s = *l;
     // DDSI-RTPS maps domain ids 0..232 onto UDP ports.
     if (const auto d = c.check.integer(v, path, "domain", false, 0, 232))
       o.domain = static_cast<std::uint32_t>(*d);

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace demtrack::daemon {
 
@@ -27,11 +28,20 @@ struct DemStreamOptions {
   double rate_hz = 0;     ///< 0 = every frame
 };
 
-/// Cyclone DDS: one topic per station (daemon/outputs/dds/dds_sink.hpp).
+/// Cyclone DDS in ROS 2's types: rt/tf, rt/<station>/joint_states,
+/// rt/<station>/dem_frames and the station announcement
+/// (daemon/outputs/dds/dds_sink.hpp).
 struct DdsOptions {
-  std::string station = "station_1";  ///< topic "demtrack/<station>/joints"
+  /// A ROS 2 name token (a letter, then letters, digits, '_'): the topics' middle part.
+  std::string station = "station_1";
   std::uint32_t domain = 0;
   double rate_hz = 100;
+  /// Network interfaces (names or IPv4 addresses) the domain uses; empty =
+  /// loopback only (daemon/outputs/dds/dds_domain.hpp).
+  std::vector<std::string> interfaces;
+  /// How long the station stays listed (and its participant discovered)
+  /// after it falls silent, s (1 … 25).
+  double lease_s = 10;
 };
 
 }  // namespace demtrack::daemon

@@ -188,6 +188,19 @@ void Station::set_frame_observer(std::function<void(const fusion::Frame&)> obser
   frame_observer_ = std::move(observer);
 }
 
+StationAnnouncement Station::announcement() const {
+  const StationStatus s = status();
+  StationAnnouncement a;
+  a.user = config_.user.name;
+  a.source = s.source;
+  a.pipeline_state = s.pipeline_state;
+  a.frame_rate_hz = s.frame_rate_hz;
+  a.frames = s.frames;
+  for (const DeviceStatus& d : s.devices) a.devices.push_back({d.slot, d.state, d.rate_hz});
+  for (const OutputStatus& o : s.outputs) a.outputs.push_back(o.name);
+  return a;
+}
+
 bool Station::build_outputs(const DaemonConfig& config,
                             std::vector<std::unique_ptr<SinkRunner>>& out, std::string& error) {
   std::vector<std::unique_ptr<FrameSink>> sinks;
@@ -213,7 +226,7 @@ bool Station::build_outputs(const DaemonConfig& config,
 #endif
 #ifdef DEMTRACK_HAVE_DDS_SINK
   for (const auto& o : config.dds) {
-    auto s = make_dds_sink(o, skeleton_, error);
+    auto s = make_dds_sink(o, skeleton_, error, [this] { return announcement(); });
     if (!s) {
       error.insert(0, "output.dds " + o.station + ": ");
       return false;

@@ -46,6 +46,7 @@
 #include <vector>
 
 #include "daemon/config/daemon_config.hpp"
+#include "daemon/outputs/dds/station_announcement.hpp"
 #include "daemon/outputs/frame_sink.hpp"
 #include "daemon/station/device_backends.hpp"
 #include "daemon/station/recording_sink.hpp"
@@ -175,6 +176,9 @@ class Station {
   void on_frame(const fusion::Frame& f);
   void advance_silent(std::int64_t now);
   void refresh_snapshot(std::int64_t now, bool force);
+  /// What the DDS outputs announce (daemon/outputs/dds/station_announcement.hpp),
+  /// from status(); on a DDS output's thread.
+  StationAnnouncement announcement() const;
   bool build_outputs(const DaemonConfig& config, std::vector<std::unique_ptr<SinkRunner>>& out,
                      std::string& error);
   void load_calibration_file(const DaemonConfig& config);

@@ -248,14 +248,31 @@ const Broken kBroken[] = {
       "published by output.dds[0]"}},
     {"dds_bad_station",
      "[[output.dds]]\nstation = \"a b\"\n",
-     {"c.toml:2:11: key 'output.dds[0].station': 'a b' is not a valid station name: it is part "
-      "of the DDS topic demtrack/<station>/joints, which takes letters, digits and '_' only "
-      "(e.g. 'a_b')"}},
+     {"c.toml:2:11: key 'output.dds[0].station': 'a b' is not a valid station name: it is a "
+      "ROS 2 name token in the DDS topics rt/<station>/joint_states and the tf frames "
+      "<station>/<joint>, which takes a letter first, then letters, digits and '_' only, never "
+      "two '_' in a row (e.g. 'a_b')"}},
+    {"dds_station_leading_digit",
+     "[[output.dds]]\nstation = \"7bay\"\n",
+     {"c.toml:2:11: key 'output.dds[0].station': '7bay' is not a valid station name: it is a "
+      "ROS 2 name token in the DDS topics rt/<station>/joint_states and the tf frames "
+      "<station>/<joint>, which takes a letter first, then letters, digits and '_' only, never "
+      "two '_' in a row (e.g. 's7bay')"}},
+    {"dds_station_double_underscore",
+     "[[output.dds]]\nstation = \"bay__1\"\n",
+     {"c.toml:2:11: key 'output.dds[0].station': 'bay__1' is not a valid station name: it is a "
+      "ROS 2 name token in the DDS topics rt/<station>/joint_states and the tf frames "
+      "<station>/<joint>, which takes a letter first, then letters, digits and '_' only, never "
+      "two '_' in a row (e.g. 'bay_1')"}},
+    {"dds_lease_too_long",
+     "[[output.dds]]\nlease_s = 30\n",
+     {"c.toml:2:11: key 'output.dds[0].lease_s': expected a number 1..25, found 30"}},
     {"dds_station_rewritten_before",
      "[[output.dds]]\nstation = \"bench-1\"\n",
      {"c.toml:2:11: key 'output.dds[0].station': 'bench-1' is not a valid station name: it is "
-      "part of the DDS topic demtrack/<station>/joints, which takes letters, digits and '_' "
-      "only (e.g. 'bench_1')"}},
+      "a ROS 2 name token in the DDS topics rt/<station>/joint_states and the tf frames "
+      "<station>/<joint>, which takes a letter first, then letters, digits and '_' only, never "
+      "two '_' in a row (e.g. 'bench_1')"}},
     {"unknown_output_kind",
      "[[output.osc]]\nport = 1\n",
      {"c.toml:1:10: key 'output.osc': unknown key; expected one of: max_age_ms, vmc, dem_stream, "

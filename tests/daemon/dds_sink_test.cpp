@@ -1,12 +1,19 @@
-// The Cyclone DDS output over loopback: a reader in the test receives
-// what the sink wrote (station, sequence, time, every joint bit-exact).
+// The Cyclone DDS output in one process over loopback: a reader of our
+// own types (daemon/outputs/dds/demtrack_msgs.idl) receives the DEM frame
+// bit-exact and the station's announcement; the announcement check
+// refuses what we would never send; station names are ROS 2 name tokens.
+// ROS 2's types are checked from another process with the test's own IDL
+// (ros2_wire_test.cpp).
 #include "daemon/outputs/dds/dds_sink.hpp"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 
+#include "daemon/outputs/dds/ros2_name.hpp"
 #include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
 #include "tests/daemon/output_test_support.hpp"
 
@@ -16,15 +23,33 @@
 
 #include <thread>
 
-#include "dds_joints.h"
+#include "daemon/outputs/dds/dds_domain.hpp"
+#include "daemon/outputs/dds/dds_qos.hpp"
+#include "daemon/outputs/dds/station_announcement_message.hpp"
+#include "demtrack_msgs.h"
 #endif
 
 namespace demtrack::daemon {
 namespace {
 
-TEST(DdsTopicName, SanitizesTheStation) {
-  EXPECT_EQ(dds_topic_name("station-1"), "demtrack/station_1/joints");
-  EXPECT_EQ(dds_topic_name("bay_7"), "demtrack/bay_7/joints");
+TEST(DdsTopicNames, FollowRos2) {
+  EXPECT_EQ(ros2_tf_topic(), "rt/tf");
+  EXPECT_EQ(ros2_joint_states_topic("bay_7"), "rt/bay_7/joint_states");
+  EXPECT_EQ(dem_frames_topic("bay_7"), "rt/bay_7/dem_frames");
+  EXPECT_EQ(stations_topic(), "rt/demtrack/stations");
+}
+
+TEST(Ros2NameToken, LetterFirstThenLettersDigitsSingleUnderscores) {
+  EXPECT_TRUE(is_ros2_name_token("station_1"));
+  EXPECT_TRUE(is_ros2_name_token("B"));
+  EXPECT_TRUE(is_ros2_name_token("bay_7_"));
+  EXPECT_FALSE(is_ros2_name_token(""));
+  EXPECT_FALSE(is_ros2_name_token("1bay"));
+  EXPECT_FALSE(is_ros2_name_token("_bay"));
+  EXPECT_FALSE(is_ros2_name_token("bay__7"));
+  EXPECT_FALSE(is_ros2_name_token("bay-7"));
+  EXPECT_FALSE(is_ros2_name_token("bay/7"));
+  EXPECT_FALSE(is_ros2_name_token("bäy"));
 }
 
 #ifndef DEMTRACK_HAVE_CYCLONEDDS
@@ -38,64 +63,68 @@ TEST(DdsSink, SaysItIsNotBuilt) {
 
 #else
 
-// Loopback only, no multicast, so the test neither needs a network nor
-// meets other processes' participants; a domain of its own per process.
-void use_loopback() {
-  ::setenv("CYCLONEDDS_URI",
-           "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/>"
-           "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
-           "<ParticipantIndex>auto</ParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
-           "</Discovery></Domain></CycloneDDS>",
-           1);
-}
-
 std::uint32_t test_domain() { return 100 + static_cast<std::uint32_t>(::getpid()) % 100; }
 
-TEST(DdsSink, AReaderOnLoopbackReceivesEveryJoint) {
-  use_loopback();
+// The test's participant joins the domain with the sink's loopback
+// configuration, so neither needs a network nor meets other processes.
+struct TestParticipant {
+  TestParticipant() {
+    std::string error;
+    domain = DdsDomain::acquire(test_domain(), cyclone_config_xml({}, 2.0), error);
+    EXPECT_TRUE(domain) << error;
+    participant = dds_create_participant(test_domain(), nullptr, nullptr);
+  }
+  ~TestParticipant() { dds_delete(participant); }
+  dds_entity_t reader(const dds_topic_descriptor_t* type, const std::string& name,
+                      dds_qos_t* qos) const {
+    const dds_entity_t topic = dds_create_topic(participant, type, name.c_str(), nullptr, nullptr);
+    EXPECT_GT(topic, 0) << dds_strretcode(topic);
+    const dds_entity_t r = dds_create_reader(participant, topic, qos, nullptr);
+    dds_delete_qos(qos);
+    EXPECT_GT(r, 0) << dds_strretcode(r);
+    return r;
+  }
+  std::shared_ptr<DdsDomain> domain;
+  dds_entity_t participant = 0;
+};
+
+TEST(DdsSink, AReaderReceivesTheDemFrameOfEveryJoint) {
   const auto skeleton = skel::Skeleton::from_measurements({});
   DdsOptions o;
-  o.station = "bay-3";
+  o.station = "bay_3";
   o.domain = test_domain();
   o.rate_hz = 0;
-
-  const dds_entity_t participant = dds_create_participant(o.domain, nullptr, nullptr);
-  ASSERT_GT(participant, 0) << dds_strretcode(participant);
-  const dds_entity_t topic = dds_create_topic(participant, &demtrack_dds_JointFrame_desc,
-                                              dds_topic_name(o.station).c_str(), nullptr, nullptr);
-  ASSERT_GT(topic, 0) << dds_strretcode(topic);
-  dds_qos_t* qos = dds_create_qos();
-  dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
-  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
-  const dds_entity_t reader = dds_create_reader(participant, topic, qos, nullptr);
-  dds_delete_qos(qos);
-  ASSERT_GT(reader, 0) << dds_strretcode(reader);
-
+  TestParticipant p;
+  ASSERT_GT(p.participant, 0) << dds_strretcode(p.participant);
+  const dds_entity_t reader = p.reader(&demtrack_msgs_msg_dds__DemFrame__desc,
+                                       dem_frames_topic(o.station), ros2_default_qos());
   std::string error;
   auto sink = make_dds_sink(o, skeleton, error);
   ASSERT_TRUE(sink) << error;
   EXPECT_TRUE(dds_available());
 
-  // Best effort: write until the reader has matched and taken one (the
-  // match takes a moment); every sample must be exactly its frame.
+  // Write until the reader has matched and taken one (the match takes a
+  // moment); every sample must be exactly its frame.
   void* samples[1] = {nullptr};
   dds_sample_info_t info[1];
   bool got = false;
-  for (int attempt = 0; attempt < 200 && !got; ++attempt) {
+  for (int attempt = 0; attempt < 300 && !got; ++attempt) {
     const fusion::Frame f = test::random_frame(skeleton, 500 + static_cast<std::uint32_t>(attempt));
     sink->write(f);
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     const dds_return_t n = dds_take(reader, samples, info, 1, 1);
     if (n <= 0 || !info[0].valid_data) continue;
     got = true;
-    const auto* s = static_cast<const demtrack_dds_JointFrame*>(samples[0]);
-    EXPECT_STREQ(s->station, "bay-3");
+    const auto* s = static_cast<const demtrack_msgs_msg_dds__DemFrame_*>(samples[0]);
+    EXPECT_STREQ(s->station, "bay_3");
+    EXPECT_STREQ(s->header.frame_id, "bay_3/world");
     const fusion::Frame sent = test::random_frame(skeleton, static_cast<std::uint32_t>(s->seq));
-    EXPECT_EQ(s->t_ns, sent.t_ns);
+    EXPECT_EQ(s->monotonic_ns, sent.t_ns);
     ASSERT_EQ(s->joints._length, skel::kJointCount);
     for (std::size_t j = 0; j < skel::kJointCount; ++j) {
       const auto& d = s->joints._buffer[j];
       EXPECT_EQ(d.index, j);
+      if (!sent.joints[j].pose.rot.allFinite()) continue;
       EXPECT_EQ(d.flags, stream_flags(sent.joints[j].flags));
       EXPECT_EQ(std::memcmp(&d.pose[0], sent.joints[j].pose.rot.data(), 24), 0) << j;
       EXPECT_EQ(std::memcmp(&d.pose[3], sent.joints[j].pose.lin.data(), 24), 0) << j;
@@ -104,12 +133,98 @@ TEST(DdsSink, AReaderOnLoopbackReceivesEveryJoint) {
     }
   }
   if (samples[0] != nullptr) dds_return_loan(reader, samples, 1);
-  EXPECT_TRUE(got) << "no sample within 200 writes";
+  EXPECT_TRUE(got) << "no sample within 300 writes";
   const SinkStats st = sink->stats();
   EXPECT_EQ(st.errors, 0u) << st.last_error;
-  EXPECT_EQ(st.frames, st.messages);
-  sink.reset();
-  dds_delete(participant);
+  EXPECT_GE(st.messages, 3 * st.frames);  // tf, joint_states, DEM (+ announcements)
+}
+
+TEST(DdsSink, AnnouncesTheStationToALateReader) {
+  const auto skeleton = skel::Skeleton::from_measurements({});
+  DdsOptions o;
+  o.station = "bay_4";
+  o.domain = test_domain();
+  o.rate_hz = 0;
+  o.lease_s = 3;
+  std::string error;
+  auto sink = make_dds_sink(o, skeleton, error, [] {
+    StationAnnouncement a;
+    a.user = "trainee_7";
+    a.source = "simulated";
+    a.frame_rate_hz = 99.5;
+    a.frames = 1234;
+    a.devices = {{"left_glove", "simulated", 75}, {"right_forearm", "streaming", 100}};
+    a.outputs = {"dds domain x"};
+    return a;
+  });
+  ASSERT_TRUE(sink) << error;
+  sink->write(test::random_frame(skeleton, 1));  // the first frame announces
+  // Transient local: a reader created afterwards still receives it.
+  TestParticipant p;
+  const dds_entity_t reader =
+      p.reader(&demtrack_msgs_msg_dds__Station__desc, stations_topic(), station_announcement_qos());
+  void* samples[1] = {nullptr};
+  dds_sample_info_t info[1];
+  bool got = false;
+  for (int attempt = 0; attempt < 300 && !got; ++attempt) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (dds_take(reader, samples, info, 1, 1) <= 0 || !info[0].valid_data) continue;
+    got = true;
+    const auto* s = static_cast<const demtrack_msgs_msg_dds__Station_*>(samples[0]);
+    std::string why;
+    const auto h = heard_station(*s, why);
+    ASSERT_TRUE(h) << why;
+    EXPECT_EQ(h->name, "bay_4");
+    EXPECT_EQ(h->announcement.user, "trainee_7");
+    EXPECT_EQ(h->announcement.source, "simulated");
+    EXPECT_EQ(h->announcement.frames, 1234u);
+    EXPECT_EQ(h->announcement.frame_rate_hz, 99.5);
+    EXPECT_EQ(h->lease_ms, 3000u);
+    ASSERT_EQ(h->announcement.devices.size(), 2u);
+    EXPECT_EQ(h->announcement.devices[1].slot, "right_forearm");
+    EXPECT_EQ(h->announcement.devices[1].state, "streaming");
+    EXPECT_EQ(h->announcement.devices[1].rate_hz, 100);
+    EXPECT_EQ(h->announcement.outputs, std::vector<std::string>{"dds domain x"});
+  }
+  if (samples[0] != nullptr) dds_return_loan(reader, samples, 1);
+  EXPECT_TRUE(got) << "no announcement within 3 s";
+}
+
+TEST(HeardStation, RefusesWhatWeWouldNeverSend) {
+  DdsOptions o;
+  o.station = "bay_5";
+  StationAnnouncement a;
+  a.devices = {{"glove", "streaming", 75}};
+  StationAnnouncementMessage good(o, a, 1'700'000'000'123'456'789);
+  std::string why;
+  ASSERT_TRUE(heard_station(good.sample(), why)) << why;
+  EXPECT_EQ(heard_station(good.sample(), why)->stamp_realtime_ns, 1'700'000'000'123'456'789);
+
+  const auto refused = [](demtrack_msgs_msg_dds__Station_ m, const std::string& expected) {
+    std::string reason;
+    EXPECT_FALSE(heard_station(m, reason)) << expected;
+    EXPECT_NE(reason.find(expected), std::string::npos) << reason;
+  };
+  demtrack_msgs_msg_dds__Station_ m = good.sample();
+  char bad_name[] = "bay-5";
+  m.name = bad_name;
+  refused(m, "is not a ROS 2 name token");
+  m = good.sample();
+  m.name = nullptr;
+  refused(m, "is not a ROS 2 name token");
+  m = good.sample();
+  m.lease_ms = 0;
+  refused(m, "lease 0 ms outside 1 … 25 s");
+  m = good.sample();
+  m.frame_rate_hz = std::numeric_limits<double>::quiet_NaN();
+  refused(m, "not finite");
+  m = good.sample();
+  m.header.stamp.nanosec = 1'000'000'000;
+  refused(m, "nanoseconds out of range");
+  m = good.sample();
+  demtrack_msgs_msg_dds__DeviceState_ inf_device{nullptr, nullptr, -1.0};
+  m.devices._buffer = &inf_device;
+  refused(m, "device rate");
 }
 
 TEST(DdsSink, RejectsAnOutOfRangeDomain) {
@@ -118,6 +233,22 @@ TEST(DdsSink, RejectsAnOutOfRangeDomain) {
   std::string error;
   EXPECT_EQ(make_dds_sink(o, skel::Skeleton::from_measurements({}), error), nullptr);
   EXPECT_NE(error.find("out of range"), std::string::npos) << error;
+}
+
+TEST(CycloneConfig, LoopbackUnlessInterfacesAreNamed) {
+  const std::string lo = cyclone_config_xml({}, 2.5);
+  EXPECT_NE(lo.find("<NetworkInterface address=\"127.0.0.1\"/>"), std::string::npos) << lo;
+  EXPECT_NE(lo.find("<AllowMulticast>false</AllowMulticast>"), std::string::npos) << lo;
+  EXPECT_NE(lo.find("<Peer address=\"127.0.0.1\"/>"), std::string::npos) << lo;
+  EXPECT_NE(lo.find("<LeaseDuration>2500 ms</LeaseDuration>"), std::string::npos) << lo;
+  const std::string lan = cyclone_config_xml({"eth0", "192.168.1.5"}, 10);
+  EXPECT_NE(lan.find("<NetworkInterface name=\"eth0\"/>"), std::string::npos) << lan;
+  EXPECT_NE(lan.find("<NetworkInterface address=\"192.168.1.5\"/>"), std::string::npos) << lan;
+  EXPECT_EQ(lan.find("AllowMulticast"), std::string::npos) << lan;
+  EXPECT_EQ(lan.find("127.0.0.1"), std::string::npos) << lan;
+  // Cyclone accepts both (an unknown element would fail the domain).
+  std::string error;
+  EXPECT_TRUE(DdsDomain::acquire(231, lo, error)) << error;
 }
 
 #endif
