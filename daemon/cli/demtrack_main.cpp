@@ -17,6 +17,7 @@
 #include "daemon/cli/recover_command.hpp"
 #include "daemon/cli/replay_command.hpp"
 #include "daemon/cli/sim_command.hpp"
+#include "daemon/cli/stations_command.hpp"
 #include "daemon/cli/status_command.hpp"
 #include "daemon/process/signals.hpp"
 
@@ -40,6 +41,7 @@ int main(int argc, char** argv) try {
   demtrack::daemon::add_export_csv_command(app, exit_code);
   demtrack::daemon::add_check_config_command(app, exit_code);
   demtrack::daemon::add_status_command(app, exit_code);
+  demtrack::daemon::add_stations_command(app, exit_code);
   demtrack::daemon::add_devices_command(app, exit_code);
   demtrack::daemon::add_sim_command(app, exit_code);
   demtrack::daemon::add_replay_command(app, exit_code);

@@ -39,3 +39,26 @@ if(Python3_Interpreter_FOUND)
             $<TARGET_FILE:demtrack> ${CMAKE_CURRENT_BINARY_DIR}/export-csv-check)
   set_tests_properties(export_csv_python_check PROPERTIES LABELS daemon TIMEOUT 120)
 endif()
+
+# DDS: an independent ROS 2-style subscriber (ros2_wire_subscriber.cpp)
+# built from the test's own copy of ROS 2's message definitions
+# (ros2_idl/, compiled with Debian's idlc) and linked with Cyclone only,
+# never with our types; the process-level DDS suites run it against
+# demtrackd.
+if(TARGET demtrack_dds_types)
+  find_package(CycloneDDS CONFIG REQUIRED)  # its targets are local to each directory
+  set(ros2_idl_dir ${CMAKE_CURRENT_SOURCE_DIR}/ros2_idl)
+  file(GLOB_RECURSE ros2_idl_files CONFIGURE_DEPENDS ${ros2_idl_dir}/*.idl)
+  idlc_generate(TARGET ros2_test_idl FILES ${ros2_idl_files} BASE_DIR ${ros2_idl_dir}
+                INCLUDES ${ros2_idl_dir} DEFAULT_EXTENSIBILITY final)
+  add_library(ros2_test_types STATIC)  # the generated C, without our warning flags
+  target_link_libraries(ros2_test_types PRIVATE ros2_test_idl PUBLIC CycloneDDS::ddsc)
+  target_include_directories(ros2_test_types PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+  add_executable(ros2_wire_subscriber ${CMAKE_CURRENT_SOURCE_DIR}/ros2_wire_subscriber.cpp)
+  demtrack_defaults(ros2_wire_subscriber)
+  target_link_libraries(ros2_wire_subscriber PRIVATE ros2_test_types)
+  target_compile_definitions(dds_stations_test PRIVATE DEMTRACK_CLI_PATH="$<TARGET_FILE:demtrack>"
+    DEMTRACKD_PATH="$<TARGET_FILE:demtrackd>"
+    ROS2_WIRE_SUBSCRIBER_PATH="$<TARGET_FILE:ros2_wire_subscriber>")
+  add_dependencies(dds_stations_test demtrack demtrackd ros2_wire_subscriber)
+endif()
