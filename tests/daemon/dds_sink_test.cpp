@@ -26,6 +26,7 @@
 #include "daemon/outputs/dds/dds_domain.hpp"
 #include "daemon/outputs/dds/dds_qos.hpp"
 #include "daemon/outputs/dds/station_announcement_message.hpp"
+#include "daemon/outputs/dds/station_directory.hpp"
 #include "demtrack_msgs.h"
 #endif
 
@@ -126,10 +127,14 @@ TEST(DdsSink, AReaderReceivesTheDemFrameOfEveryJoint) {
       EXPECT_EQ(d.index, j);
       if (!sent.joints[j].pose.rot.allFinite()) continue;
       EXPECT_EQ(d.flags, stream_flags(sent.joints[j].flags));
-      EXPECT_EQ(std::memcmp(&d.pose[0], sent.joints[j].pose.rot.data(), 24), 0) << j;
-      EXPECT_EQ(std::memcmp(&d.pose[3], sent.joints[j].pose.lin.data(), 24), 0) << j;
-      EXPECT_EQ(std::memcmp(&d.twist[0], sent.joints[j].twist.ang.data(), 24), 0) << j;
-      EXPECT_EQ(std::memcmp(&d.rates[3], sent.joints[j].rates.lin.data(), 24), 0) << j;
+      for (int i = 0; i < 3; ++i) {  // exactly the values sent
+        EXPECT_EQ(d.pose[i], sent.joints[j].pose.rot[i]) << j;
+        EXPECT_EQ(d.pose[3 + i], sent.joints[j].pose.lin[i]) << j;
+        EXPECT_EQ(d.twist[i], sent.joints[j].twist.ang[i]) << j;
+        EXPECT_EQ(d.twist[3 + i], sent.joints[j].twist.lin[i]) << j;
+        EXPECT_EQ(d.rates[i], sent.joints[j].rates.rot[i]) << j;
+        EXPECT_EQ(d.rates[3 + i], sent.joints[j].rates.lin[i]) << j;
+      }
     }
   }
   if (samples[0] != nullptr) dds_return_loan(reader, samples, 1);
@@ -225,6 +230,58 @@ TEST(HeardStation, RefusesWhatWeWouldNeverSend) {
   demtrack_msgs_msg_dds__DeviceState_ inf_device{nullptr, nullptr, -1.0};
   m.devices._buffer = &inf_device;
   refused(m, "device rate");
+}
+
+// A foreign writer on rt/demtrack/stations: announcements we would never
+// send are ignored and counted, a writer of another type never matches;
+// the real station is still listed.
+TEST(StationDirectory, IgnoresAndCountsAForeignWritersAnnouncements) {
+  const auto skeleton = skel::Skeleton::from_measurements({});
+  DdsOptions o;
+  o.station = "bay_6";
+  o.domain = test_domain();
+  o.rate_hz = 0;
+  std::string error;
+  auto sink = make_dds_sink(o, skeleton, error);
+  ASSERT_TRUE(sink) << error;
+  sink->write(test::random_frame(skeleton, 1));
+
+  TestParticipant foreign;
+  const dds_entity_t topic =
+      dds_create_topic(foreign.participant, &demtrack_msgs_msg_dds__Station__desc,
+                       stations_topic().c_str(), nullptr, nullptr);
+  dds_qos_t* qos = station_announcement_qos();
+  const dds_entity_t writer = dds_create_writer(foreign.participant, topic, qos, nullptr);
+  dds_delete_qos(qos);
+  ASSERT_GT(writer, 0) << dds_strretcode(writer);
+  DdsOptions bad;
+  bad.station = "intruder";
+  StationAnnouncementMessage m(bad, {}, 1);
+  demtrack_msgs_msg_dds__Station_ garbage = m.sample();
+  garbage.lease_ms = 0xFFFFFFFF;
+  ASSERT_EQ(dds_write(writer, &garbage), DDS_RETCODE_OK);
+  // Another type under our topic's name, from another participant.
+  const dds_entity_t other = dds_create_participant(test_domain(), nullptr, nullptr);
+  const dds_entity_t wrong_topic = dds_create_topic(
+      other, &demtrack_msgs_msg_dds__DeviceState__desc, stations_topic().c_str(), nullptr, nullptr);
+  ASSERT_GT(wrong_topic, 0) << dds_strretcode(wrong_topic);
+  const dds_entity_t wrong_writer = dds_create_writer(other, wrong_topic, nullptr, nullptr);
+  ASSERT_GT(wrong_writer, 0) << dds_strretcode(wrong_writer);
+  char slot[] = "x";
+  const demtrack_msgs_msg_dds__DeviceState_ wrong{slot, slot, 1.0};
+  EXPECT_EQ(dds_write(wrong_writer, &wrong), DDS_RETCODE_OK);
+
+  StationDirectoryOptions d;
+  d.domain = test_domain();
+  d.listen_s = 0.5;
+  StationDirectory listing;
+  ASSERT_TRUE(list_stations(d, listing, error)) << error;
+  ASSERT_EQ(listing.stations.size(), 1u);
+  EXPECT_EQ(listing.stations[0].name, "bay_6");
+  EXPECT_EQ(listing.ignored, 1u);
+  EXPECT_NE(listing.last_ignored.find("intruder: lease 4294967295 ms outside"), std::string::npos)
+      << listing.last_ignored;
+  dds_delete(other);
 }
 
 TEST(DdsSink, RejectsAnOutOfRangeDomain) {

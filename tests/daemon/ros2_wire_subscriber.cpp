@@ -13,6 +13,7 @@
 #include <dds/dds.h>
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -51,10 +52,13 @@ bool starts_with(const char* s, const std::string& prefix) {
   return s != nullptr && std::string(s).rfind(prefix, 0) == 0;
 }
 
+// Stamp error = |arrival on CLOCK_REALTIME − stamp|: the median must be
+// within 50 ms and none beyond 1 s (a CLOCK_MONOTONIC stamp would be off
+// by the host's uptime; a loaded build machine delays single frames).
 struct StationResult {
   int tf = 0;
   int joint_states = 0;
-  double worst_stamp_error_ms = 0;
+  std::vector<double> stamp_errors_ms;
   std::vector<std::string> failures;
   void fail(const std::string& f) {
     if (failures.size() < 5) failures.push_back(f);
@@ -62,8 +66,21 @@ struct StationResult {
   void stamp(const builtin_interfaces_msg_dds__Time_& t) {
     if (t.nanosec >= 1000000000u) fail("nanosec out of range");
     const double e = std::abs(now_realtime_s() - stamp_s(t)) * 1e3;
-    if (e > worst_stamp_error_ms) worst_stamp_error_ms = e;
-    if (e > 50) fail("stamp " + std::to_string(e) + " ms from the wall clock");
+    stamp_errors_ms.push_back(e);
+    if (e > 1000) fail("stamp " + std::to_string(e) + " ms from the wall clock");
+  }
+  double median_ms() {
+    if (stamp_errors_ms.empty()) return 0;
+    std::nth_element(
+        stamp_errors_ms.begin(),
+        stamp_errors_ms.begin() + static_cast<std::ptrdiff_t>(stamp_errors_ms.size() / 2),
+        stamp_errors_ms.end());
+    return stamp_errors_ms[stamp_errors_ms.size() / 2];
+  }
+  double worst_ms() const {
+    return stamp_errors_ms.empty()
+               ? 0
+               : *std::max_element(stamp_errors_ms.begin(), stamp_errors_ms.end());
   }
 };
 
@@ -83,10 +100,7 @@ dds_entity_t reader(dds_entity_t participant, const dds_topic_descriptor_t* type
   dds_qos_t* q = rclcpp_default_qos();
   const dds_entity_t r = topic < 0 ? topic : dds_create_reader(participant, topic, q, nullptr);
   dds_delete_qos(q);
-  if (r < 0) {
-    std::fprintf(stderr, "cannot read %s: %s\n", name.c_str(), dds_strretcode(r));
-    std::exit(1);
-  }
+  if (r < 0) std::fprintf(stderr, "cannot read %s: %s\n", name.c_str(), dds_strretcode(r));
   return r;
 }
 
@@ -163,8 +177,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: ros2_wire_subscriber DOMAIN SAMPLES STATION...\n");
     return 1;
   }
-  const auto domain = static_cast<dds_domainid_t>(std::atoi(argv[1]));
-  const int wanted = std::atoi(argv[2]);
+  const auto domain = static_cast<dds_domainid_t>(std::strtol(argv[1], nullptr, 10));
+  const int wanted = static_cast<int>(std::strtol(argv[2], nullptr, 10));
   const dds_entity_t d = dds_create_domain(domain, kLoopback);
   const dds_entity_t participant = dds_create_participant(domain, nullptr, nullptr);
   if (d < 0 || participant < 0) {
@@ -177,8 +191,10 @@ int main(int argc, char** argv) {
     results[argv[i]] = {};
     joint_readers[argv[i]] = reader(participant, &sensor_msgs_msg_dds__JointState__desc,
                                     std::string("rt/") + argv[i] + "/joint_states");
+    if (joint_readers[argv[i]] < 0) return 1;
   }
   const dds_entity_t tf = reader(participant, &tf2_msgs_msg_dds__TFMessage__desc, "rt/tf");
+  if (tf < 0) return 1;
 
   const auto done = [&] {
     for (const auto& [name, r] : results) {
@@ -191,7 +207,7 @@ int main(int argc, char** argv) {
   dds_sample_info_t info[16];
   while (!done() && std::chrono::steady_clock::now() < until) {
     // Taken as they arrive, so the stamp is compared with the arrival time.
-    for (dds_return_t n; (n = dds_take(tf, samples, info, 16, 16)) > 0;) {
+    for (dds_return_t n = 0; (n = dds_take(tf, samples, info, 16, 16)) > 0;) {
       for (dds_return_t i = 0; i < n; ++i) {
         if (info[i].valid_data)
           check_tf(*static_cast<const tf2_msgs_msg_dds__TFMessage_*>(samples[i]), results);
@@ -199,7 +215,7 @@ int main(int argc, char** argv) {
       dds_return_loan(tf, samples, n);
     }
     for (auto& [name, r] : joint_readers) {
-      for (dds_return_t n; (n = dds_take(r, samples, info, 16, 16)) > 0;) {
+      for (dds_return_t n = 0; (n = dds_take(r, samples, info, 16, 16)) > 0;) {
         for (dds_return_t i = 0; i < n; ++i) {
           if (info[i].valid_data)
             check_joint_states(*static_cast<const sensor_msgs_msg_dds__JointState_*>(samples[i]),
@@ -211,9 +227,12 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   bool ok = true;
-  for (const auto& [name, r] : results) {
-    std::printf("%s: tf %d joint_states %d worst stamp error %.1f ms\n", name.c_str(), r.tf,
-                r.joint_states, r.worst_stamp_error_ms);
+  for (auto& [name, r] : results) {
+    const double worst = r.worst_ms();
+    const double median = r.median_ms();
+    if (median > 50) r.fail("median stamp error " + std::to_string(median) + " ms");
+    std::printf("%s: tf %d joint_states %d stamp error median %.1f ms worst %.1f ms\n",
+                name.c_str(), r.tf, r.joint_states, median, worst);
     for (const auto& f : r.failures) std::printf("%s: FAIL %s\n", name.c_str(), f.c_str());
     ok = ok && r.failures.empty() && r.tf >= wanted && r.joint_states >= wanted;
   }

@@ -89,7 +89,7 @@ class DdsSink final : public FrameSink {
       announced_ = true;
       last_announce_ns_ = frame.t_ns;
       StationAnnouncement a = announcement_ ? announcement_() : StationAnnouncement{};
-      StationAnnouncementMessage m(options_, a, realtime_ns);
+      StationAnnouncementMessage m(options_, a, clock_ns(CLOCK_REALTIME));  // when sent
       count(dds_write(w_.stations, &m.sample()), "dds_write station");
     }
   }
