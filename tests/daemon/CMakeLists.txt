@@ -62,3 +62,13 @@ if(TARGET demtrack_dds_types)
     ROS2_WIRE_SUBSCRIBER_PATH="$<TARGET_FILE:ros2_wire_subscriber>")
   add_dependencies(dds_stations_test demtrack demtrackd ros2_wire_subscriber)
 endif()
+
+# The DDS output's default scope across a veth pair between two private
+# network namespaces (dds-network-scope/run.sh; skipped without
+# unprivileged user namespaces).
+if(TARGET demtrack_dds_types)
+  add_test(NAME dds_network_scope
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dds-network-scope/run.sh $<TARGET_FILE:demtrackd>
+            $<TARGET_FILE:demtrack> ${CMAKE_CURRENT_BINARY_DIR}/dds-network-scope)
+  set_tests_properties(dds_network_scope PROPERTIES LABELS daemon SKIP_RETURN_CODE 77 TIMEOUT 60)
+endif()
