@@ -104,6 +104,9 @@ void parse_outputs(Context& c, const toml::table& t, DaemonConfig& out) {
   }
   const auto dds = c.check.tables(t, "output", "dds");
   std::map<std::pair<std::string, std::uint32_t>, std::string> topics;
+  // One Cyclone configuration per domain and process (dds_domain.hpp):
+  // the first entry of a domain sets its interfaces and lease.
+  std::map<std::uint32_t, std::pair<std::size_t, std::string>> domain_first;  // index, path
   for (std::size_t i = 0; i < dds.size(); ++i) {
     if (dds[i] == nullptr) continue;
     const toml::table& v = *dds[i];
@@ -148,6 +151,17 @@ void parse_outputs(Context& c, const toml::table& t, DaemonConfig& out) {
                         " is already published by " + it->second);
     }
     out.dds.push_back(o);
+    const auto [first, new_domain] =
+        domain_first.emplace(o.domain, std::make_pair(out.dds.size() - 1, path));
+    const DdsOptions& f = out.dds[first->second.first];
+    if (!new_domain && (f.interfaces != o.interfaces || f.lease_s != o.lease_s)) {
+      const char* key = f.interfaces != o.interfaces ? "interfaces" : "lease_s";
+      c.check.error(ConfigChecker::where(v, key), path + "." + key,
+                    "domain " + std::to_string(o.domain) + " has other interfaces or lease_s in " +
+                        first->second.second +
+                        " (one DDS configuration per domain: give "
+                        "every entry of a domain the same)");
+    }
   }
 }
 

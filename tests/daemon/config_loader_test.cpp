@@ -264,6 +264,10 @@ const Broken kBroken[] = {
       "ROS 2 name token in the DDS topics rt/<station>/joint_states and the tf frames "
       "<station>/<joint>, which takes a letter first, then letters, digits and '_' only, never "
       "two '_' in a row (e.g. 'bay_1')"}},
+    {"dds_two_leases_in_one_domain",
+     "[[output.dds]]\nstation = \"a\"\n[[output.dds]]\nstation = \"b\"\nlease_s = 3\n",
+     {"c.toml:5:11: key 'output.dds[1].lease_s': domain 0 has other interfaces or lease_s in "
+      "output.dds[0] (one DDS configuration per domain: give every entry of a domain the same)"}},
     {"dds_lease_too_long",
      "[[output.dds]]\nlease_s = 30\n",
      {"c.toml:2:11: key 'output.dds[0].lease_s': expected a number 1..25, found 30"}},
