@@ -46,17 +46,18 @@ void take(dds_entity_t reader, std::map<std::string, HeardStation>& heard, Stati
     if (n <= 0) return;
     for (dds_return_t i = 0; i < n; ++i) {
       const auto& m = *static_cast<const demtrack_msgs_msg_dds__Station_*>(samples[i]);
-      if (!info[i].valid_data) {
-        if (info[i].instance_state != DDS_IST_ALIVE && m.name != nullptr) heard.erase(m.name);
-        continue;
+      if (info[i].valid_data) {
+        std::string why;
+        if (auto h = heard_station(m, why)) {
+          heard[h->name] = std::move(*h);
+        } else {
+          ++out.ignored;
+          out.last_ignored = why;
+        }
       }
-      std::string why;
-      if (auto h = heard_station(m, why)) {
-        heard[h->name] = std::move(*h);
-      } else {
-        ++out.ignored;
-        out.last_ignored = why;
-      }
+      // Its writer unregistered or left the domain (taken late, even a
+      // sample with data can say so): the station is gone.
+      if (info[i].instance_state != DDS_IST_ALIVE && m.name != nullptr) heard.erase(m.name);
     }
     dds_return_loan(reader, samples, n);
   }
