@@ -13,7 +13,6 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -113,14 +112,16 @@ TEST_F(DdsStations, AllThreeAreListedAndOneThatStopsIsNot) {
   for (int i = 1; i <= 3; ++i) EXPECT_TRUE(listed(r.out, i)) << r.out;
   // The measured frame rate, near the configured 100 Hz once running (the
   // first announcement, at the first frame, says 0; one a second follows).
-  const std::regex rate_of_first("running  frames ([0-9.]+) Hz");
-  std::smatch rate;
+  const std::string rate_label = "running  frames ";
+  double rate = 0;
   for (int attempt = 0; attempt < 5; ++attempt) {
-    ASSERT_TRUE(std::regex_search(r.out, rate, rate_of_first)) << r.out;
-    if (std::stod(rate[1].str()) > 50.0) break;
+    const std::size_t at = r.out.find(rate_label);
+    ASSERT_NE(at, std::string::npos) << r.out;
+    rate = std::stod(r.out.substr(at + rate_label.size()));  // "99.0 Hz (…)" → 99
+    if (rate > 50.0) break;
     r = stations_until(3);
   }
-  EXPECT_GT(std::stod(rate[1].str()), 50.0) << r.out;
+  EXPECT_GT(rate, 50.0) << r.out;
   EXPECT_NE(r.out.find("dds 100.0 Hz  lease 2 s"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("    left_glove  simulated  "), std::string::npos) << r.out;
 
