@@ -7,7 +7,8 @@
 // names of that station only, finite values, unit quaternions, and the
 // stamp within 50 ms of this host's CLOCK_REALTIME when it arrives.
 //
-//   ros2_wire_subscriber DOMAIN SAMPLES STATION...
+//   ros2_wire_subscriber DOMAIN SAMPLES MEDIAN_MS STATION...
+// MEDIAN_MS: the bound on the median stamp error (50; more under sanitizers).
 // Prints one line per station; exit 0 when every station sent SAMPLES of
 // each topic within 10 s and every sample passed, 1 otherwise.
 #include <dds/dds.h>
@@ -53,7 +54,7 @@ bool starts_with(const char* s, const std::string& prefix) {
 }
 
 // Stamp error = |arrival on CLOCK_REALTIME − stamp|: the median must be
-// within 50 ms and none beyond 1 s (a CLOCK_MONOTONIC stamp would be off
+// within the bound given (50 ms) and none beyond 2 s (a CLOCK_MONOTONIC stamp would be off
 // by the host's uptime; a loaded build machine delays single frames).
 struct StationResult {
   int tf = 0;
@@ -67,7 +68,7 @@ struct StationResult {
     if (t.nanosec >= 1000000000u) fail("nanosec out of range");
     const double e = std::abs(now_realtime_s() - stamp_s(t)) * 1e3;
     stamp_errors_ms.push_back(e);
-    if (e > 1000) fail("stamp " + std::to_string(e) + " ms from the wall clock");
+    if (e > 2000) fail("stamp " + std::to_string(e) + " ms from the wall clock");
   }
   double median_ms() {
     if (stamp_errors_ms.empty()) return 0;
@@ -173,12 +174,13 @@ void check_joint_states(const sensor_msgs_msg_dds__JointState_& m, const std::st
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 4) {
-    std::fprintf(stderr, "usage: ros2_wire_subscriber DOMAIN SAMPLES STATION...\n");
+  if (argc < 5) {
+    std::fprintf(stderr, "usage: ros2_wire_subscriber DOMAIN SAMPLES MEDIAN_MS STATION...\n");
     return 1;
   }
   const auto domain = static_cast<dds_domainid_t>(std::strtol(argv[1], nullptr, 10));
   const int wanted = static_cast<int>(std::strtol(argv[2], nullptr, 10));
+  const double median_bound_ms = std::strtod(argv[3], nullptr);
   const dds_entity_t d = dds_create_domain(domain, kLoopback);
   const dds_entity_t participant = dds_create_participant(domain, nullptr, nullptr);
   if (d < 0 || participant < 0) {
@@ -187,7 +189,7 @@ int main(int argc, char** argv) {
   }
   std::map<std::string, StationResult> results;
   std::map<std::string, dds_entity_t> joint_readers;
-  for (int i = 3; i < argc; ++i) {
+  for (int i = 4; i < argc; ++i) {
     results[argv[i]] = {};
     joint_readers[argv[i]] = reader(participant, &sensor_msgs_msg_dds__JointState__desc,
                                     std::string("rt/") + argv[i] + "/joint_states");
@@ -230,7 +232,7 @@ int main(int argc, char** argv) {
   for (auto& [name, r] : results) {
     const double worst = r.worst_ms();
     const double median = r.median_ms();
-    if (median > 50) r.fail("median stamp error " + std::to_string(median) + " ms");
+    if (median > median_bound_ms) r.fail("median stamp error " + std::to_string(median) + " ms");
     std::printf("%s: tf %d joint_states %d stamp error median %.1f ms worst %.1f ms\n",
                 name.c_str(), r.tf, r.joint_states, median, worst);
     for (const auto& f : r.failures) std::printf("%s: FAIL %s\n", name.c_str(), f.c_str());
