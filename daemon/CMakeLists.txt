@@ -2,11 +2,19 @@
 find_package(CLI11 CONFIG REQUIRED)
 find_package(spdlog REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+# The live view's HTTP + WebSocket server (daemon/view/README.md says why
+# civetweb). Debian's civetweb-config.cmake names a /usr/bin/civetweb the
+# -dev package does not ship, so the library is found by hand.
+find_path(CIVETWEB_INCLUDE_DIR civetweb.h REQUIRED)
+find_library(CIVETWEB_LIBRARY civetweb REQUIRED)
+add_library(demtrack_civetweb INTERFACE)
+target_include_directories(demtrack_civetweb SYSTEM INTERFACE ${CIVETWEB_INCLUDE_DIR})
+target_link_libraries(demtrack_civetweb INTERFACE ${CIVETWEB_LIBRARY})
 
 demtrack_library(demtrack_daemon ${CMAKE_CURRENT_SOURCE_DIR})
 demtrack_link(demtrack_daemon demtrack_sim demtrack_devices demtrack_drivers
               demtrack_fusion demtrack_client CLI11::CLI11 spdlog::spdlog PkgConfig::TOMLPP
-              nlohmann_json::nlohmann_json)
+              nlohmann_json::nlohmann_json demtrack_civetweb)
 
 # systemd supervision (daemon/process/service_notify.hpp): sd_notify when
 # libsystemd is found (scripts/install-deps installs libsystemd-dev);

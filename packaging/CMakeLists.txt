@@ -14,6 +14,9 @@ file(GLOB profiles CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/devices/profiles/*.to
 install(FILES ${profiles} DESTINATION ${CMAKE_INSTALL_DATADIR}/demtrack/profiles)
 file(GLOB dbcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/devices/dbc/*.dbc)
 install(FILES ${dbcs} DESTINATION ${CMAKE_INSTALL_DATADIR}/demtrack/dbc)
+# The live view's page (daemon/view/page/); three.js comes from libjs-three.
+file(GLOB view_page CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/daemon/view/page/*)
+install(FILES ${view_page} DESTINATION ${CMAKE_INSTALL_DATADIR}/demtrack/view)
 
 # PREFIX/etc, but a prefix that ends in /usr (the FHS's /usr, CPack's
 # staging root/usr) has its configuration beside it in ../etc: /etc for
@@ -61,6 +64,8 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "systemd, udev")
+# The live view's page loads three.js from /usr/share/javascript/three.
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libjs-three")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/conffiles ${CMAKE_CURRENT_SOURCE_DIR}/debian/postinst
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/prerm ${CMAKE_CURRENT_SOURCE_DIR}/debian/postrm)

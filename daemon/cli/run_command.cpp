@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "daemon/cli/view_wiring.hpp"
 #include "daemon/config/config_loader.hpp"
 #include "daemon/process/logging.hpp"
 #include "daemon/process/service_notify.hpp"
@@ -82,12 +83,18 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
     err << "demtrackd: " << path << ": " << error << "\n";
     return kExitConfigError;
   }
+  // Before start(): the view observes the station's frames.
+  auto web_view = start_station_view(config, *station, error);
+  if (!web_view && !error.empty()) {
+    spdlog::warn("{} (the live view is off; tracking and outputs go on)", error);
+  }
   if (!station->start(error)) {
     err << "demtrackd: " << error << "\n";
     return kExitRuntimeError;
   }
   spdlog::info("demtrackd running: {} source, config {}", to_string(config.source), path);
 
+  if (web_view) spdlog::info("live view at {}", web_view->url());
   auto server = StatusServer::start(socket_path, error);
   if (!server) {
     spdlog::warn("status socket {}: {} (status not served)", socket_path, error);
@@ -127,7 +134,11 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
         if (!station->reload(*again.config, error)) spdlog::error("reload: {}", error);
       }
     }
-    const StationStatus status = station->status();
+    StationStatus status = station->status();
+    if (web_view) {
+      for (auto& o : web_view->status()) status.outputs.push_back(std::move(o));
+      web_view->publish_status(to_json(status));
+    }
     if (server) server->publish(to_json(status));
     if (const std::int64_t now = drivers::monotonic_ns(); now >= next_notify_ns) {
       notify_status(status_summary(status));
@@ -149,7 +160,8 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
     if (deadline != 0 && drivers::monotonic_ns() >= deadline) break;
   }
   notify_stopping();
-  station->stop();
+  station->stop();  // before the view: the pipeline thread feeds it
+  if (web_view) web_view->stop();
   if (server) server->stop();
   const StationStatus final_status = station->status();
   spdlog::info("demtrackd stopped: {} frames", final_status.frames);

@@ -1,5 +1,6 @@
 #include "daemon/config/config_loader.hpp"
 
+#include <arpa/inet.h>
 #include <sys/un.h>
 
 #include <filesystem>
@@ -117,6 +118,28 @@ void parse_status(Context& c, const toml::table& t, DaemonConfig& out) {
     out.status.terminal_rate_hz = *r;
 }
 
+// [view]: the live page. The address must be numeric (what civetweb
+// binds); anything but loopback is the operator's explicit choice.
+void parse_view(Context& c, const toml::table& t, DaemonConfig& out) {
+  c.check.allow_keys(t, "view", {"enabled", "address", "port"});
+  if (const auto e = c.check.boolean(t, "view", "enabled", false)) out.view.enabled = *e;
+  if (const auto a =
+          c.check.non_empty_string(t, "view", "address", false, "a numeric IPv4 address")) {
+    in_addr parsed{};
+    if (::inet_pton(AF_INET, a->c_str(), &parsed) != 1) {
+      c.check.error(ConfigChecker::where(t, "address"), "view.address",
+                    "expected a numeric IPv4 address such as \"127.0.0.1\" (loopback) or "
+                    "\"0.0.0.0\" (every interface), found \"" +
+                        *a + "\"");
+    } else {
+      out.view.address = *a;
+    }
+  }
+  // 0: any free port (the log and scripts/run say which).
+  if (const auto p = c.check.integer(t, "view", "port", false, 0, 65535))
+    out.view.port = static_cast<std::uint16_t>(*p);
+}
+
 }  // namespace
 
 std::string_view to_string(SourceKind k) {
@@ -137,7 +160,7 @@ ConfigLoadResult parse_config(std::string_view text, const std::string& file) {
   out.file = file;
   check.allow_keys(root, "",
                    {"source", "simulation", "device", "replay", "user", "fusion", "output",
-                    "recording", "status"});
+                    "recording", "status", "view"});
   const std::string base = std::filesystem::path(file).parent_path().string();
 
   // [source] first: profile_dirs decide which profiles the devices may name.
@@ -172,6 +195,7 @@ ConfigLoadResult parse_config(std::string_view text, const std::string& file) {
     config_detail::parse_outputs(c, *t, out);
   if (const toml::table* t = check.table(root, "", "recording")) parse_recording(c, *t, out);
   if (const toml::table* t = check.table(root, "", "status")) parse_status(c, *t, out);
+  if (const toml::table* t = check.table(root, "", "view")) parse_view(c, *t, out);
 
   ConfigLoadResult result{std::nullopt, check.take_sorted_errors()};
   if (result.errors.empty()) result.config = std::move(out);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "daemon/outputs/output_options.hpp"
+#include "daemon/view/view_options.hpp"
 #include "devices/pipeline/pipeline.hpp"
 #include "sim/trainee/simulated_trainee.hpp"
 
@@ -90,6 +91,7 @@ struct DaemonConfig {
   std::int64_t output_max_age_ns = 100'000'000;
   RecordingConfig recording;
   StatusConfig status;
+  ViewOptions view;  ///< [view]: the live web page
 };
 
 }  // namespace demtrack::daemon

@@ -70,6 +70,11 @@ struct CalibrationStatusView {
   double progress = 0;            ///< of the current step, 0..1
   std::uint32_t step_number = 0;  ///< 1-based number of the current step (0 = none)
   std::uint32_t steps = 0;        ///< steps in the plan
+  /// The pose the current step asks for, for pictures of it: "stand_still",
+  /// "mag_rotation", "t_pose", "n_pose", "hand_open", "hand_grip",
+  /// "hand_fist", "hand_spread", "elbow_flexion"; "" when none.
+  std::string pose;
+  double step_remaining_s = 0;  ///< of the current step, s
   std::vector<std::string> messages;
 };
 

@@ -85,6 +85,8 @@ void fields(V& v, S& c) {
   v("progress", c.progress);
   v("step_number", c.step_number);
   v("steps", c.steps);
+  v("pose", c.pose);
+  v("step_remaining_s", c.step_remaining_s);
   v("messages", c.messages);
 }
 template <typename V, either<StationStatus> S>

@@ -11,6 +11,14 @@ add_test(NAME vmc_osc_conformance
           $<TARGET_FILE:vmc_conformance_writer> ${CMAKE_CURRENT_BINARY_DIR}/vmc-osc-conformance)
 set_tests_properties(vmc_osc_conformance PROPERTIES LABELS "daemon;conformance" SKIP_RETURN_CODE 77 TIMEOUT 120)
 
+# The live view in Debian's chromium (headless, over the DevTools protocol):
+# tests/daemon/view-browser/check.mjs. Skips without node, playwright-core
+# or chromium, except under CI=true (scripts/install-deps installs them).
+add_test(NAME view_browser
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/view-browser/run.sh
+          $<TARGET_FILE:demtrackd> ${CMAKE_CURRENT_BINARY_DIR}/view-browser)
+set_tests_properties(view_browser PROPERTIES LABELS "daemon;browser" SKIP_RETURN_CODE 77 TIMEOUT 120)
+
 # Suites that read what the VMC output sent do so with liblo
 # (liblo_osc_reader.hpp), a third-party OSC reader.
 foreach(t osc_liblo_conformance_test osc_message_test vmc_sink_test e2e_vmc_test

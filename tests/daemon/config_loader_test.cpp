@@ -324,3 +324,36 @@ INSTANTIATE_TEST_SUITE_P(Broken, ConfigErrors, ::testing::ValuesIn(kBroken),
 
 }  // namespace
 }  // namespace demtrack::daemon
+
+namespace demtrack::daemon {
+namespace {
+
+TEST(ConfigLoader, ViewDefaultsToLoopback8080AndReadsItsTable) {
+  const auto def = parse_config("", "a.toml");
+  ASSERT_TRUE(def.config);
+  EXPECT_TRUE(def.config->view.enabled);
+  EXPECT_EQ(def.config->view.address, "127.0.0.1");
+  EXPECT_EQ(def.config->view.port, 8080);
+  const auto set =
+      parse_config("[view]\nenabled = false\naddress = \"0.0.0.0\"\nport = 0\n", "a.toml");
+  ASSERT_TRUE(set.config);
+  EXPECT_FALSE(set.config->view.enabled);
+  EXPECT_EQ(set.config->view.address, "0.0.0.0");
+  EXPECT_EQ(set.config->view.port, 0);
+}
+
+TEST(ConfigLoader, ViewRefusesNamesPortsOutOfRangeAndUnknownKeys) {
+  const auto r =
+      parse_config("[view]\naddress = \"localhost\"\nport = 70000\ncolour = 1\n", "v.toml");
+  ASSERT_FALSE(r.config);
+  std::string all;
+  for (const auto& e : r.errors) all += e.to_string() + "\n";
+  EXPECT_NE(all.find("v.toml:2:"), std::string::npos) << all;
+  EXPECT_NE(all.find("view.address"), std::string::npos) << all;
+  EXPECT_NE(all.find("numeric IPv4 address"), std::string::npos) << all;
+  EXPECT_NE(all.find("view.port"), std::string::npos) << all;
+  EXPECT_NE(all.find("colour"), std::string::npos) << all;
+}
+
+}  // namespace
+}  // namespace demtrack::daemon

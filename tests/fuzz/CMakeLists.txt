@@ -12,3 +12,7 @@ foreach(source ${targets})
   target_link_libraries(${name} PRIVATE demtrack_sim demtrack_devices demtrack_fusion demtrack_client
                                         demtrack_source_root)
 endforeach()
+
+# The view's routing is one standard-library source of daemon/: compiled
+# into its target alone rather than linking the daemon (civetweb, DDS).
+target_sources(view_request_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/daemon/view/view_request.cpp)

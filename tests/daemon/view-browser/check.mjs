@@ -1,0 +1,168 @@
+// The live view in a real browser: starts demtrackd on the simulated
+// trainee (its view on a free port), opens the page in Debian's chromium
+// (headless, driven over the DevTools protocol by playwright-core) and
+// checks what an operator would see:
+//   - the page and everything it loads without a console error;
+//   - the WebSocket connects and frames arrive;
+//   - the Agent's joints move between two looks;
+//   - the device table has one row per device of the status JSON (nine on
+//     the standard station: two gloves, seven trackers);
+//   - during the automatic calibration, its step, countdown and the ghost
+//     in the step's pose are shown;
+//   - a control action is refused with a reason while calibration runs.
+// A screenshot goes to OUT/view.png.
+//
+// Usage: node check.mjs DEMTRACKD OUT   (chromium: $CHROMIUM or /usr/bin/chromium)
+import { spawn } from "node:child_process";
+import { existsSync, mkdirSync, writeFileSync } from "node:fs";
+import { join, resolve } from "node:path";
+import { chromium } from "playwright-core";
+
+const [demtrackd, outArg] = process.argv.slice(2);
+const out = resolve(outArg);
+mkdirSync(out, { recursive: true });
+const browserPath = process.env.CHROMIUM || "/usr/bin/chromium";
+const failures = [];
+const t0 = Date.now();
+const check = (ok, what) => {
+  console.log(`${ok ? "ok  " : "FAIL"} [${((Date.now() - t0) / 1000).toFixed(1)} s] ${what}`);
+  if (!ok) failures.push(what);
+};
+
+// Poll until fn() is truthy; the wait is bounded, the check is not timed.
+async function until(fn, what, ms = 15000) {
+  const end = Date.now() + ms;
+  for (;;) {
+    const v = await fn();
+    if (v) return v;
+    if (Date.now() > end) throw new Error(`gave up waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 100));
+  }
+}
+
+const config = join(out, "view-test.toml");
+writeFileSync(config, `
+[source]
+kind = "simulated"
+[simulation]
+seed = 1
+session_s = 60
+auto_calibrate = true
+station = "standard"
+[user.body]
+height = 1.75
+[fusion]
+output_rate_hz = 100
+[[output.vmc]]
+address = "127.0.0.1"
+port = 9
+[status]
+socket = "${join(out, "demtrackd.sock")}"
+terminal = false
+[view]
+port = 0
+`);
+
+const daemon = spawn(demtrackd, ["-c", config, "--duration", "30", "--no-status-view"], {
+  stdio: ["ignore", "pipe", "pipe"],
+});
+let log = "";
+daemon.stdout.on("data", (d) => (log += d));
+daemon.stderr.on("data", (d) => (log += d));
+const exited = new Promise((r) => daemon.on("exit", (code) => r(code)));
+
+let browser;
+try {
+  const url = await until(() => (log.match(/live view at (http:\/\/\S+\/)/) || [])[1], "the view's address in the log");
+  console.log(`view at ${url} [${((Date.now() - t0) / 1000).toFixed(1)} s]`);
+  browser = await chromium.launch({
+    executablePath: browserPath,
+    headless: true,
+    // Headless chromium renders WebGL in software by itself (no GPU in CI);
+    // forcing ANGLE's SwiftShader backend only made the page load 4 s slower.
+    args: ["--no-sandbox"],
+  });
+  check(true, "chromium started");
+  const page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
+  const consoleErrors = [];
+  page.on("console", (m) => {
+    if (m.type() === "error") consoleErrors.push(m.text());
+  });
+  page.on("pageerror", (e) => consoleErrors.push(String(e)));
+  page.on("requestfailed", (r) => consoleErrors.push(`request failed: ${r.url()}`));
+  page.on("response", (r) => {
+    if (r.status() >= 400) consoleErrors.push(`HTTP ${r.status()}: ${r.url()}`);
+  });
+  await page.goto(url, { waitUntil: "load" });
+  check(true, "page loaded");
+
+  await until(() => page.evaluate(() => window.demtrackView && window.demtrackView.connected), "the WebSocket");
+  check(true, "WebSocket connected");
+  await until(() => page.evaluate(() => window.demtrackView.frames > 10), "frames");
+  const joints = await page.evaluate(() => window.demtrackView.scene.joints.length);
+  check(joints === 61, `scene has every joint (61: 9 body + 2 × 26 OpenXR hand), got ${joints}`);
+
+  // Calibration runs from the start (the full plan, 25.8 s): its step,
+  // countdown and the ghost in the step's pose.
+  const cal = await until(() => page.evaluate(() => {
+    const s = window.demtrackView.status;
+    if (!s || s.calibration.state !== "running") return null;
+    return {
+      step: document.getElementById("calib-step").textContent,
+      state: document.getElementById("calib-state").textContent,
+      countdown: document.getElementById("calib-countdown").textContent,
+      pose: s.calibration.pose,
+      ghost: window.demtrackView.ghostPose,
+      instruction: s.calibration.step,
+    };
+  }), "a running calibration");
+  check(cal.step.length > 0 && cal.step === cal.instruction, `calibration step shown: "${cal.step}"`);
+  check(/step \d+ of \d+/.test(cal.state), `calibration step number shown: "${cal.state}"`);
+  check(/^\d+ s$/.test(cal.countdown), `calibration countdown shown: "${cal.countdown}"`);
+  check(cal.pose !== "" && cal.ghost === cal.pose, `ghost in the step's pose (${cal.pose}), ghost: ${cal.ghost}`);
+
+  // Joints move: two looks a few frames apart differ.
+  const before = await page.evaluate(() => window.demtrackView.jointPositions());
+  const f0 = await page.evaluate(() => window.demtrackView.frames);
+  await until(() => page.evaluate((n) => window.demtrackView.frames > n + 20, f0), "20 more frames");
+  const after = await page.evaluate(() => window.demtrackView.jointPositions());
+  let moved = 0;
+  for (let i = 0; i < before.length; i++) {
+    const d = Math.hypot(...before[i].map((v, k) => v - after[i][k]));
+    if (d > 1e-4) moved++;
+  }
+  check(before.length === 61 && moved > 10, `joints move between two looks: ${moved} of ${before.length}`);
+  const hipsZ = before[0] ? before[0][2] : 0;
+  check(Math.abs(hipsZ - 0.53 * 1.75) < 1e-3, `hips stand at the standing height: ${hipsZ.toFixed(3)} m`);
+
+  // The device table: one row per device of the status JSON.
+  const statusDevices = await (await fetch(`${url}api/status`)).json().then((s) => s.devices.length);
+  const rows = await until(() => page.evaluate(() => document.querySelectorAll("#devices tbody tr").length), "device rows");
+  check(rows === statusDevices && rows === 9, `device table lists ${rows} devices (status JSON: ${statusDevices})`);
+  const outputs = await page.evaluate(() => document.querySelectorAll("#outputs tbody tr").length);
+  check(outputs >= 2, `outputs table lists the VMC output and the view (${outputs} rows)`);
+
+  const shot = join(out, "view.png");
+  await page.screenshot({ path: shot });
+  check(existsSync(shot), `screenshot saved: ${shot}`);
+  // Control while calibration runs: refused with a reason (asked from
+  // here, not the page: the page would log the 409 as a console error).
+  const r = await fetch(`${url}api/calibrate`, { method: "POST" });
+  const body = await r.json();
+  check(r.status === 409 && /running/.test(body.reason || ""),
+    `start calibration refused while one runs: ${r.status} ${body.reason}`);
+  check(consoleErrors.length === 0, `no console error${consoleErrors.length ? ": " + consoleErrors.join(" | ") : ""}`);
+} catch (e) {
+  check(false, String(e));
+} finally {
+  if (browser) await browser.close();
+  daemon.kill("SIGTERM");
+  const code = await exited;
+  check(code === 0, `demtrackd stopped cleanly (exit ${code})`);
+  writeFileSync(join(out, "demtrackd.log"), log);
+}
+if (failures.length) {
+  console.log(`view browser test: ${failures.length} failure(s); demtrackd's log in ${join(out, "demtrackd.log")}`);
+  process.exit(1);
+}
+console.log("view browser test: passed");
