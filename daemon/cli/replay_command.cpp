@@ -11,10 +11,12 @@
 #include <vector>
 
 #include "daemon/cli/progress_bar.hpp"
+#include "daemon/cli/view_wiring.hpp"
 #include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
 #include "daemon/outputs/vmc/vmc_sink.hpp"
 #include "daemon/station/replay_station_source.hpp"
 #include "daemon/station/sink_runner.hpp"
+#include "daemon/status/status_json.hpp"
 #include "sim/mcap/mcap_reader.hpp"
 #include "sim/recording/replay_source.hpp"
 
@@ -68,12 +70,38 @@ int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::os
     }
     runners.push_back(std::make_unique<SinkRunner>(std::move(sink)));
   }
+  std::uint64_t frames = 0;
+  std::unique_ptr<ViewServer> view;
+  if (o.view) {
+    ViewOptions vo;
+    vo.address = o.view_address;
+    vo.port = o.view_port;
+    view = start_replay_view(vo, skeleton, error);
+    if (view) {
+      err << "demtrack replay: live view at " << view->url() << '\n';
+    } else {
+      err << "demtrack replay: " << error << " (playing without the live view)\n";
+    }
+  }
+  // The page's status: what a replay knows (frames, outputs), a few times a second.
+  auto next_status = std::chrono::steady_clock::now();
+  const auto publish_view_status = [&] {
+    const auto now = std::chrono::steady_clock::now();
+    if (!view || now < next_status) return;
+    next_status = now + std::chrono::milliseconds(250);
+    StationStatus s;
+    s.source = "replay";
+    s.config_file = o.file;
+    s.frames = frames;
+    for (const auto& r : runners) s.outputs.push_back(r->status());
+    for (auto& v : view->status()) s.outputs.push_back(std::move(v));
+    view->publish_status(to_json(s));
+  };
   const std::int64_t seek_ns = static_cast<std::int64_t>(std::llround(o.seek_s * 1e9));
   if (seek_ns > 0) src->seek(src->start_ns() + seek_ns);
 
   const std::int64_t span_ns = std::max<std::int64_t>(1, src->end_ns() - src->start_ns());
   const std::int64_t lap_ns = src->lap() > 0 ? src->lap() : span_ns;
-  std::uint64_t frames = 0;
   std::size_t pass = 0;
   std::int64_t last_t = src->start_ns();
   const InterruptRequest interrupt;
@@ -85,6 +113,10 @@ int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::os
   const auto on_frame = [&](const fusion::Frame& f) {
     auto shared = std::make_shared<const fusion::Frame>(f);
     for (auto& r : runners) r->offer(shared);
+    if (view) {
+      view->offer_frame(f);
+      publish_view_status();
+    }
     ++frames;
     last_t = f.t_ns;
     if (InterruptRequest::requested()) src->pause();  // run() returns after this entry
@@ -109,6 +141,7 @@ int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::os
     bar->finish(1.0, detail(span_ns));  // the true end, whatever the last redraw showed
   }
   for (auto& r : runners) r->stop();
+  if (view) view->stop();
   out << "demtrack replay: " << o.file << ": " << src->packets() << " packets, " << frames
       << " frames";
   for (const auto& r : runners) {
@@ -143,8 +176,13 @@ void add_replay_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--vmc-port", opts->vmc_port, "VMC receiver port");
   cmd->add_flag("!--no-vmc", opts->vmc, "no VMC output");
   cmd->add_option("--dem-port", opts->dem_port, "also send the native DEM stream to this UDP port");
+  opts->view = true;
+  cmd->add_flag("!--no-view", opts->view, "no live page");
+  cmd->add_option("--view-address", opts->view_address, "live page: address to bind (numeric)");
+  cmd->add_option("--view-port", opts->view_port, "live page: TCP port (0 = any free one)");
   cmd->footer(
-      "Progress on stderr when it is a terminal (with --loop, one bar per pass).\n"
+      "Progress on stderr when it is a terminal (with --loop, one bar per pass). The live page "
+      "(the Agent, its outputs) is served at http://127.0.0.1:8080/ unless --no-view.\n"
       "Exit codes: 0 played to the end; 1 bad arguments, unreadable recording or output; "
       "2 played, but the recording was damaged; 130 interrupted (Ctrl-C or SIGTERM), after "
       "the summary of what was played.");

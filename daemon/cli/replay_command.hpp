@@ -31,6 +31,11 @@ struct ReplayCommandOptions {
   std::uint16_t vmc_port = 39539;
   std::uint16_t dem_port = 0;  ///< 0: no native stream
   bool progress = false;       ///< progress line on `err` (set when it is a terminal)
+  /// The live page (daemon/view/README.md) at view_address:view_port; the
+  /// command line turns it on (--no-view off), callers of the function opt in.
+  bool view = false;
+  std::string view_address = "127.0.0.1";
+  std::uint16_t view_port = 8080;
 };
 
 int run_replay_command(const ReplayCommandOptions& options, std::ostream& out, std::ostream& err);

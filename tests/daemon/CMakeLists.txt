@@ -16,7 +16,7 @@ set_tests_properties(vmc_osc_conformance PROPERTIES LABELS "daemon;conformance" 
 # or chromium, except under CI=true (scripts/install-deps installs them).
 add_test(NAME view_browser
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/view-browser/run.sh
-          $<TARGET_FILE:demtrackd> ${CMAKE_CURRENT_BINARY_DIR}/view-browser)
+          $<TARGET_FILE:demtrackd> $<TARGET_FILE:demtrack> ${CMAKE_CURRENT_BINARY_DIR}/view-browser)
 set_tests_properties(view_browser PROPERTIES LABELS "daemon;browser" SKIP_RETURN_CODE 77 TIMEOUT 120)
 
 # Suites that read what the VMC output sent do so with liblo

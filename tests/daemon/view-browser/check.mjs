@@ -10,15 +10,17 @@
 //   - during the automatic calibration, its step, countdown and the ghost
 //     in the step's pose are shown;
 //   - a control action is refused with a reason while calibration runs.
-// A screenshot goes to OUT/view.png.
+// Then the same page from `demtrack replay` of a short simulated recording:
+// it loads without a console error and its Agent moves.
+// Screenshots go to OUT/view.png and OUT/view-replay.png.
 //
-// Usage: node check.mjs DEMTRACKD OUT   (chromium: $CHROMIUM or /usr/bin/chromium)
+// Usage: node check.mjs DEMTRACKD DEMTRACK OUT   (chromium: $CHROMIUM or /usr/bin/chromium)
 import { spawn } from "node:child_process";
 import { existsSync, mkdirSync, writeFileSync } from "node:fs";
 import { join, resolve } from "node:path";
 import { chromium } from "playwright-core";
 
-const [demtrackd, outArg] = process.argv.slice(2);
+const [demtrackd, demtrack, outArg] = process.argv.slice(2);
 const out = resolve(outArg);
 mkdirSync(out, { recursive: true });
 const browserPath = process.env.CHROMIUM || "/usr/bin/chromium";
@@ -28,6 +30,46 @@ const check = (ok, what) => {
   console.log(`${ok ? "ok  " : "FAIL"} [${((Date.now() - t0) / 1000).toFixed(1)} s] ${what}`);
   if (!ok) failures.push(what);
 };
+
+// A page with every console error, failed request and HTTP error collected.
+async function openPage(browser, url) {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
+  const consoleErrors = [];
+  page.on("console", (m) => {
+    if (m.type() === "error") consoleErrors.push(m.text());
+  });
+  page.on("pageerror", (e) => consoleErrors.push(String(e)));
+  page.on("requestfailed", (r) => consoleErrors.push(`request failed: ${r.url()}`));
+  page.on("response", (r) => {
+    if (r.status() >= 400) consoleErrors.push(`HTTP ${r.status()}: ${r.url()}`);
+  });
+  await page.goto(url, { waitUntil: "load" });
+  return { page, consoleErrors };
+}
+
+// Runs a program, collecting its output; resolves with its exit code.
+function start(program, args) {
+  const child = spawn(program, args, { stdio: ["ignore", "pipe", "pipe"] });
+  const p = { child, log: "" };
+  child.stdout.on("data", (d) => (p.log += d));
+  child.stderr.on("data", (d) => (p.log += d));
+  p.exited = new Promise((r) => child.on("exit", (code) => r(code)));
+  return p;
+}
+
+// Joints that moved more than 0.1 mm between two looks `frames` frames apart.
+async function jointsMoved(page, frames) {
+  const before = await page.evaluate(() => window.demtrackView.jointPositions());
+  const f0 = await page.evaluate(() => window.demtrackView.frames);
+  await until(() => page.evaluate(([n, k]) => window.demtrackView.frames > n + k, [f0, frames]),
+    `${frames} more frames`);
+  const after = await page.evaluate(() => window.demtrackView.jointPositions());
+  let moved = 0;
+  for (let i = 0; i < before.length; i++) {
+    if (Math.hypot(...before[i].map((v, k) => v - after[i][k])) > 1e-4) moved++;
+  }
+  return { before, moved };
+}
 
 // Poll until fn() is truthy; the wait is bounded, the check is not timed.
 async function until(fn, what, ms = 15000) {
@@ -63,17 +105,15 @@ terminal = false
 port = 0
 `);
 
-const daemon = spawn(demtrackd, ["-c", config, "--duration", "30", "--no-status-view"], {
-  stdio: ["ignore", "pipe", "pipe"],
-});
-let log = "";
-daemon.stdout.on("data", (d) => (log += d));
-daemon.stderr.on("data", (d) => (log += d));
-const exited = new Promise((r) => daemon.on("exit", (code) => r(code)));
+const daemon = start(demtrackd, ["-c", config, "--duration", "30", "--no-status-view"]);
+// The recording for the replay part, made meanwhile (calibration prelude + 1 s).
+const recording = join(out, "replay.mcap");
+const sim = start(demtrack, ["sim", "-o", recording, "--duration", "1"]);
+let replay = null;
 
 let browser;
 try {
-  const url = await until(() => (log.match(/live view at (http:\/\/\S+\/)/) || [])[1], "the view's address in the log");
+  const url = await until(() => (daemon.log.match(/live view at (http:\/\/\S+\/)/) || [])[1], "the view's address in the log");
   console.log(`view at ${url} [${((Date.now() - t0) / 1000).toFixed(1)} s]`);
   browser = await chromium.launch({
     executablePath: browserPath,
@@ -83,17 +123,7 @@ try {
     args: ["--no-sandbox"],
   });
   check(true, "chromium started");
-  const page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
-  const consoleErrors = [];
-  page.on("console", (m) => {
-    if (m.type() === "error") consoleErrors.push(m.text());
-  });
-  page.on("pageerror", (e) => consoleErrors.push(String(e)));
-  page.on("requestfailed", (r) => consoleErrors.push(`request failed: ${r.url()}`));
-  page.on("response", (r) => {
-    if (r.status() >= 400) consoleErrors.push(`HTTP ${r.status()}: ${r.url()}`);
-  });
-  await page.goto(url, { waitUntil: "load" });
+  const { page, consoleErrors } = await openPage(browser, url);
   check(true, "page loaded");
 
   await until(() => page.evaluate(() => window.demtrackView && window.demtrackView.connected), "the WebSocket");
@@ -122,15 +152,7 @@ try {
   check(cal.pose !== "" && cal.ghost === cal.pose, `ghost in the step's pose (${cal.pose}), ghost: ${cal.ghost}`);
 
   // Joints move: two looks a few frames apart differ.
-  const before = await page.evaluate(() => window.demtrackView.jointPositions());
-  const f0 = await page.evaluate(() => window.demtrackView.frames);
-  await until(() => page.evaluate((n) => window.demtrackView.frames > n + 20, f0), "20 more frames");
-  const after = await page.evaluate(() => window.demtrackView.jointPositions());
-  let moved = 0;
-  for (let i = 0; i < before.length; i++) {
-    const d = Math.hypot(...before[i].map((v, k) => v - after[i][k]));
-    if (d > 1e-4) moved++;
-  }
+  const { before, moved } = await jointsMoved(page, 20);
   check(before.length === 61 && moved > 10, `joints move between two looks: ${moved} of ${before.length}`);
   const hipsZ = before[0] ? before[0][2] : 0;
   check(Math.abs(hipsZ - 0.53 * 1.75) < 1e-3, `hips stand at the standing height: ${hipsZ.toFixed(3)} m`);
@@ -152,14 +174,39 @@ try {
   check(r.status === 409 && /running/.test(body.reason || ""),
     `start calibration refused while one runs: ${r.status} ${body.reason}`);
   check(consoleErrors.length === 0, `no console error${consoleErrors.length ? ": " + consoleErrors.join(" | ") : ""}`);
+  await page.close();
+
+  // The same page from `demtrack replay`.
+  check((await sim.exited) === 0, "demtrack sim wrote the recording");
+  replay = start(demtrack, ["replay", recording, "--no-vmc", "--view-port", "0"]);
+  const replayUrl = await until(() => (replay.log.match(/live view at (http:\/\/\S+\/)/) || [])[1],
+    "the replay's view address");
+  const rp = await openPage(browser, replayUrl);
+  await until(() => rp.page.evaluate(() => window.demtrackView && window.demtrackView.frames > 10),
+    "frames from the replay");
+  check(true, "replay: page loaded, WebSocket connected, frames arrive");
+  const replayed = await jointsMoved(rp.page, 20);
+  check(replayed.moved > 10, `replay: joints move between two looks: ${replayed.moved} of ${replayed.before.length}`);
+  const source = await until(() => rp.page.evaluate(() => window.demtrackView.status && window.demtrackView.status.source),
+    "the replay's status");
+  check(source === "replay", `replay: the status says ${source}`);
+  await rp.page.screenshot({ path: join(out, "view-replay.png") });
+  check(rp.consoleErrors.length === 0,
+    `replay: no console error${rp.consoleErrors.length ? ": " + rp.consoleErrors.join(" | ") : ""}`);
 } catch (e) {
   check(false, String(e));
 } finally {
   if (browser) await browser.close();
-  daemon.kill("SIGTERM");
-  const code = await exited;
+  daemon.child.kill("SIGTERM");
+  const code = await daemon.exited;
   check(code === 0, `demtrackd stopped cleanly (exit ${code})`);
-  writeFileSync(join(out, "demtrackd.log"), log);
+  writeFileSync(join(out, "demtrackd.log"), daemon.log);
+  if (replay) {
+    replay.child.kill("SIGTERM");
+    const rc = await replay.exited;
+    check(rc === 130 || rc === 0, `demtrack replay stopped (exit ${rc}: interrupted, or played to the end)`);
+    writeFileSync(join(out, "replay.log"), replay.log);
+  }
 }
 if (failures.length) {
   console.log(`view browser test: ${failures.length} failure(s); demtrackd's log in ${join(out, "demtrackd.log")}`);

@@ -4,7 +4,8 @@
 # and FAILS under CI=true, where scripts/install-deps installs all three.
 set -euo pipefail
 demtrackd=$1
-out=$2
+demtrack=$2
+out=$3
 here=$(cd "$(dirname "$0")" && pwd)
 missing=""
 command -v node >/dev/null 2>&1 || missing="node"
@@ -21,4 +22,4 @@ fi
 rm -rf "$out"
 mkdir -p "$out"
 cd "$here"
-exec node check.mjs "$demtrackd" "$out"
+exec node check.mjs "$demtrackd" "$demtrack" "$out"
