@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cstring>
 #include <optional>
@@ -124,7 +125,9 @@ std::string http_get(std::uint16_t port, const std::string& path,
 }
 
 int status_code(const std::string& response) {
-  return response.size() > 12 ? std::atoi(response.c_str() + 9) : 0;
+  int code = 0;
+  if (response.size() > 12) std::from_chars(response.data() + 9, response.data() + 12, code);
+  return code;
 }
 
 // The RFC 6455 opening handshake (the key is the RFC's example).
@@ -366,6 +369,27 @@ TEST_F(ViewServerTest, AClientThatNeverReadsLosesItsOwnFramesOnly) {
   EXPECT_TRUE(stuck_lost) << "the client that never reads loses frames, counted";
   EXPECT_GT(got, 60U) << "the reading client kept streaming";
   EXPECT_GT(offered_.load(), 0U);
+}
+
+TEST_F(ViewServerTest, ManyIdleConnectionsDoNotStopTheStream) {
+  start();
+  Socket ws(port_);
+  ASSERT_TRUE(ws_handshake(ws));
+  std::vector<std::unique_ptr<Socket>> idle;
+  // 150: within civetweb's listen backlog (200), so each connect returns
+  // at once instead of waiting for the kernel's SYN retry.
+  for (int i = 0; i < 150; ++i) {
+    idle.push_back(std::make_unique<Socket>(port_));
+    if (i % 3 == 0) idle.back()->send("GET / HTTP/1.1\r\n");  // a request that never ends
+  }
+  // They hold civetweb's workers (each until its request times out), not
+  // the feed or the writers: the connected client keeps streaming (its
+  // queue holds 8, so most of these 30 are sent while the others wait).
+  for (int i = 0; i < 30; ++i) ASSERT_TRUE(ws_read_type(ws, "frame").has_value()) << i;
+  idle.clear();
+
+  EXPECT_TRUE(eventually([&] { return status_code(http_get(port_, "/api/status")) == 200; }, 15s))
+      << "answers again once they are gone";
 }
 
 TEST_F(ViewServerTest, ControlFromLoopbackRunsTheActionOrSaysWhyNot) {
