@@ -225,6 +225,15 @@ void ViewServer::stop() {
     wake.join();
   }
   ctx_ = nullptr;
+  // Any client civetweb did not close: its writer is done with the queue
+  // closed; join it before the connection's memory is gone.
+  std::map<const mg_connection*, std::shared_ptr<Client>> left;
+  {
+    std::lock_guard lock(clients_mutex_);
+    left.swap(clients_);
+  }
+  for (auto& [conn, c] : left)
+    if (c->writer.joinable()) c->writer.join();
 }
 
 std::string ViewServer::url() const {

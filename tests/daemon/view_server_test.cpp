@@ -412,6 +412,21 @@ TEST_F(ViewServerTest, ControlFromLoopbackRunsTheActionOrSaysWhyNot) {
   EXPECT_EQ(calls.load(), 2);
 }
 
+TEST_F(ViewServerTest, StopClosesConnectedClients) {
+  start();
+  Socket reading(port_);
+  ASSERT_TRUE(ws_handshake(reading));
+  Socket stuck(port_, 4096);
+  ASSERT_TRUE(ws_handshake(stuck));
+  ASSERT_TRUE(eventually([&] { return server_->clients() == 2; }));
+  ASSERT_TRUE(ws_read_type(reading, "frame").has_value());
+  stop_feeding_.store(true);
+  feeding_.join();
+  server_->stop();
+  EXPECT_EQ(server_->clients(), 0U);
+  EXPECT_TRUE(reading.wait_closed()) << "stop() closes the connection";
+}
+
 TEST(ViewServerStart, SaysWhyItCannotStart) {
   std::string error;
   ViewOptions o;
