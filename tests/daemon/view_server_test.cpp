@@ -6,6 +6,7 @@
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <ifaddrs.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -41,13 +42,13 @@ bool eventually(F&& f, std::chrono::milliseconds limit = 10s) {
 
 class Socket {
  public:
-  explicit Socket(std::uint16_t port, int rcvbuf = 0) {
+  explicit Socket(std::uint16_t port, int rcvbuf = 0, in_addr_t host = htonl(INADDR_LOOPBACK)) {
     fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
     if (rcvbuf > 0) ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_port = htons(port);
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_addr.s_addr = host;
     ok_ = ::connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
   }
   ~Socket() {
@@ -114,9 +115,9 @@ class Socket {
   bool closed_ = false;
 };
 
-std::string http_get(std::uint16_t port, const std::string& path,
-                     const std::string& method = "GET") {
-  Socket s(port);
+std::string http_get(std::uint16_t port, const std::string& path, const std::string& method = "GET",
+                     in_addr_t host = htonl(INADDR_LOOPBACK)) {
+  Socket s(port, 0, host);
   s.send(method + " " + path +
          " HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: 0\r\n\r\n");
   std::string out;
@@ -425,6 +426,41 @@ TEST_F(ViewServerTest, StopClosesConnectedClients) {
   server_->stop();
   EXPECT_EQ(server_->clients(), 0U);
   EXPECT_TRUE(reading.wait_closed()) << "stop() closes the connection";
+}
+
+// This machine's first IPv4 address that is not loopback (network byte order).
+std::optional<in_addr_t> non_loopback_address() {
+  ifaddrs* list = nullptr;
+  if (::getifaddrs(&list) != 0) return std::nullopt;
+  std::optional<in_addr_t> found;
+  for (ifaddrs* i = list; i != nullptr && !found; i = i->ifa_next) {
+    if (i->ifa_addr == nullptr || i->ifa_addr->sa_family != AF_INET) continue;
+    const in_addr_t a = reinterpret_cast<const sockaddr_in*>(i->ifa_addr)->sin_addr.s_addr;
+    if ((ntohl(a) >> 24) != 127) found = a;
+  }
+  ::freeifaddrs(list);
+  return found;
+}
+
+TEST_F(ViewServerTest, ControlFromAnotherAddressIsRefusedWithTheReason) {
+  const auto remote = non_loopback_address();
+  if (!remote) GTEST_SKIP() << "no IPv4 address but loopback on this machine";
+  std::atomic<int> calls{0};
+  ViewServer::Controls c;
+  c.calibrate = [&] {
+    ++calls;
+    return std::string();
+  };
+  ViewOptions o;
+  o.address = "0.0.0.0";  // every interface: the page is served, control is not
+  start(o, c);
+  EXPECT_EQ(status_code(http_get(port_, "/", "GET", *remote)), 200);
+  const std::string refused = http_get(port_, "/api/calibrate", "POST", *remote);
+  EXPECT_EQ(status_code(refused), 403) << refused;
+  EXPECT_NE(refused.find("loopback"), std::string::npos) << refused;
+  EXPECT_EQ(calls.load(), 0);
+  EXPECT_EQ(status_code(http_get(port_, "/api/calibrate", "POST")), 200) << "loopback still may";
+  EXPECT_EQ(calls.load(), 1);
 }
 
 TEST(ViewServerStart, SaysWhyItCannotStart) {
