@@ -1,9 +1,11 @@
 #include "daemon/view/socket_send_buffer.hpp"
 
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cstring>
 #include <filesystem>
@@ -42,17 +44,29 @@ bool limit_send_buffer(std::uint16_t local_port, const std::string& peer_address
     } catch (...) {
       continue;
     }
+    // Another thread may close this descriptor and a new file take its
+    // number at any time: work on a duplicate, which keeps the socket it
+    // names for as long as we look at it, and check that one.
+    const int own = ::fcntl(fd, F_DUPFD_CLOEXEC, 0);
+    if (own < 0) continue;
     struct stat st {};
-    if (::fstat(fd, &st) != 0 || !S_ISSOCK(st.st_mode)) continue;
-    sockaddr_storage local{}, peer{};
-    socklen_t ll = sizeof local, pl = sizeof peer;
-    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &ll) != 0) continue;
-    if (::getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &pl) != 0) continue;
-    std::string la, pa;
-    std::uint16_t lp = 0, pp = 0;
-    if (!describe(local, la, lp) || !describe(peer, pa, pp)) continue;
-    if (lp != local_port || pp != peer_port || pa != peer_address) continue;
-    return ::setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &bytes, sizeof bytes) == 0;
+    bool done = false;
+    bool ok = false;
+    if (::fstat(own, &st) == 0 && S_ISSOCK(st.st_mode)) {
+      sockaddr_storage local{}, peer{};
+      socklen_t ll = sizeof local, pl = sizeof peer;
+      std::string la, pa;
+      std::uint16_t lp = 0, pp = 0;
+      if (::getsockname(own, reinterpret_cast<sockaddr*>(&local), &ll) == 0 &&
+          ::getpeername(own, reinterpret_cast<sockaddr*>(&peer), &pl) == 0 &&
+          describe(local, la, lp) && describe(peer, pa, pp) && lp == local_port &&
+          pp == peer_port && pa == peer_address) {
+        done = true;
+        ok = ::setsockopt(own, SOL_SOCKET, SO_SNDBUF, &bytes, sizeof bytes) == 0;
+      }
+    }
+    ::close(own);
+    if (done) return ok;
   }
   return false;
 }
