@@ -359,7 +359,12 @@ TEST(DemtrackdStall, StatusStaysLiveWatchdogStopsAndNoStaleBurstFollows) {
                                  << stall_ns / kMs << " ms stall: stale frames were sent";
   ASSERT_TRUE(after);
   EXPECT_GT(after->stale_frames, 0U) << "the skipped frames were not counted";
-  for (const auto& o : after->outputs) EXPECT_EQ(o.stale, after->stale_frames) << o.name;
+  // Every output the station feeds; the live view's entries count messages
+  // to its page, which takes the newest frame at its own rate instead.
+  for (const auto& o : after->outputs) {
+    if (o.name.starts_with("view")) continue;
+    EXPECT_EQ(o.stale, after->stale_frames) << o.name;
+  }
 }
 
 }  // namespace
