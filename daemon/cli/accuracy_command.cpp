@@ -38,8 +38,9 @@ class FrameDecoder {
  public:
   FrameDecoder() : skeleton_(skel::Skeleton::from_measurements({})) {}
 
-  Decode decode(std::span<const std::uint8_t> data, Decoded& out, std::string& why) {
-    auto record = mcap::decode_frame(data, why);
+  Decode decode(std::string_view encoding, std::span<const std::uint8_t> data, Decoded& out,
+                std::string& why) {
+    auto record = mcap::decode_frame(encoding, data, why);
     if (!record) return Decode::undecodable;
     if (!map_names(*record)) return Decode::incomplete;
     std::array<Eigen::Vector3d, skel::kJointCount> offset;
@@ -103,16 +104,21 @@ Recording read(const mcap::Reader& r) {
   Recording rec;
   FrameDecoder decoder;
   bool any = false;
+  // Log times are wall-clock; frames and events carry CLOCK_MONOTONIC.
+  std::string clock_error;
+  const std::int64_t offset =
+      mcap::read_clock(r, clock_error).value_or(mcap::ClockMapping{}).offset_ns();
   r.for_each_message(mcap::Order::log_time, [&](const mcap::MessageRef& m) {
-    if (!any) rec.first_ns = m.log_time;
+    const auto t = static_cast<std::uint64_t>(static_cast<std::int64_t>(m.log_time) - offset);
+    if (!any) rec.first_ns = t;
     any = true;
-    rec.last_ns = std::max(rec.last_ns, m.log_time);
+    rec.last_ns = std::max(rec.last_ns, t);
     if (!m.channel) return true;
     const std::string& topic = m.channel->topic;
     std::string why;
     if (topic == "/events") {
-      if (const auto plan = sim::calibration_event_plan(m.data, why)) {
-        const auto end = static_cast<std::int64_t>(m.log_time) +
+      if (const auto plan = sim::calibration_event_plan(m.channel->message_encoding, m.data, why)) {
+        const auto end = static_cast<std::int64_t>(t) +
                          static_cast<std::int64_t>(std::llround(plan->duration_s() * 1e9));
         // The last calibration wins: it replaced what came before.
         rec.calibration_end_ns = end;
@@ -122,7 +128,7 @@ Recording read(const mcap::Reader& r) {
     }
     if (topic != "/frames" && topic != "/ground_truth") return true;
     Decoded d;
-    const Decode result = decoder.decode(m.data, d, why);
+    const Decode result = decoder.decode(m.channel->message_encoding, m.data, d, why);
     if (result == Decode::ok) {
       (topic == "/frames" ? rec.frames : rec.truth).push_back(std::move(d));
       return true;

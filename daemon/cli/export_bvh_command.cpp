@@ -78,7 +78,7 @@ int run_export_bvh(const ExportBvhOptions& o, std::ostream& out, std::ostream& e
       if (InterruptRequest::requested()) return false;
       if (!m.channel || m.channel->topic != "/frames") return true;
       std::string why;
-      auto f = mcap::decode_frame(m.data, why);
+      auto f = mcap::decode_frame(m.channel->message_encoding, m.data, why);
       std::optional<sim::BvhPose> p;
       if (f) p = sim::bvh_pose(*f, s, why);
       if (!p || (!poses.empty() && p->t_ns < poses.back().t_ns)) {

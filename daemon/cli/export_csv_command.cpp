@@ -159,6 +159,14 @@ int run_export_csv(const ExportCsvOptions& o, std::ostream& out, std::ostream& e
     err << o.input << ": " << r.first_error() << "\n";
     return 1;
   }
+  // Log times are wall-clock; the frames carry CLOCK_MONOTONIC.
+  std::string clock_error;
+  const auto clock = mcap::read_clock(r, clock_error);
+  if (!clock) {
+    err << o.input << ": " << clock_error << "\n";
+    return 1;
+  }
+  const std::int64_t offset = clock->offset_ns();
   bool has_truth = false;
   for (const auto& [id, c] : r.channels()) has_truth |= c.topic == "/ground_truth";
   std::ofstream file(o.output, std::ios::binary | std::ios::trunc);
@@ -200,11 +208,11 @@ int run_export_csv(const ExportCsvOptions& o, std::ostream& out, std::ostream& e
       if (!m.channel) return true;
       const bool is_frame = m.channel->topic == "/frames";
       const bool is_truth = m.channel->topic == "/ground_truth";
-      const auto log_time = static_cast<std::int64_t>(m.log_time);
+      const auto log_time = static_cast<std::int64_t>(m.log_time) - offset;
       if (started) flush_before(log_time);
       if (!is_frame && !is_truth) return true;
       std::string why;
-      auto f = mcap::decode_frame(m.data, why);
+      auto f = mcap::decode_frame(m.channel->message_encoding, m.data, why);
       if (!f) {
         if (bad++ == 0)
           first_bad = m.channel->topic + " at log time " + std::to_string(m.log_time) + ": " + why;

@@ -218,6 +218,9 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
   ro.path = o.output;
   ro.chunk_age_on_record_time = true;  // same seed, same bytes, on any machine at any load
   ro.replace_existing = true;          // generated again from its seed, nothing recorded is lost
+  // Simulated time kStartNs is the wall clock's now (or the given start).
+  ro.clock =
+      mcap::ClockMapping{kStartNs, o.wall_clock_ns.value_or(mcap::ClockMapping::now().realtime_ns)};
   auto recording = RecordingSink::open(ro, trainee->skeleton(), error);
   if (!recording || !recording->write_header(*pc, attached, {}, {}, kStartNs, error)) {
     err << "demtrack sim: " << o.output << ": " << error << '\n';
@@ -306,7 +309,11 @@ void add_sim_command(CLI::App& app, int& exit_code) {
       "sim",
       "Record a simulated trainee (standard station) with ground truth, as fast as possible");
   cmd->add_option("-o,--output", opts->output, "the .mcap file to write")->required();
-  cmd->add_option("--seed", opts->seed, "simulation seed (same seed, same bytes)");
+  cmd->add_option("--seed", opts->seed, "simulation seed (same seed and --wall-clock, same bytes)");
+  cmd->add_option("--wall-clock", opts->wall_clock_ns,
+                  "CLOCK_REALTIME ns the simulated session starts at, for the log times "
+                  "(default: now)")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{4'000'000'000'000'000'000}));
   cmd->add_option_function<double>(
       "--duration", [opts](double v) { opts->duration_s = v; },
       "seconds of session after the calibration (default 10, with --motion the clip's length; "

@@ -18,6 +18,11 @@
 // scripted sessions (the glove's own motion). What the mapping leaves out
 // is printed once.
 //
+// Log times are wall-clock ns (recording.hpp): the simulated session
+// starts at the moment the command runs, or at --wall-clock NS
+// (CLOCK_REALTIME ns) for a reproducible file: the same seed and
+// --wall-clock give the same bytes.
+//
 // Exit codes: 0 written; 1 bad arguments, an unreadable or malformed BVH
 // or joint map (the message names the line), or the file could not be
 // written.
@@ -40,6 +45,8 @@ namespace demtrack::daemon {
 struct SimCommandOptions {
   std::string output;
   std::uint64_t seed = 1;
+  /// CLOCK_REALTIME ns of the simulated start; nullopt: now.
+  std::optional<std::int64_t> wall_clock_ns;
   /// s of session after the calibration; nullopt: 10, or the clip's
   /// length with `motion`.
   std::optional<double> duration_s;

@@ -77,6 +77,21 @@ std::vector<mcap::Transform> frame_transforms(const fusion::Frame& frame,
   return out;
 }
 
+std::vector<mcap::Bone> agent_bones(const fusion::Frame& frame, const skel::Skeleton& skeleton) {
+  std::vector<mcap::Bone> out;
+  out.reserve(skel::kJointCount);
+  for (const skel::JointIndex j : skeleton.kinematic_order()) {
+    const auto& info = skeleton.info(j);
+    if (info.parent == skel::kNoParent) continue;  // the hips: a joint, no bone to a parent
+    mcap::Bone b;
+    b.joint = std::string(info.name);
+    b.from_m = dem::translation(frame.joints[info.parent].world);
+    b.to_m = dem::translation(frame.joints[j].world);
+    out.push_back(std::move(b));
+  }
+  return out;
+}
+
 RecordingSink::RecordingSink(const RecordingOptions& options, const skel::Skeleton& skeleton,
                              std::unique_ptr<mcap::Recorder> recorder)
     : options_(options),
@@ -118,7 +133,8 @@ std::unique_ptr<RecordingSink> RecordingSink::open(const RecordingOptions& optio
     file = std::move(f.output);
     opened.path = f.path;
   }
-  auto recorder = std::make_unique<mcap::Recorder>(std::move(file), wo);
+  auto recorder = std::make_unique<mcap::Recorder>(
+      std::move(file), wo, options.clock.value_or(mcap::ClockMapping::now()));
   if (!recorder->recording()) {
     error = opened.path + ": " + recorder->error().message;
     return nullptr;
@@ -214,6 +230,8 @@ void RecordingSink::write(Item& item, std::int64_t now) {
       last_tf_ns_ = f.t_ns;
       const auto tf = frame_transforms(f, skeleton_);
       r.record_transforms(f.t_ns, tf, now);
+      const auto bones = agent_bones(f, skeleton_);
+      r.record_bones(f.t_ns, bones, now);
     }
   } else if (auto* truth = std::get_if<TruthItem>(&item)) {
     r.record_ground_truth(truth->record, now);

@@ -1,6 +1,7 @@
 // The session recording: raw packets per device (with the device's
 // channel metadata), decoded samples, frames (/frames), joint frames
-// (/tf, foxglove.FrameTransforms), ground truth, events (/events) and the
+// (/tf, foxglove.FrameTransforms) and the Agent's bones (/agent/bones,
+// foxglove.SceneUpdate) at tf_rate_hz, ground truth, events (/events) and the
 // configuration, profiles and calibration as attachments — the layout of
 // sim/recording/recording.hpp, with the pipeline configuration of
 // sim/recording/recorded_pipeline.hpp so `demtrack replay` needs nothing else.
@@ -57,6 +58,10 @@ struct RecordingOptions {
   /// fast the machine runs it (same seed, same file). Live sessions keep
   /// the wall clock, so a quiet device still has its chunk closed on time.
   bool chunk_age_on_record_time = false;
+  /// Log times = record times + this mapping's offset (the wall clock);
+  /// unset: both clocks read when the file opens. A generated file
+  /// (`demtrack sim --wall-clock`) sets it to be reproducible.
+  std::optional<mcap::ClockMapping> clock;
 };
 
 /// The frame as recorded (sim/recording/recording.hpp's frame.v1): joint names from
@@ -70,6 +75,10 @@ std::uint32_t pack_flags(const fusion::JointFlags& flags);
 /// frame ids = joint names, the hips under "world".
 std::vector<mcap::Transform> frame_transforms(const fusion::Frame& frame,
                                               const skel::Skeleton& skeleton);
+
+/// The Agent's bones in the world frame for /agent/bones: one per joint
+/// with a parent, from the parent joint's position to the joint's.
+std::vector<mcap::Bone> agent_bones(const fusion::Frame& frame, const skel::Skeleton& skeleton);
 
 class RecordingSink : public SampleSink {
  public:

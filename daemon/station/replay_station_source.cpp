@@ -82,12 +82,20 @@ std::unique_ptr<ReplayStationSource> ReplayStationSource::open(const ReplayConfi
       s->slot_of_device_[it->second] = slot;
   }
 
+  // Log times are wall-clock (format v2) or the monotonic times (v1).
+  const auto clock = mcap::read_clock(reader, error);
+  if (!clock) {
+    error = "replay.file " + replay.file + ": " + error;
+    return nullptr;
+  }
+  const std::int64_t offset = clock->offset_ns();
   std::int64_t t0 = 0;
   bool first = true;
   reader.for_each_message(mcap::Order::log_time, [&](const mcap::MessageRef& m) {
-    if (m.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 4))
+    if (m.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 2))
       return true;
-    const auto t = static_cast<std::int64_t>(m.log_time);
+    const auto t = static_cast<std::int64_t>(m.log_time) - offset;
+    if (t < 0 || t > std::numeric_limits<std::int64_t>::max() / 4) return true;
     Entry e{};
     if (const auto dev = device_of_channel.find(m.channel_id); dev != device_of_channel.end()) {
       std::string why;
@@ -98,7 +106,7 @@ std::unique_ptr<ReplayStationSource> ReplayStationSource::open(const ReplayConfi
       ++s->packet_count_;
     } else if (m.channel && m.channel->topic == "/events") {
       std::string why;
-      e.calibration = sim::calibration_event_plan(m.data, why);
+      e.calibration = sim::calibration_event_plan(m.channel->message_encoding, m.data, why);
       if (!e.calibration) return true;
     } else {
       return true;

@@ -81,16 +81,6 @@ const mcap::Attachment* find_attachment(const mcap::Reader& reader, const std::s
   return found;
 }
 
-// A top-level string field of an /events message
-// ({"t_ns":…,"kind":"…","source":"…","message":"…"}, recording.hpp);
-// nullopt when absent or not a string, and for a message that is not a
-// JSON object (find() on a discarded value finds nothing).
-std::optional<std::string> string_field(const nlohmann::json& event, const char* key) {
-  const auto it = event.find(key);
-  if (it == event.end() || !it->is_string()) return std::nullopt;
-  return it->get<std::string>();
-}
-
 }  // namespace
 
 std::optional<std::string> calibration_event_message(const fusion::CalibrationPlan& plan) {
@@ -110,19 +100,14 @@ std::optional<fusion::CalibrationPlan> parse_calibration_event(std::string_view 
   return std::nullopt;
 }
 
-std::optional<fusion::CalibrationPlan> calibration_event_plan(std::span<const std::uint8_t> event,
+std::optional<fusion::CalibrationPlan> calibration_event_plan(std::string_view message_encoding,
+                                                              std::span<const std::uint8_t> event,
                                                               std::string& error) {
   error.clear();
-  // Not JSON: a discarded value, which has no fields.
-  const auto json = nlohmann::json::parse(event.begin(), event.end(), nullptr, false);
-  const auto source = string_field(json, "source");
-  if (!source || *source != kCalibrationEventSource) return std::nullopt;
-  const auto message = string_field(json, "message");
-  if (!message) {
-    error = "calibration event without a message";
-    return std::nullopt;
-  }
-  return parse_calibration_event(*message, error);
+  std::string why;
+  const auto e = mcap::decode_event(message_encoding, event, why);
+  if (!e || e->source != kCalibrationEventSource) return std::nullopt;
+  return parse_calibration_event(e->message, error);
 }
 
 std::string axis_map_text(const AxisMap& axes) {

@@ -65,10 +65,12 @@ std::optional<std::string> calibration_event_message(const fusion::CalibrationPl
 std::optional<fusion::CalibrationPlan> parse_calibration_event(std::string_view message,
                                                                std::string& error);
 
-/// The plan an /events message (the Recorder's JSON) starts: nullopt with
-/// `error` empty for another source's event, nullopt with `error` set for a
-/// calibration event whose message does not name a plan.
-std::optional<fusion::CalibrationPlan> calibration_event_plan(std::span<const std::uint8_t> event,
+/// The plan an /events message of `message_encoding` (recording.hpp's
+/// decode_event) starts: nullopt with `error` empty for another source's
+/// event or an undecodable one, nullopt with `error` set for a calibration
+/// event whose message does not name a plan.
+std::optional<fusion::CalibrationPlan> calibration_event_plan(std::string_view message_encoding,
+                                                              std::span<const std::uint8_t> event,
                                                               std::string& error);
 
 /// A pipeline as a recording holds it.

@@ -1,5 +1,8 @@
 #include "sim/recording/recording.hpp"
 
+#include <time.h>
+
+#include <charconv>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -15,95 +18,13 @@ namespace {
 
 constexpr std::uint8_t kVersion = 1;
 
-// The schema texts: the encodings of recording.hpp, for a human reading
-// the file without our source.
+// The packet channel's schema text: its layout of recording.hpp, for a
+// human reading the file without our source.
 constexpr std::string_view kPacketLayout =
     "demtrack.packet.v1 (little-endian): u8 version=1, u8 transport (0 hid, 1 usb, 2 can), u8 kind "
     "(drivers/packet.hpp PacketKind), u8 can_flags, u8 endpoint, u8[3] zero, i64 t_ns "
     "(CLOCK_MONOTONIC), "
     "u64 seq, u32 can_id, u32 n, u8[n] bytes. device_id, transport and codec: channel metadata.";
-constexpr std::string_view kImuLayout =
-    "demtrack.imu_sample.v1 (little-endian): u8 version=1, u8 sensor, u16 present (bit 0 "
-    "device_ns, 1 counter, "
-    "2 gyro rad/s, 3 accel m/s^2, 4 free_accel m/s^2, 5 mag, 6 orientation, 7 delta_q, 8 delta_v "
-    "m/s), u8 "
-    "mag_unit (0 uT, 1 normalized), u8 frame (0 enu, 1 ned, 2 nwu), u8 status bits (0 "
-    "orientation_valid, 1 clip "
-    "acc, 2 clip gyro, 3 clip mag), u8 zero, u32 status raw, i64 host_ns, then present fields in "
-    "bit order: i64 "
-    "device_ns, u32 counter, vectors 3 f64 xyz, quaternions 4 f64 xyzw (sensor to earth frame).";
-constexpr std::string_view kGloveLayout =
-    "demtrack.glove_sample.v1 (little-endian): u8 version=1, u8 hand (0 left, 1 right), u8 present "
-    "(bit 0 "
-    "device_ns, 1 counter), u8 zero, u32 sensor mask (bit i = GloveSensor i), i64 host_ns, [i64 "
-    "device_ns], "
-    "[u32 counter], per present sensor in index order: f64 raw, f64 normalized.";
-constexpr std::string_view kFrameLayout =
-    "demtrack.frame.v1 (little-endian): u8 version=1, u8[3] zero, u32 joint count, i64 t_ns, per "
-    "joint: u32 "
-    "name length, UTF-8 name, u32 flags, 6 f64 DEM pose (e1 rotation vector rad, e2 linear part "
-    "m), 6 f64 DEM "
-    "velocity (angular rad/s, linear m/s).";
-
-constexpr std::string_view kEventSchema = R"({
-  "$schema": "https://json-schema.org/draft/2020-12/schema",
-  "title": "demtrack.Event",
-  "description": "A daemon event: a state change or an error",
-  "type": "object",
-  "properties": {
-    "t_ns": {"type": "integer", "description": "CLOCK_MONOTONIC time, ns"},
-    "kind": {"type": "string", "enum": ["state", "error"]},
-    "source": {"type": "string", "description": "component or device id"},
-    "message": {"type": "string"}
-  },
-  "required": ["t_ns", "kind", "source", "message"]
-})";
-
-constexpr std::string_view kFrameTransformsSchema = R"({
-  "$schema": "https://json-schema.org/draft/2020-12/schema",
-  "title": "foxglove.FrameTransforms",
-  "description": "A list of transforms between coordinate frames",
-  "type": "object",
-  "properties": {
-    "transforms": {
-      "type": "array",
-      "items": {
-        "title": "foxglove.FrameTransform",
-        "description": "The pose of the child frame in the parent frame",
-        "type": "object",
-        "properties": {
-          "timestamp": {
-            "type": "object",
-            "properties": {
-              "sec": {"type": "integer", "minimum": 0},
-              "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}
-            },
-            "required": ["sec", "nsec"]
-          },
-          "parent_frame_id": {"type": "string"},
-          "child_frame_id": {"type": "string"},
-          "translation": {
-            "type": "object",
-            "description": "Translation of the child frame's origin in the parent frame, m",
-            "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}},
-            "required": ["x", "y", "z"]
-          },
-          "rotation": {
-            "type": "object",
-            "description": "Unit quaternion rotating child-frame vectors into the parent frame",
-            "properties": {
-              "x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}, "w": {"type": "number"}
-            },
-            "required": ["x", "y", "z", "w"]
-          }
-        },
-        "required": ["timestamp", "parent_frame_id", "child_frame_id", "translation", "rotation"]
-      }
-    }
-  },
-  "required": ["transforms"]
-})";
-
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 bool finite(const Eigen::Quaterniond& q) { return q.coeffs().allFinite(); }
 
@@ -124,16 +45,6 @@ bool get(In& in, Eigen::Quaterniond& q) {
   if (!(in.f64(x) && in.f64(y) && in.f64(z) && in.f64(w))) return false;
   q = Eigen::Quaterniond(w, x, y, z);
   return true;
-}
-
-// Compact, keys in insertion order (the order the schemas list them);
-// invalid UTF-8 in a device's text becomes U+FFFD instead of failing.
-std::string dump(const nlohmann::ordered_json& j) {
-  return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
-}
-
-View as_bytes(std::string_view s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
 }
 
 }  // namespace
@@ -201,7 +112,7 @@ std::optional<Packet> decode_packet(View data, std::string device_id, std::strin
 
 // ------------------------------------------------------------ imu_sample.v1
 
-std::vector<std::uint8_t> encode_imu_sample(const ImuSample& s) {
+std::vector<std::uint8_t> encode_imu_sample_v1(const ImuSample& s) {
   std::vector<std::uint8_t> b;
   b.reserve(160);
   Out o(b);
@@ -238,7 +149,8 @@ std::vector<std::uint8_t> encode_imu_sample(const ImuSample& s) {
   return b;
 }
 
-std::optional<ImuSample> decode_imu_sample(View data, std::string device_id, std::string& error) {
+std::optional<ImuSample> decode_imu_sample_v1(View data, std::string device_id,
+                                              std::string& error) {
   In in(data);
   ImuSample s;
   s.device_id = std::move(device_id);
@@ -300,7 +212,7 @@ std::optional<ImuSample> decode_imu_sample(View data, std::string device_id, std
 
 // ------------------------------------------------------------ glove_sample.v1
 
-std::vector<std::uint8_t> encode_glove_sample(const GloveSample& s) {
+std::vector<std::uint8_t> encode_glove_sample_v1(const GloveSample& s) {
   std::vector<std::uint8_t> b;
   b.reserve(32 + 16 * kGloveSensorCount);
   Out o(b);
@@ -320,8 +232,8 @@ std::vector<std::uint8_t> encode_glove_sample(const GloveSample& s) {
   return b;
 }
 
-std::optional<GloveSample> decode_glove_sample(View data, std::string device_id,
-                                               std::string& error) {
+std::optional<GloveSample> decode_glove_sample_v1(View data, std::string device_id,
+                                                  std::string& error) {
   In in(data);
   GloveSample s;
   s.device_id = std::move(device_id);
@@ -362,7 +274,7 @@ std::optional<GloveSample> decode_glove_sample(View data, std::string device_id,
 
 // ------------------------------------------------------------ frame.v1
 
-std::vector<std::uint8_t> encode_frame(const FrameRecord& f) {
+std::vector<std::uint8_t> encode_frame_v1(const FrameRecord& f) {
   std::vector<std::uint8_t> b;
   b.reserve(16 + f.joints.size() * 120);
   Out o(b);
@@ -381,7 +293,7 @@ std::vector<std::uint8_t> encode_frame(const FrameRecord& f) {
   return b;
 }
 
-std::optional<FrameRecord> decode_frame(View data, std::string& error) {
+std::optional<FrameRecord> decode_frame_v1(View data, std::string& error) {
   In in(data);
   std::uint8_t version = 0, pad = 0;
   std::uint32_t n = 0;
@@ -417,44 +329,89 @@ std::optional<FrameRecord> decode_frame(View data, std::string& error) {
   return f;
 }
 
-// ------------------------------------------------------------ foxglove JSON
+// ------------------------------------------------------------ events (v1: JSON)
 
-std::string_view frame_transforms_schema() { return kFrameTransformsSchema; }
-
-std::optional<std::string> frame_transforms_json(std::int64_t t_ns,
-                                                 std::span<const Transform> transforms) {
-  if (t_ns < 0) return std::nullopt;
-  const std::int64_t sec = t_ns / 1'000'000'000;
-  const std::int64_t nsec = t_ns % 1'000'000'000;
-  auto list = nlohmann::ordered_json::array();
-  for (const auto& t : transforms) {
-    if (!finite(t.translation_m) || !finite(t.rotation)) return std::nullopt;
-    const auto& p = t.translation_m;
-    const auto& q = t.rotation;
-    list.push_back({{"timestamp", {{"sec", sec}, {"nsec", nsec}}},
-                    {"parent_frame_id", t.parent},
-                    {"child_frame_id", t.child},
-                    {"translation", {{"x", p.x()}, {"y", p.y()}, {"z", p.z()}}},
-                    {"rotation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}});
+std::optional<EventRecord> decode_event_json(View data, std::string& error) {
+  const auto json = nlohmann::json::parse(data.begin(), data.end(), nullptr, false);
+  const auto string_of = [&](const char* key) -> const std::string* {
+    if (!json.is_object()) return nullptr;
+    const auto it = json.find(key);
+    return it != json.end() && it->is_string() ? it->get_ptr<const std::string*>() : nullptr;
+  };
+  const auto* kind = string_of("kind");
+  const auto* source = string_of("source");
+  const auto* message = string_of("message");
+  const auto t = json.is_object() ? json.find("t_ns") : json.end();
+  if (kind == nullptr || source == nullptr || message == nullptr || t == json.end() ||
+      !t->is_number_integer() || (*kind != "state" && *kind != "error")) {
+    error = "demtrack.Event (JSON): not an object with t_ns, kind, source and message";
+    return std::nullopt;
   }
-  return dump({{"transforms", std::move(list)}});
+  return EventRecord{t->get<std::int64_t>(), *kind == "error" ? EventKind::error : EventKind::state,
+                     *source, *message};
+}
+
+// ------------------------------------------------------------ clock
+
+ClockMapping ClockMapping::now() {
+  // Read monotonic between two realtime reads and take the realtime
+  // midpoint: the pair is then good to the reads' own few hundred ns.
+  timespec r0{}, m{}, r1{};
+  clock_gettime(CLOCK_REALTIME, &r0);
+  clock_gettime(CLOCK_MONOTONIC, &m);
+  clock_gettime(CLOCK_REALTIME, &r1);
+  const auto ns = [](const timespec& t) {
+    return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+  };
+  return {ns(m), ns(r0) + (ns(r1) - ns(r0)) / 2};
+}
+
+std::optional<ClockMapping> read_clock(const Reader& reader, std::string& error) {
+  for (const auto& m : reader.metadata()) {
+    if (m.metadata.name != kClockMetadata) continue;
+    const auto& kv = m.metadata.metadata;
+    const auto number = [&](const char* key, std::int64_t& out) {
+      const auto it = kv.find(key);
+      if (it == kv.end()) return false;
+      const char* end = it->second.data() + it->second.size();
+      const auto [ptr, ec] = std::from_chars(it->second.data(), end, out);
+      return ec == std::errc() && ptr == end;
+    };
+    ClockMapping c;
+    if (!number("monotonic_ns", c.monotonic_ns) || !number("realtime_ns", c.realtime_ns)) {
+      error = "metadata '" + std::string(kClockMetadata) +
+              "': monotonic_ns and realtime_ns must be integers";
+      return std::nullopt;
+    }
+    return c;
+  }
+  return ClockMapping{};  // format v1: log times are the message times
 }
 
 // ------------------------------------------------------------ recorder
 
 std::string_view to_string(EventKind k) { return k == EventKind::state ? "state" : "error"; }
 
-Recorder::Recorder(std::unique_ptr<Output> out, WriterOptions options)
-    : writer_(std::move(out), std::move(options)) {
+Recorder::Recorder(std::unique_ptr<Output> out, WriterOptions options, ClockMapping clock)
+    : writer_(std::move(out), std::move(options)), clock_(clock) {
   add_metadata("demtrack.recording",
-               {{"format", "demtrack-recording-v1"}, {"time_base", "CLOCK_MONOTONIC ns"}});
+               {{"format", "demtrack-recording-v2"},
+                {"time_base",
+                 "log and publish times CLOCK_REALTIME ns (message time + offset of "
+                 "demtrack.clock); message times CLOCK_MONOTONIC ns"}});
+  add_metadata(
+      kClockMetadata,
+      {{"monotonic_ns", std::to_string(clock_.monotonic_ns)},
+       {"realtime_ns", std::to_string(clock_.realtime_ns)},
+       {"log_time", "CLOCK_REALTIME ns = CLOCK_MONOTONIC ns + realtime_ns - monotonic_ns"}});
 }
 
-std::unique_ptr<Recorder> Recorder::open_file(const std::string& path, WriterOptions options) {
+std::unique_ptr<Recorder> Recorder::open_file(const std::string& path, WriterOptions options,
+                                              ClockMapping clock) {
   std::string err;
   int e = 0;
   auto file = FileOutput::open(path, err, OpenMode::replace, &e);
-  auto r = std::make_unique<Recorder>(std::move(file), std::move(options));
+  auto r = std::make_unique<Recorder>(std::move(file), std::move(options), clock);
   if (!err.empty()) r->writer_.set_open_error(err, e);
   return r;
 }
@@ -476,7 +433,10 @@ bool Recorder::write(std::uint16_t channel, std::uint32_t& seq, std::int64_t t_n
     return false;
   }
   if (t_ns < 0) return reject("negative timestamp " + std::to_string(t_ns));
-  const auto t = static_cast<std::uint64_t>(t_ns);
+  const std::int64_t wall = t_ns + clock_.offset_ns();
+  if (wall < 0)
+    return reject("timestamp " + std::to_string(t_ns) + " before the wall clock's 1970");
+  const auto t = static_cast<std::uint64_t>(wall);
   if (!writer_.write_message(channel, seq++, t, t, data, now_ns)) {
     ++dropped_;
     return false;
@@ -524,10 +484,9 @@ bool Recorder::record_imu(const ImuSample& s, std::int64_t now_ns) {
   if (!finite_all) return reject("IMU sample of " + s.device_id + " has a non-finite value");
   auto& d = devices_[s.device_id];
   if (d.imu == 0) {
-    if (imu_schema_ == 0)
-      imu_schema_ = writer_.add_schema("demtrack.ImuSample", "demtrack.layout", kImuLayout);
-    d.imu = writer_.add_channel(imu_schema_, "/devices/" + s.device_id + "/imu",
-                                "demtrack.imu_sample.v1", {{"device_id", s.device_id}});
+    d.imu = writer_.add_channel(protobuf_schema_id(imu_schema_, "demtrack.msg.ImuSample"),
+                                "/devices/" + s.device_id + "/imu", kProtobufEncoding,
+                                {{"device_id", s.device_id}});
   }
   const auto bytes = encode_imu_sample(s);
   return write(d.imu, d.imu_seq, s.host_ns, bytes, now_ns);
@@ -540,10 +499,9 @@ bool Recorder::record_glove(const GloveSample& s, std::int64_t now_ns) {
       return reject("glove sample of " + s.device_id + " has a non-finite value");
   auto& d = devices_[s.device_id];
   if (d.glove == 0) {
-    if (glove_schema_ == 0)
-      glove_schema_ = writer_.add_schema("demtrack.GloveSample", "demtrack.layout", kGloveLayout);
-    d.glove = writer_.add_channel(glove_schema_, "/devices/" + s.device_id + "/glove",
-                                  "demtrack.glove_sample.v1", {{"device_id", s.device_id}});
+    d.glove = writer_.add_channel(protobuf_schema_id(glove_schema_, "demtrack.msg.GloveSample"),
+                                  "/devices/" + s.device_id + "/glove", kProtobufEncoding,
+                                  {{"device_id", s.device_id}});
   }
   const auto bytes = encode_glove_sample(s);
   return write(d.glove, d.glove_seq, s.host_ns, bytes, now_ns);
@@ -568,9 +526,8 @@ bool Recorder::record_frame(const FrameRecord& f, std::int64_t now_ns) {
   if (!frame_finite(f))
     return reject("frame at " + std::to_string(f.t_ns) + " ns has a non-finite value");
   if (frames_ == 0) {
-    if (frame_schema_ == 0)
-      frame_schema_ = writer_.add_schema("demtrack.Frame", "demtrack.layout", kFrameLayout);
-    frames_ = writer_.add_channel(frame_schema_, "/frames", "demtrack.frame.v1");
+    frames_ = writer_.add_channel(protobuf_schema_id(frame_schema_, "demtrack.msg.Frame"),
+                                  "/frames", kProtobufEncoding);
   }
   const auto bytes = encode_frame(f);
   return write(frames_, frames_seq_, f.t_ns, bytes, now_ns);
@@ -581,42 +538,54 @@ bool Recorder::record_ground_truth(const FrameRecord& f, std::int64_t now_ns) {
   if (!frame_finite(f))
     return reject("ground truth at " + std::to_string(f.t_ns) + " ns has a non-finite value");
   if (truth_ == 0) {
-    if (frame_schema_ == 0)
-      frame_schema_ = writer_.add_schema("demtrack.Frame", "demtrack.layout", kFrameLayout);
-    truth_ = writer_.add_channel(frame_schema_, "/ground_truth", "demtrack.frame.v1",
-                                 {{"source", "simulation"}});
+    truth_ = writer_.add_channel(protobuf_schema_id(frame_schema_, "demtrack.msg.Frame"),
+                                 "/ground_truth", kProtobufEncoding, {{"source", "simulation"}});
   }
   const auto bytes = encode_frame(f);
   return write(truth_, truth_seq_, f.t_ns, bytes, now_ns);
 }
 
+std::uint16_t Recorder::protobuf_schema_id(std::uint16_t& id, std::string_view full_name) {
+  if (id == 0) id = writer_.add_schema(full_name, kProtobufEncoding, protobuf_schema(full_name));
+  return id;
+}
+
 bool Recorder::record_transforms(std::int64_t t_ns, std::span<const Transform> transforms,
                                  std::int64_t now_ns) {
   if (!recording()) return ++dropped_, false;
-  const auto json = frame_transforms_json(t_ns, transforms);
-  if (!json)
+  const auto bytes =
+      t_ns < 0 ? std::nullopt : encode_frame_transforms(t_ns + clock_.offset_ns(), transforms);
+  if (!bytes)
     return reject("transforms at " + std::to_string(t_ns) +
                   " ns: negative time or non-finite value");
   if (tf_ == 0) {
-    if (tf_schema_ == 0)
-      tf_schema_ =
-          writer_.add_schema("foxglove.FrameTransforms", "jsonschema", kFrameTransformsSchema);
-    tf_ = writer_.add_channel(tf_schema_, "/tf", "json");
+    tf_ = writer_.add_channel(protobuf_schema_id(tf_schema_, "foxglove.FrameTransforms"), "/tf",
+                              kProtobufEncoding);
   }
-  return write(tf_, tf_seq_, t_ns, as_bytes(*json), now_ns);
+  return write(tf_, tf_seq_, t_ns, *bytes, now_ns);
+}
+
+bool Recorder::record_bones(std::int64_t t_ns, std::span<const Bone> bones, std::int64_t now_ns) {
+  if (!recording()) return ++dropped_, false;
+  const auto bytes = t_ns < 0 ? std::nullopt : encode_bones_scene(t_ns + clock_.offset_ns(), bones);
+  if (!bytes)
+    return reject("bones at " + std::to_string(t_ns) + " ns: negative time or non-finite value");
+  if (bones_ == 0) {
+    bones_ = writer_.add_channel(protobuf_schema_id(scene_schema_, "foxglove.SceneUpdate"),
+                                 "/agent/bones", kProtobufEncoding);
+  }
+  return write(bones_, bones_seq_, t_ns, *bytes, now_ns);
 }
 
 bool Recorder::record_event(std::int64_t t_ns, EventKind kind, std::string_view source,
                             std::string_view message, std::int64_t now_ns) {
   if (!recording()) return ++dropped_, false;
   if (events_ == 0) {
-    if (event_schema_ == 0)
-      event_schema_ = writer_.add_schema("demtrack.Event", "jsonschema", kEventSchema);
-    events_ = writer_.add_channel(event_schema_, "/events", "json");
+    events_ = writer_.add_channel(protobuf_schema_id(event_schema_, "demtrack.msg.Event"),
+                                  "/events", kProtobufEncoding);
   }
-  const std::string json =
-      dump({{"t_ns", t_ns}, {"kind", to_string(kind)}, {"source", source}, {"message", message}});
-  return write(events_, events_seq_, t_ns, as_bytes(json), now_ns);
+  const auto bytes = encode_event({t_ns, kind, std::string(source), std::string(message)});
+  return write(events_, events_seq_, t_ns, bytes, now_ns);
 }
 
 bool Recorder::attach(std::string_view prefix, std::string_view name, std::string_view media_type,

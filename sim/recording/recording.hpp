@@ -3,23 +3,36 @@
 // configuration in force is kept, so a recording replays without the
 // original files.
 //
-// Channels (topics; every timestamp is CLOCK_MONOTONIC ns):
-//   /devices/<device_id>/packets  raw Packets, encoding "demtrack.packet.v1"
+// Channels (topics). Log and publish times are wall-clock ns
+// (CLOCK_REALTIME, so tools show the date of the session): the record's
+// CLOCK_MONOTONIC time + an offset fixed when the recording starts
+// (metadata "demtrack.clock": monotonic_ns, realtime_ns read together).
+// Every message carries its CLOCK_MONOTONIC time itself, which is what
+// replay and the commands use.
+//   /devices/<device_id>/packets  raw Packets, encoding "demtrack.packet.v1" (their bytes)
 //                                 channel metadata: device_id, transport, codec (+ profile)
-//   /devices/<device_id>/imu      decoded ImuSamples, "demtrack.imu_sample.v1"
-//   /devices/<device_id>/glove    decoded GloveSamples, "demtrack.glove_sample.v1"
-//   /frames                       output frames, "demtrack.frame.v1"
-//   /ground_truth                 simulated truth, same encoding as /frames
-//   /events                       daemon events, JSON (jsonschema "demtrack.Event")
-//   /tf                           joint frames as foxglove.FrameTransforms, JSON,
-//                                 so Foxglove's 3D panel shows the skeleton
+//   /devices/<device_id>/imu      decoded ImuSamples, protobuf demtrack.msg.ImuSample
+//   /devices/<device_id>/glove    decoded GloveSamples, protobuf demtrack.msg.GloveSample
+//   /frames                       output frames, protobuf demtrack.msg.Frame
+//   /ground_truth                 simulated truth, protobuf demtrack.msg.Frame
+//   /events                       daemon events, protobuf demtrack.msg.Event
+//   /tf                           joint frames, protobuf foxglove.FrameTransforms
+//   /agent/bones                  the Agent's bones as lines and joint spheres in
+//                                 "world", protobuf foxglove.SceneUpdate
+// Protobuf channels follow the MCAP protobuf profile: schema encoding
+// "protobuf", schema data a serialized google.protobuf.FileDescriptorSet
+// (the .proto files are sim/recording/proto/), message encoding
+// "protobuf", so Foxglove and Lichtblick decode every channel without a
+// plugin. Older recordings (format demtrack-recording-v1: CLOCK_MONOTONIC
+// log times, the v1 layouts below, JSON events and /tf) are still read:
+// every decode_* takes the channel's message encoding.
 // Attachments: "config/<name>", "profiles/<name>", "calibration/<name>".
-// Metadata: "demtrack.recording" (format version, writer) plus whatever
-// the caller adds.
+// Metadata: "demtrack.recording" (format version, writer), "demtrack.clock",
+// plus whatever the caller adds.
 //
-// Binary encodings (all little-endian, f64 = IEEE-754 binary64; each
-// starts with a version byte, 1). The schema record of each channel holds
-// this same description as text.
+// Binary v1 layouts (all little-endian, f64 = IEEE-754 binary64; each
+// starts with a version byte, 1). packet.v1 is still written; the others
+// are read from older recordings only.
 //   packet.v1:  u8 version, u8 transport, u8 kind, u8 can_flags, u8 endpoint,
 //               u8[3] zero, i64 t_ns, u64 seq, u32 can_id, u32 n, u8[n] bytes
 //               (device_id is the channel's metadata, not repeated)
@@ -60,6 +73,7 @@
 
 #include "drivers/packet.hpp"
 #include "fusion/samples.hpp"
+#include "sim/mcap/mcap_reader.hpp"
 #include "sim/mcap/mcap_writer.hpp"
 
 namespace demtrack::mcap {
@@ -76,13 +90,30 @@ std::optional<Packet> decode_packet(std::span<const std::uint8_t> data, std::str
 bool decode_packet_view(std::span<const std::uint8_t> data, Packet& p,
                         std::span<const std::uint8_t>& payload, std::string& error);
 
-std::vector<std::uint8_t> encode_imu_sample(const ImuSample& s);
-std::optional<ImuSample> decode_imu_sample(std::span<const std::uint8_t> data,
-                                           std::string device_id, std::string& error);
+/// The message encoding of this version's decoded channels.
+inline constexpr std::string_view kProtobufEncoding = "protobuf";
 
+/// protobuf demtrack.msg.ImuSample.
+std::vector<std::uint8_t> encode_imu_sample(const ImuSample& s);
+/// Decodes a message of a /devices/<id>/imu channel of `message_encoding`
+/// ("protobuf" or the older "demtrack.imu_sample.v1"); `device_id` comes
+/// from the channel. nullopt with `error` set on damage or an unknown encoding.
+std::optional<ImuSample> decode_imu_sample(std::string_view message_encoding,
+                                           std::span<const std::uint8_t> data,
+                                           std::string device_id, std::string& error);
+std::vector<std::uint8_t> encode_imu_sample_v1(const ImuSample& s);
+std::optional<ImuSample> decode_imu_sample_v1(std::span<const std::uint8_t> data,
+                                              std::string device_id, std::string& error);
+
+/// protobuf demtrack.msg.GloveSample.
 std::vector<std::uint8_t> encode_glove_sample(const GloveSample& s);
-std::optional<GloveSample> decode_glove_sample(std::span<const std::uint8_t> data,
+/// As decode_imu_sample, for "protobuf" or "demtrack.glove_sample.v1".
+std::optional<GloveSample> decode_glove_sample(std::string_view message_encoding,
+                                               std::span<const std::uint8_t> data,
                                                std::string device_id, std::string& error);
+std::vector<std::uint8_t> encode_glove_sample_v1(const GloveSample& s);
+std::optional<GloveSample> decode_glove_sample_v1(std::span<const std::uint8_t> data,
+                                                  std::string device_id, std::string& error);
 
 /// One joint of an output (or ground-truth) frame.
 struct JointState {
@@ -100,8 +131,35 @@ struct FrameRecord {
   bool operator==(const FrameRecord&) const = default;
 };
 
+/// protobuf demtrack.msg.Frame (the exact DEM values and flags, and for plots
+/// the angle in degrees, the angular velocity in deg/s and the flags by name).
 std::vector<std::uint8_t> encode_frame(const FrameRecord& f);
-std::optional<FrameRecord> decode_frame(std::span<const std::uint8_t> data, std::string& error);
+/// Decodes a /frames or /ground_truth message of `message_encoding`
+/// ("protobuf" or the older "demtrack.frame.v1"), exactly as recorded.
+std::optional<FrameRecord> decode_frame(std::string_view message_encoding,
+                                        std::span<const std::uint8_t> data, std::string& error);
+std::vector<std::uint8_t> encode_frame_v1(const FrameRecord& f);
+std::optional<FrameRecord> decode_frame_v1(std::span<const std::uint8_t> data, std::string& error);
+
+enum class EventKind : std::uint8_t { state = 0, error = 1 };
+std::string_view to_string(EventKind k);
+
+/// A daemon event (/events).
+struct EventRecord {
+  std::int64_t t_ns = 0;  ///< CLOCK_MONOTONIC ns
+  EventKind kind = EventKind::state;
+  std::string source;  ///< component or device id
+  std::string message;
+  bool operator==(const EventRecord&) const = default;
+};
+/// protobuf demtrack.msg.Event.
+std::vector<std::uint8_t> encode_event(const EventRecord& e);
+/// Decodes an /events message of `message_encoding` ("protobuf" or the
+/// older "json").
+std::optional<EventRecord> decode_event(std::string_view message_encoding,
+                                        std::span<const std::uint8_t> data, std::string& error);
+std::optional<EventRecord> decode_event_json(std::span<const std::uint8_t> data,
+                                             std::string& error);
 
 /// One parent -> child transform for foxglove.FrameTransforms: the child
 /// frame's pose in the parent frame. `rotation` maps child-frame vectors
@@ -113,13 +171,47 @@ struct Transform {
   Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
 };
 
-/// The foxglove.FrameTransforms JSON message for `transforms` at `t_ns`
-/// (timestamp as {sec, nsec}); nullopt if a number is not finite or t_ns < 0.
-std::optional<std::string> frame_transforms_json(std::int64_t t_ns,
-                                                 std::span<const Transform> transforms);
+/// The protobuf foxglove.FrameTransforms message for `transforms`, each
+/// stamped `wall_ns` (CLOCK_REALTIME ns, the log time's clock, which is
+/// what Foxglove matches transforms by); nullopt if a number is not
+/// finite or wall_ns < 0.
+std::optional<std::vector<std::uint8_t>> encode_frame_transforms(
+    std::int64_t wall_ns, std::span<const Transform> transforms);
 
-/// JSON Schema (draft 2020-12) for foxglove.FrameTransforms as written here.
-std::string_view frame_transforms_schema();
+/// One bone of the Agent, in the world frame (m).
+struct Bone {
+  std::string joint;                                 ///< the child joint the bone ends at
+  Eigen::Vector3d from_m = Eigen::Vector3d::Zero();  ///< parent joint position
+  Eigen::Vector3d to_m = Eigen::Vector3d::Zero();    ///< child joint position
+};
+/// The protobuf foxglove.SceneUpdate showing `bones`: one entity "agent"
+/// in frame "world" with a line per bone and a sphere per joint, stamped
+/// `wall_ns`; nullopt if a number is not finite or wall_ns < 0.
+std::optional<std::vector<std::uint8_t>> encode_bones_scene(std::int64_t wall_ns,
+                                                            std::span<const Bone> bones);
+
+/// The MCAP protobuf profile's schema data for one of our message types
+/// ("demtrack.msg.Frame", "foxglove.FrameTransforms", ...): a serialized
+/// google.protobuf.FileDescriptorSet holding its file and every file it
+/// imports. Empty for an unknown name.
+std::vector<std::uint8_t> protobuf_schema(std::string_view full_name);
+
+/// The offset from a recording's message times (CLOCK_MONOTONIC) to its
+/// log times (CLOCK_REALTIME): the two clocks read together at the start.
+struct ClockMapping {
+  std::int64_t monotonic_ns = 0;
+  std::int64_t realtime_ns = 0;
+  std::int64_t offset_ns() const { return realtime_ns - monotonic_ns; }
+  /// Both clocks now.
+  static ClockMapping now();
+};
+/// The clock mapping a recording stores ("demtrack.clock"); for a
+/// recording without one (format v1: log times are CLOCK_MONOTONIC) a
+/// zero offset. nullopt with `error` when the metadata is present but
+/// unreadable.
+std::optional<ClockMapping> read_clock(const Reader& reader, std::string& error);
+/// Its name.
+inline constexpr std::string_view kClockMetadata = "demtrack.clock";
 
 // ------------------------------------------------------------ recorder
 
@@ -131,15 +223,16 @@ struct DeviceInfo {
   std::string profile;  ///< device profile name, "" if none
 };
 
-enum class EventKind : std::uint8_t { state = 0, error = 1 };
-std::string_view to_string(EventKind k);
-
 class Recorder {
  public:
-  /// Starts a recording on `out` (see Writer for the options).
-  Recorder(std::unique_ptr<Output> out, WriterOptions options);
+  /// Starts a recording on `out` (see Writer for the options). Log times
+  /// are message times + clock.offset_ns() (the wall clock of the session;
+  /// a fixed mapping makes a generated file reproducible).
+  Recorder(std::unique_ptr<Output> out, WriterOptions options,
+           ClockMapping clock = ClockMapping::now());
   /// Never null; a file that cannot be opened gives a stopped recorder.
-  static std::unique_ptr<Recorder> open_file(const std::string& path, WriterOptions options);
+  static std::unique_ptr<Recorder> open_file(const std::string& path, WriterOptions options,
+                                             ClockMapping clock = ClockMapping::now());
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
@@ -156,6 +249,8 @@ class Recorder {
   bool record_ground_truth(const FrameRecord& f, std::int64_t now_ns);
   bool record_transforms(std::int64_t t_ns, std::span<const Transform> transforms,
                          std::int64_t now_ns);
+  /// The Agent's bones at `t_ns` on /agent/bones.
+  bool record_bones(std::int64_t t_ns, std::span<const Bone> bones, std::int64_t now_ns);
   bool record_event(std::int64_t t_ns, EventKind kind, std::string_view source,
                     std::string_view message, std::int64_t now_ns);
 
@@ -190,6 +285,7 @@ class Recorder {
   std::uint64_t rejected() const { return rejected_; }
   const std::string& last_rejection() const { return last_rejection_; }
   const Writer& writer() const { return writer_; }
+  const ClockMapping& clock() const { return clock_; }
 
  private:
   struct DeviceChannels {
@@ -200,6 +296,7 @@ class Recorder {
     std::uint32_t imu_seq = 0;
     std::uint32_t glove_seq = 0;
   };
+  std::uint16_t protobuf_schema_id(std::uint16_t& id, std::string_view full_name);
   bool write(std::uint16_t channel, std::uint32_t& seq, std::int64_t t_ns,
              std::span<const std::uint8_t> data, std::int64_t now_ns);
   bool reject(std::string why);
@@ -215,8 +312,10 @@ class Recorder {
   std::uint16_t frame_schema_ = 0;
   std::uint16_t event_schema_ = 0;
   std::uint16_t tf_schema_ = 0;
-  std::uint16_t frames_ = 0, truth_ = 0, events_ = 0, tf_ = 0;
-  std::uint32_t frames_seq_ = 0, truth_seq_ = 0, events_seq_ = 0, tf_seq_ = 0;
+  std::uint16_t scene_schema_ = 0;
+  std::uint16_t frames_ = 0, truth_ = 0, events_ = 0, tf_ = 0, bones_ = 0;
+  std::uint32_t frames_seq_ = 0, truth_seq_ = 0, events_seq_ = 0, tf_seq_ = 0, bones_seq_ = 0;
+  ClockMapping clock_;
   std::uint64_t dropped_ = 0;
   std::uint64_t rejected_ = 0;
   std::string last_rejection_;

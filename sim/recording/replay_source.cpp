@@ -82,6 +82,11 @@ std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
   s->recorded_ = std::move(config);
   s->reader_errors_ = reader.errors();
   s->reader_error_count_ = reader.error_count();
+  // Log times are wall-clock (format v2) or the monotonic times (v1):
+  // the offset turns either back into the recorded CLOCK_MONOTONIC times.
+  const auto clock = mcap::read_clock(reader, error);
+  if (!clock) return nullptr;
+  const std::int64_t offset = clock->offset_ns();
 
   std::map<std::uint16_t, std::uint16_t> device_of_channel;  // packet channels
   std::map<std::string, std::uint16_t> device_index;
@@ -109,7 +114,12 @@ std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
   for (std::size_t i = 0; i < reader.chunks().size(); ++i) s->chunks_[i] = reader.retained_chunk(i);
   Packet header;  // the fields of each packet; its bytes stay where they are
   reader.for_each_message(mcap::Order::log_time, [&](const mcap::MessageRef& m) {
-    if (m.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 4)) {
+    if (m.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 2)) {
+      skip(m, "log time out of range");
+      return true;
+    }
+    const std::int64_t t = static_cast<std::int64_t>(m.log_time) - offset;
+    if (t < 0 || t > std::numeric_limits<std::int64_t>::max() / 4) {
       skip(m, "log time out of range");
       return true;
     }
@@ -134,7 +144,7 @@ std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
         e.offset = static_cast<std::uint32_t>(s->bytes_.size());
         s->bytes_.insert(s->bytes_.end(), payload.begin(), payload.end());
       }
-      e.t_ns = static_cast<std::int64_t>(m.log_time);
+      e.t_ns = t;
       e.seq = header.seq;
       e.size = static_cast<std::uint32_t>(payload.size());
       e.can_id = header.can_id;
@@ -149,13 +159,13 @@ std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
     }
     if (s->options_.calibration_events && m.channel && m.channel->topic == "/events") {
       std::string why;
-      const auto plan = calibration_event_plan(m.data, why);
+      const auto plan = calibration_event_plan(m.channel->message_encoding, m.data, why);
       if (!plan) {
         if (!why.empty()) skip(m, why);
         return true;
       }
       Entry e{};
-      e.t_ns = static_cast<std::int64_t>(m.log_time);
+      e.t_ns = t;
       e.device = kCalibration;
       e.offset = static_cast<std::uint32_t>(s->plans_.size());
       s->plans_.push_back(*plan);

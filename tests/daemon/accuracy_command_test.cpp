@@ -105,12 +105,12 @@ struct AccuracyCommand : test::RecordingFiles {
       if (truth) {
         mcap::FrameRecord shifted = rec;
         shifted.t_ns += s.truth_shift_ns;
-        const auto b = mcap::encode_frame(shifted);
+        const auto b = mcap::encode_frame_v1(shifted);
         w->write_message(truth, seq, static_cast<std::uint64_t>(shifted.t_ns),
                          static_cast<std::uint64_t>(shifted.t_ns), b, t);
       }
       if (s.edit) s.edit(rec);
-      const auto b = mcap::encode_frame(rec);
+      const auto b = mcap::encode_frame_v1(rec);
       w->write_message(frames, seq++, static_cast<std::uint64_t>(t), static_cast<std::uint64_t>(t),
                        b, t);
     }

@@ -71,9 +71,9 @@ TEST_F(ExportCsvCommand, CellsAreTheRecordedFramesInDegreesWithTheTruthBeside) {
   r.for_each_message(mcap::Order::log_time, [&](const mcap::MessageRef& m) {
     std::string why;
     if (m.channel && m.channel->topic == "/frames")
-      frames.push_back(*mcap::decode_frame(m.data, why));
+      frames.push_back(*mcap::decode_frame(m.channel->message_encoding, m.data, why));
     if (m.channel && m.channel->topic == "/ground_truth") {
-      auto t = mcap::decode_frame(m.data, why);
+      auto t = mcap::decode_frame(m.channel->message_encoding, m.data, why);
       truth[t->t_ns] = *t;
     }
     return true;

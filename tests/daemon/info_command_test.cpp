@@ -36,7 +36,8 @@ TEST_F(InfoCommand, ListsAnIntactRecording) {
                      "demtrack.Packet (demtrack.layout), 101 messages"),
             std::string::npos)
       << out;
-  EXPECT_NE(out.find("/frames  [demtrack.frame.v1]"), std::string::npos);
+  EXPECT_NE(out.find("/frames  [protobuf] schema demtrack.msg.Frame (protobuf)"), std::string::npos)
+      << out;
   EXPECT_NE(out.find("devices:     2\n"), std::string::npos);
   EXPECT_NE(out.find("hid:5d70:0001:sn=G1  transport hid, codec 5dt-ultra, profile "
                      "5dt-ultra-14-right"),

@@ -27,6 +27,7 @@ struct ChunkClock : test::RecordingFiles {
     RecordingOptions ro;
     ro.path = path(name);
     ro.chunk_age_on_record_time = on_record_time;
+    ro.clock = mcap::ClockMapping{0, 1'798'000'000'000'000'000};  // fixed log times
     std::string error;
     const auto skeleton = skel::Skeleton::from_measurements({});
     auto sink = RecordingSink::open(ro, skeleton, error);

@@ -37,10 +37,12 @@ TEST_F(RecoverCommand, RebuildsACutRecording) {
   const auto orig = mcap::Reader::open_file(full).read_all();
   for (std::size_t i = 0; i < msgs.size(); ++i) ASSERT_EQ(msgs[i], orig[i]) << i;
   EXPECT_EQ(r.attachments().size(), 1U);
-  // The recorder's own "demtrack.recording" and the fixture's "demtrack.pipeline".
-  ASSERT_EQ(r.metadata().size(), 2U);
+  // The recorder's own "demtrack.recording" and "demtrack.clock", and the
+  // fixture's "demtrack.pipeline".
+  ASSERT_EQ(r.metadata().size(), 3U);
   EXPECT_EQ(r.metadata()[0].metadata.name, "demtrack.recording");
-  EXPECT_EQ(r.metadata()[1].metadata.name, "demtrack.pipeline");
+  EXPECT_EQ(r.metadata()[1].metadata.name, "demtrack.clock");
+  EXPECT_EQ(r.metadata()[2].metadata.name, "demtrack.pipeline");
 }
 
 TEST_F(RecoverCommand, IntactInputAndExplicitOutput) {

@@ -39,7 +39,8 @@ class RecordingFiles : public ::testing::Test {
     std::string p = path(name);
     mcap::WriterOptions wo;
     wo.chunk_size = 4096;
-    auto rec = mcap::Recorder::open_file(p, wo);
+    // A zero clock offset: log times equal the record times the tests name.
+    auto rec = mcap::Recorder::open_file(p, wo, mcap::ClockMapping{});
     rec->add_device({"usb:2639:0003:sn=T1", Transport::usb, "xbus", "xsens-mti-usb"});
     rec->add_device({"hid:5d70:0001:sn=G1", Transport::hid, "5dt-ultra", "5dt-ultra-14-right"});
     rec->attach_profile("xsens-mti-usb.toml", "application/toml", "name = \"xsens-mti-usb\"\n", 0);

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "sim/mcap/mcap_reader.hpp"
+#include "sim/recording/recording.hpp"
 #include "sim/mcap/mcap_recover.hpp"
 #include "subprocess_test_support.hpp"
 
@@ -94,8 +95,12 @@ TEST(SigkillRecording, RecoveredFileKeepsDataUpToTheKill) {
 
   std::int64_t last = 0;
   std::uint64_t frames = 0;
+  // Log times are wall-clock; the kill time is CLOCK_MONOTONIC.
+  std::string clock_error;
+  const auto clock = mcap::read_clock(reader, clock_error);
+  ASSERT_TRUE(clock) << clock_error;
   reader.for_each_message(mcap::Order::file, [&](const mcap::MessageRef& m) {
-    last = std::max(last, static_cast<std::int64_t>(m.log_time));
+    last = std::max(last, static_cast<std::int64_t>(m.log_time) - clock->offset_ns());
     if (m.channel->topic == "/frames") ++frames;
     return true;
   });

@@ -67,13 +67,14 @@ TEST_F(SimCommand, RecordsTruthAndFramesThatReplayBitIdentically) {
   src->run([&](const fusion::Frame& f) { replayed.push_back(to_frame_record(f, skeleton)); });
   ASSERT_EQ(replayed.size(), frames.size());
   for (std::size_t i = 0; i < frames.size(); ++i) {
-    const auto recorded = mcap::decode_frame(frames[i].data, error);
+    const auto recorded = mcap::decode_frame(mcap::kProtobufEncoding, frames[i].data, error);
     ASSERT_TRUE(recorded) << error;
     ASSERT_EQ(*recorded, replayed[i]) << "frame " << i;
   }
 
   // The truth's joints are the skeleton's, with finite DEM poses.
-  const auto truth = mcap::decode_frame(topics.at("/ground_truth").front().data, error);
+  const auto truth =
+      mcap::decode_frame(mcap::kProtobufEncoding, topics.at("/ground_truth").front().data, error);
   ASSERT_TRUE(truth) << error;
   ASSERT_EQ(truth->joints.size(), skel::kJointCount);
   EXPECT_EQ(truth->joints[0].name, skel::joint_name(0));
@@ -152,7 +153,8 @@ TEST_F(SimCommand, PerformsTheNamedCalibrationPlan) {
       const std::string& topic = reader.channels().at(m.channel_id).topic;
       std::string why;
       if (topic == "/events") {
-        if (const auto plan = sim::calibration_event_plan(m.data, why)) plans.push_back(plan->name);
+        if (const auto plan = sim::calibration_event_plan(mcap::kProtobufEncoding, m.data, why))
+          plans.push_back(plan->name);
       } else if (topic == "/frames") {
         if (!first_frame_ns) first_frame_ns = m.log_time;
         last_frame_ns = m.log_time;

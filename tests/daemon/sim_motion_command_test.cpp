@@ -66,7 +66,7 @@ TEST_F(SimMotion, EveryDevClipRecordsAMovingFiniteTruth) {
     std::string error;
     for (const auto& msg : reader.read_all()) {
       if (reader.channels().at(msg.channel_id).topic != "/ground_truth") continue;
-      auto f = mcap::decode_frame(msg.data, error);
+      auto f = mcap::decode_frame(mcap::kProtobufEncoding, msg.data, error);
       ASSERT_TRUE(f) << error;
       truth.push_back(std::move(*f));
     }
@@ -95,6 +95,7 @@ TEST_F(SimMotion, SameClipAndSeedSameBytes) {
     o.duration_s = 1;
     o.calibration = false;
     o.seed = 9;
+    o.wall_clock_ns = 1'798'000'000'000'000'000;  // the same start: the same log times
     std::ostringstream out, err;
     ASSERT_EQ(run_sim_command(o, out, err), 0) << err.str();
     if (run == 0)

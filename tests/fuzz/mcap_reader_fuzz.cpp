@@ -21,9 +21,12 @@ std::uint64_t touch(const Reader& r, Order order) {
     std::string err;
     const auto& enc = m.channel->message_encoding;
     if (enc == "demtrack.packet.v1") (void)decode_packet(m.data, "fuzz", err);
-    if (enc == "demtrack.imu_sample.v1") (void)decode_imu_sample(m.data, "fuzz", err);
-    if (enc == "demtrack.glove_sample.v1") (void)decode_glove_sample(m.data, "fuzz", err);
-    if (enc == "demtrack.frame.v1") (void)decode_frame(m.data, err);
+    // Each decoder on every message: protobuf and the v1 layouts alike.
+    const std::string& topic = m.channel->topic;
+    if (topic.ends_with("/imu")) (void)decode_imu_sample(enc, m.data, "fuzz", err);
+    if (topic.ends_with("/glove")) (void)decode_glove_sample(enc, m.data, "fuzz", err);
+    if (topic == "/frames" || topic == "/ground_truth") (void)decode_frame(enc, m.data, err);
+    if (topic == "/events") (void)decode_event(enc, m.data, err);
     return true;
   });
   return sum;

@@ -1,5 +1,6 @@
 # sim/ suites: one executable per *_test.cpp.
-demtrack_tests_in(${CMAKE_CURRENT_SOURCE_DIR} LIBS demtrack_sim LABELS sim)
+# demtrack_recording_proto: mcap_recording_test parses the messages with the generated types.
+demtrack_tests_in(${CMAKE_CURRENT_SOURCE_DIR} LIBS demtrack_sim demtrack_recording_proto LABELS sim)
 
 # MCAP conformance: files from our writer read by the reference TypeScript
 # reader (@mcap/core, test-only npm packages; scripts/install-npm-tools).

@@ -6,6 +6,11 @@
 #include <cmath>
 #include <limits>
 
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/descriptor.pb.h>
+
+#include "foxglove/FrameTransforms.pb.h"
+#include "foxglove/SceneUpdate.pb.h"
 #include "sim/mcap/mcap_reader.hpp"
 #include "sim/recording/recording.hpp"
 
@@ -76,23 +81,35 @@ TEST(McapRecording, ImuSampleEncodingRoundTripsBitExactly) {
   s.status.clipping_gyro = true;
   s.status.raw = 0xABCD1234;
   std::string err;
-  const auto b = encode_imu_sample(s);
-  const auto back = decode_imu_sample(b, "imu7", err);
-  ASSERT_TRUE(back) << err;
-  EXPECT_EQ(encode_imu_sample(*back), b);
-  EXPECT_EQ(*back->gyro, *s.gyro);
-  EXPECT_EQ(back->orientation->coeffs(), s.orientation->coeffs());
-  EXPECT_FALSE(back->free_accel.has_value());
-  EXPECT_FALSE(back->delta_q.has_value());
-  EXPECT_EQ(back->frame, EarthFrame::ned);
-  EXPECT_EQ(back->mag_unit, MagUnit::normalized);
-  EXPECT_TRUE(back->status.orientation_valid);
-  EXPECT_TRUE(back->status.clipping_gyro);
-  EXPECT_FALSE(back->status.clipping_acc);
-  EXPECT_EQ(back->status.raw, 0xABCD1234U);
-  EXPECT_EQ(*back->device_ns, -5);
+  for (const bool v1 : {false, true}) {
+    const auto b = v1 ? encode_imu_sample_v1(s) : encode_imu_sample(s);
+    const auto back = decode_imu_sample(v1 ? "demtrack.imu_sample.v1" : "protobuf", b, "imu7", err);
+    ASSERT_TRUE(back) << err;
+    EXPECT_EQ(v1 ? encode_imu_sample_v1(*back) : encode_imu_sample(*back), b);
+    EXPECT_EQ(*back->gyro, *s.gyro);
+    EXPECT_EQ(back->orientation->coeffs(), s.orientation->coeffs());
+    EXPECT_FALSE(back->free_accel.has_value());
+    EXPECT_FALSE(back->delta_q.has_value());
+    EXPECT_EQ(back->frame, EarthFrame::ned);
+    EXPECT_EQ(back->mag_unit, MagUnit::normalized);
+    EXPECT_TRUE(back->status.orientation_valid);
+    EXPECT_TRUE(back->status.clipping_gyro);
+    EXPECT_FALSE(back->status.clipping_acc);
+    EXPECT_EQ(back->status.raw, 0xABCD1234U);
+    EXPECT_EQ(*back->device_ns, -5);
+    EXPECT_EQ(*back->counter, 77U);
+    EXPECT_EQ(back->host_ns, 42);
+    EXPECT_EQ(back->sensor, 3);
+  }
+  // Every cut of a v1 layout is refused (protobuf has no length to check:
+  // a cut at a field boundary is a shorter valid message).
+  const auto b = encode_imu_sample_v1(s);
   for (std::size_t n = 0; n < b.size(); ++n)
-    EXPECT_FALSE(decode_imu_sample(std::span(b.data(), n), "x", err)) << n;
+    EXPECT_FALSE(decode_imu_sample_v1(std::span(b.data(), n), "x", err)) << n;
+  EXPECT_FALSE(decode_imu_sample("demtrack.layout", b, "x", err));
+  EXPECT_NE(err.find("unknown message encoding"), std::string::npos) << err;
+  const std::vector<std::uint8_t> garbage = {0xFF, 0xFF, 0xFF};
+  EXPECT_FALSE(decode_imu_sample("protobuf", garbage, "x", err));
 }
 
 TEST(McapRecording, GloveSampleAndFrameEncodingsRoundTrip) {
@@ -104,53 +121,118 @@ TEST(McapRecording, GloveSampleAndFrameEncodingsRoundTrip) {
   g.set(GloveSensor::index_near, 1234, 1234 / 4096.0);
   g.set(GloveSensor::wrist_roll, -3, -3);
   std::string err;
-  const auto gb = encode_glove_sample(g);
-  const auto gback = decode_glove_sample(gb, "glove0", err);
-  ASSERT_TRUE(gback) << err;
-  EXPECT_EQ(gback->present, g.present);
-  EXPECT_EQ(gback->raw, g.raw);
-  EXPECT_EQ(gback->normalized, g.normalized);
-  EXPECT_EQ(gback->hand, Hand::left);
-  EXPECT_FALSE(gback->device_ns.has_value());
-  EXPECT_EQ(*gback->counter, 5U);
+  for (const bool v1 : {false, true}) {
+    const auto gb = v1 ? encode_glove_sample_v1(g) : encode_glove_sample(g);
+    const auto gback =
+        decode_glove_sample(v1 ? "demtrack.glove_sample.v1" : "protobuf", gb, "glove0", err);
+    ASSERT_TRUE(gback) << err;
+    EXPECT_EQ(gback->present, g.present);
+    EXPECT_EQ(gback->raw, g.raw);
+    EXPECT_EQ(gback->normalized, g.normalized);
+    EXPECT_EQ(gback->hand, Hand::left);
+    EXPECT_FALSE(gback->device_ns.has_value());
+    EXPECT_EQ(*gback->counter, 5U);
+    EXPECT_EQ(gback->host_ns, 99);
+  }
 
   FrameRecord f;
   f.t_ns = 1'000;
   f.joints.push_back({"wrist", {0.1, 0.2, 0.3, 0.01, 0.02, 0.03}, {1, 2, 3, 4, 5, 6}, 7});
   f.joints.push_back({"index_tip", {}, {}, 0});
-  const auto fb = encode_frame(f);
-  const auto fback = decode_frame(fb, err);
+  // Exact to the bit, -0.0, subnormals and a pose source the schema does
+  // not name included.
+  f.joints.push_back({"odd", {-0.0, 5e-324, -1e308, 0, 0, 0}, {0, 0, -0.0, 0, 0, 0}, 0x7F1F});
+  const auto pb = encode_frame(f);
+  const auto pback = decode_frame("protobuf", pb, err);
+  ASSERT_TRUE(pback) << err;
+  EXPECT_EQ(*pback, f);
+  EXPECT_TRUE(std::signbit(pback->joints[2].pose[0]));
+  EXPECT_TRUE(std::signbit(pback->joints[2].velocity[2]));
+  const auto fb = encode_frame_v1(f);
+  const auto fback = decode_frame("demtrack.frame.v1", fb, err);
   ASSERT_TRUE(fback) << err;
   EXPECT_EQ(*fback, f);
   for (std::size_t n = 0; n < fb.size(); ++n)
-    EXPECT_FALSE(decode_frame(std::span(fb.data(), n), err)) << n;
+    EXPECT_FALSE(decode_frame_v1(std::span(fb.data(), n), err)) << n;
   // A joint count that cannot fit is refused before any allocation.
   auto lie = fb;
   lie[4] = lie[5] = lie[6] = lie[7] = 0xFF;
-  EXPECT_FALSE(decode_frame(lie, err));
+  EXPECT_FALSE(decode_frame_v1(lie, err));
   EXPECT_NE(err.find("cannot fit"), std::string::npos);
+  EXPECT_FALSE(decode_frame("json", pb, err));
 }
 
-TEST(McapRecording, FrameTransformsJsonIsFoxgloveShaped) {
+TEST(McapRecording, EventsDecodeFromProtobufAndFromTheOlderJson) {
+  const EventRecord e{800, EventKind::error, "imu0", "bad \"checksum\""};
+  std::string err;
+  const auto back = decode_event("protobuf", encode_event(e), err);
+  ASSERT_TRUE(back) << err;
+  EXPECT_EQ(*back, e);
+  const std::string json =
+      R"({"t_ns":800,"kind":"error","source":"imu0","message":"bad \"checksum\""})";
+  const auto old = decode_event(
+      "json", std::span(reinterpret_cast<const std::uint8_t*>(json.data()), json.size()), err);
+  ASSERT_TRUE(old) << err;
+  EXPECT_EQ(*old, e);
+  const std::string not_event = R"({"t_ns":"x","kind":"state"})";
+  EXPECT_FALSE(decode_event(
+      "json", std::span(reinterpret_cast<const std::uint8_t*>(not_event.data()), not_event.size()),
+      err));
+}
+
+TEST(McapRecording, FoxgloveMessagesParseAsTheirSchemas) {
   const Transform t[] = {
       {"world", "torso", Eigen::Vector3d(0, 0.5, 1.25), Eigen::Quaterniond::Identity()},
-      {"torso", "arm \"r\"", Eigen::Vector3d(0.1, 0, 0), Eigen::Quaterniond(0, 1, 0, 0)}};
-  const auto json = frame_transforms_json(3'000'000'123, t);
-  ASSERT_TRUE(json);
-  EXPECT_EQ(*json,
-            "{\"transforms\":[{\"timestamp\":{\"sec\":3,\"nsec\":123},\"parent_frame_id\":"
-            "\"world\",\"child_frame_id\":"
-            "\"torso\",\"translation\":{\"x\":0.0,\"y\":0.5,\"z\":1.25},\"rotation\":{\"x\":0.0,"
-            "\"y\":0.0,\"z\":0.0,\"w\":1.0}},"
-            "{\"timestamp\":{\"sec\":3,\"nsec\":123},\"parent_frame_id\":\"torso\",\"child_frame_"
-            "id\":\"arm \\\"r\\\"\","
-            "\"translation\":{\"x\":0.1,\"y\":0.0,\"z\":0.0},\"rotation\":{\"x\":1.0,\"y\":0.0,"
-            "\"z\":0.0,\"w\":0.0}}]}");
+      {"torso", "arm", Eigen::Vector3d(0.1, 0, 0), Eigen::Quaterniond(0, 1, 0, 0)}};
+  const auto bytes = encode_frame_transforms(3'000'000'123, t);
+  ASSERT_TRUE(bytes);
+  foxglove::FrameTransforms m;
+  ASSERT_TRUE(m.ParseFromArray(bytes->data(), static_cast<int>(bytes->size())));
+  ASSERT_EQ(m.transforms_size(), 2);
+  EXPECT_EQ(m.transforms(1).timestamp().seconds(), 3);
+  EXPECT_EQ(m.transforms(1).timestamp().nanos(), 123);
+  EXPECT_EQ(m.transforms(1).parent_frame_id(), "torso");
+  EXPECT_EQ(m.transforms(1).child_frame_id(), "arm");
+  EXPECT_EQ(m.transforms(1).translation().x(), 0.1);
+  EXPECT_EQ(m.transforms(1).rotation().x(), 1.0);
+  EXPECT_EQ(m.transforms(0).rotation().w(), 1.0);
   const Transform nan[] = {
       {"a", "b", Eigen::Vector3d(std::nan(""), 0, 0), Eigen::Quaterniond::Identity()}};
-  EXPECT_FALSE(frame_transforms_json(0, nan));
-  EXPECT_FALSE(frame_transforms_json(-1, t));
-  EXPECT_NE(frame_transforms_schema().find("\"foxglove.FrameTransforms\""), std::string::npos);
+  EXPECT_FALSE(encode_frame_transforms(0, nan));
+  EXPECT_FALSE(encode_frame_transforms(-1, t));
+
+  const Bone bones[] = {{"spine", Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, 1.3)},
+                        {"head", Eigen::Vector3d(0, 0, 1.3), Eigen::Vector3d(0, 0.1, 1.6)}};
+  const auto scene = encode_bones_scene(5'000'000'000, bones);
+  ASSERT_TRUE(scene);
+  foxglove::SceneUpdate u;
+  ASSERT_TRUE(u.ParseFromArray(scene->data(), static_cast<int>(scene->size())));
+  ASSERT_EQ(u.entities_size(), 1);
+  const auto& e = u.entities(0);
+  EXPECT_EQ(e.frame_id(), "world");
+  EXPECT_EQ(e.timestamp().seconds(), 5);
+  ASSERT_EQ(e.lines_size(), 1);
+  EXPECT_EQ(e.lines(0).type(), foxglove::LinePrimitive::LINE_LIST);
+  ASSERT_EQ(e.lines(0).points_size(), 4);  // two points per bone
+  EXPECT_EQ(e.lines(0).points(3).y(), 0.1);
+  EXPECT_EQ(e.spheres_size(), 2);  // one per joint at the bone's end
+  const Bone bad[] = {{"x", Eigen::Vector3d(0, 0, std::nan("")), Eigen::Vector3d::Zero()}};
+  EXPECT_FALSE(encode_bones_scene(0, bad));
+}
+
+TEST(McapRecording, SchemasAreFileDescriptorSetsWithEveryImport) {
+  for (const char* name :
+       {"demtrack.msg.ImuSample", "demtrack.msg.GloveSample", "demtrack.msg.Frame",
+        "demtrack.msg.Event", "foxglove.FrameTransforms", "foxglove.SceneUpdate"}) {
+    const auto data = protobuf_schema(name);
+    google::protobuf::FileDescriptorSet set;
+    ASSERT_TRUE(set.ParseFromArray(data.data(), static_cast<int>(data.size()))) << name;
+    // A fresh pool builds every file from the set alone, imports first.
+    google::protobuf::DescriptorPool pool;
+    for (const auto& f : set.file()) ASSERT_TRUE(pool.BuildFile(f)) << name << ": " << f.name();
+    EXPECT_TRUE(pool.FindMessageTypeByName(name)) << name;
+  }
+  EXPECT_TRUE(protobuf_schema("demtrack.msg.Nothing").empty());
 }
 
 TEST(McapRecording, SessionHasTheConventionalChannelsAndAttachments) {
@@ -184,6 +266,8 @@ TEST(McapRecording, SessionHasTheConventionalChannelsAndAttachments) {
     const Transform t[] = {
         {"world", "wrist", Eigen::Vector3d(0, 0, 1), Eigen::Quaterniond::Identity()}};
     ASSERT_TRUE(rec.record_transforms(700, t, 0));
+    const Bone b[] = {{"wrist", Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1)}};
+    ASSERT_TRUE(rec.record_bones(700, b, 0));
     ASSERT_TRUE(rec.record_event(800, EventKind::error, "imu0", "bad_checksum", 0));
     // Rejected, counted, not written.
     FrameRecord bad{900,
@@ -203,9 +287,9 @@ TEST(McapRecording, SessionHasTheConventionalChannelsAndAttachments) {
   for (const auto& [id, c] : r.channels()) by_topic[c.topic] = &c;
   for (const char* topic :
        {"/devices/imu0/packets", "/devices/can0:0x123/packets", "/devices/imu0/imu",
-        "/devices/glove1/glove", "/frames", "/ground_truth", "/tf", "/events"})
+        "/devices/glove1/glove", "/frames", "/ground_truth", "/tf", "/events", "/agent/bones"})
     EXPECT_EQ(by_topic.count(topic), 1U) << topic;
-  ASSERT_EQ(by_topic.size(), 8U);
+  ASSERT_EQ(by_topic.size(), 9U);
   const Channel& pk = *by_topic["/devices/imu0/packets"];
   EXPECT_EQ(pk.metadata.at("device_id"), "imu0");
   EXPECT_EQ(pk.metadata.at("transport"), "usb");
@@ -214,16 +298,28 @@ TEST(McapRecording, SessionHasTheConventionalChannelsAndAttachments) {
   EXPECT_EQ(by_topic["/devices/can0:0x123/packets"]->metadata.at("transport"), "can");
   const Schema& tf_schema = r.schemas().at(by_topic["/tf"]->schema_id);
   EXPECT_EQ(tf_schema.name, "foxglove.FrameTransforms");
-  EXPECT_EQ(tf_schema.encoding, "jsonschema");
-  EXPECT_EQ(by_topic["/tf"]->message_encoding, "json");
+  EXPECT_EQ(tf_schema.encoding, "protobuf");
+  EXPECT_EQ(by_topic["/tf"]->message_encoding, "protobuf");
+  EXPECT_EQ(r.schemas().at(by_topic["/agent/bones"]->schema_id).name, "foxglove.SceneUpdate");
+  for (const char* topic : {"/devices/imu0/imu", "/devices/glove1/glove", "/frames",
+                            "/ground_truth", "/events", "/agent/bones"}) {
+    EXPECT_EQ(by_topic[topic]->message_encoding, "protobuf") << topic;
+    EXPECT_EQ(r.schemas().at(by_topic[topic]->schema_id).encoding, "protobuf") << topic;
+  }
   EXPECT_EQ(r.schemas().at(pk.schema_id).name, "demtrack.Packet");
 
   std::vector<std::string> names;
   for (const auto& a : r.attachments()) names.push_back(a.attachment.name);
   EXPECT_EQ(names, (std::vector<std::string>{"config/demtrackd.toml", "profiles/xsens-dot.toml",
                                              "calibration/t1.toml"}));
-  ASSERT_GE(r.metadata().size(), 1U);
+  ASSERT_GE(r.metadata().size(), 2U);
   EXPECT_EQ(r.metadata()[0].metadata.name, "demtrack.recording");
+  std::string clock_error;
+  const auto clock = read_clock(r, clock_error);
+  ASSERT_TRUE(clock) << clock_error;
+  // The wall clock of now: some time after 2020, the offset to it fixed.
+  EXPECT_GT(clock->realtime_ns, 1'577'836'800'000'000'000);
+  const std::int64_t offset = clock->offset_ns();
 
   // Messages decode back to what went in.
   std::uint64_t n = 0;
@@ -236,19 +332,19 @@ TEST(McapRecording, SessionHasTheConventionalChannelsAndAttachments) {
       if (back) {
         EXPECT_EQ(back->bytes, sample_packet().bytes);
       }
-      EXPECT_EQ(m.log_time, static_cast<std::uint64_t>(sample_packet().t_ns));
+      EXPECT_EQ(m.log_time, static_cast<std::uint64_t>(sample_packet().t_ns + offset));
+      EXPECT_EQ(m.publish_time, m.log_time);
     } else if (m.channel->topic == "/devices/imu0/imu") {
-      const auto back = decode_imu_sample(m.data, "imu0", err);
+      const auto back = decode_imu_sample(m.channel->message_encoding, m.data, "imu0", err);
       EXPECT_TRUE(back && back->gyro && *back->gyro == Eigen::Vector3d(1, 2, 3)) << err;
+      EXPECT_EQ(m.log_time, static_cast<std::uint64_t>(500 + offset));
     } else if (m.channel->topic == "/events") {
-      const std::string text(m.data.begin(), m.data.end());
-      EXPECT_EQ(
-          text,
-          "{\"t_ns\":800,\"kind\":\"error\",\"source\":\"imu0\",\"message\":\"bad_checksum\"}");
+      const auto e = decode_event(m.channel->message_encoding, m.data, err);
+      EXPECT_EQ(e, (EventRecord{800, EventKind::error, "imu0", "bad_checksum"})) << err;
     }
     return true;
   });
-  EXPECT_EQ(n, 8U);
+  EXPECT_EQ(n, 9U);
 }
 
 TEST(McapRecording, AFullDiskStopsTheRecordingOnly) {
@@ -279,7 +375,7 @@ TEST(McapRecording, SameSessionGivesTheSameBytes) {
   auto run = [] {
     auto owned = std::make_unique<MemoryOutput>();
     MemoryOutput* mem = owned.get();
-    Recorder rec(std::move(owned), {});
+    Recorder rec(std::move(owned), {}, ClockMapping{5, 1'798'000'000'000'000'000});
     for (int i = 0; i < 500; ++i) {
       Packet p = sample_packet();
       p.t_ns = i * 1'000'000;

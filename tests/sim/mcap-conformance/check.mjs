@@ -96,7 +96,7 @@ async function checkFile(file) {
   const tf = [...reader.channelsById.values()].find((c) => c.topic === "/tf");
   if (tf) {
     const s = reader.schemasById.get(tf.schemaId);
-    check(file, s?.name === "foxglove.FrameTransforms" && s?.encoding === "jsonschema" && tf.messageEncoding === "json", "/tf is not foxglove.FrameTransforms/json");
+    check(file, s?.name === "foxglove.FrameTransforms" && s?.encoding === "protobuf" && tf.messageEncoding === "protobuf", "/tf is not foxglove.FrameTransforms/protobuf");
   }
 
   // Messages through the index, in log-time order, with chunk CRCs checked.
