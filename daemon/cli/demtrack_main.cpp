@@ -8,6 +8,7 @@
 #include "daemon/cli/accuracy_command.hpp"
 #include "daemon/cli/calibrate_command.hpp"
 #include "daemon/cli/config_command.hpp"
+#include "daemon/cli/convert_command.hpp"
 #include "daemon/cli/devices_command.hpp"
 #include "daemon/cli/export_bvh_command.hpp"
 #include "daemon/cli/export_csv_command.hpp"
@@ -36,6 +37,7 @@ int main(int argc, char** argv) try {
   demtrack::daemon::add_imu_filter_command(app, exit_code);
   demtrack::daemon::add_info_command(app, exit_code);
   demtrack::daemon::add_recover_command(app, exit_code);
+  demtrack::daemon::add_convert_command(app, exit_code);
   demtrack::daemon::add_export_bvh_command(app, exit_code);
   demtrack::daemon::add_export_csv_command(app, exit_code);
   demtrack::daemon::add_check_config_command(app, exit_code);
