@@ -11,6 +11,15 @@ add_test(NAME vmc_osc_conformance
           $<TARGET_FILE:vmc_conformance_writer> ${CMAKE_CURRENT_BINARY_DIR}/vmc-osc-conformance)
 set_tests_properties(vmc_osc_conformance PROPERTIES LABELS "daemon;conformance" SKIP_RETURN_CODE 77 TIMEOUT 120)
 
+# Recordings as Foxglove reads them: every channel of a `demtrack sim`
+# session and of a live demtrackd station decoded by @mcap/core and
+# protobufjs from the files' own schemas, foxglove.* compared with
+# @foxglove/schemas (test-only npm packages in tests/sim/mcap-conformance).
+add_test(NAME recording_encodings
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/sim/mcap-conformance/run-encodings.sh
+          $<TARGET_FILE:demtrack> $<TARGET_FILE:demtrackd> ${CMAKE_CURRENT_BINARY_DIR}/recording-encodings)
+set_tests_properties(recording_encodings PROPERTIES LABELS "daemon;conformance" SKIP_RETURN_CODE 77 TIMEOUT 120)
+
 # Suites that read what the VMC output sent do so with liblo
 # (liblo_osc_reader.hpp), a third-party OSC reader.
 foreach(t osc_liblo_conformance_test osc_message_test vmc_sink_test e2e_vmc_test
