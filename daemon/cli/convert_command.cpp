@@ -57,8 +57,8 @@ int run_convert(const ConvertCommandOptions& o, std::ostream& out, std::ostream&
     return 1;
   }
   out << "converted " << rep.messages << " messages (" << rep.bones
-      << " /agent/bones rebuilt from /tf) to " << o.output << "; log times = recorded + "
-      << rep.offset_ns << " ns"
+      << " /agent/bones and /agent/root_pose rebuilt from /tf) to " << o.output
+      << "; log times = recorded + " << rep.offset_ns << " ns"
       << (rep.estimated_clock ? " (wall clock estimated from the input's modification time)" : "")
       << "\n";
   if (rep.undecodable > 0 || rep.skipped_channels > 0)

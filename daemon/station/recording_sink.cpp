@@ -232,6 +232,8 @@ void RecordingSink::write(Item& item, std::int64_t now) {
       r.record_transforms(f.t_ns, tf, now);
       const auto bones = agent_bones(f, skeleton_);
       r.record_bones(f.t_ns, bones, now);
+      // The hips come first in kinematic order: parent "world".
+      if (!tf.empty()) r.record_root_pose(f.t_ns, tf.front(), now);
     }
   } else if (auto* truth = std::get_if<TruthItem>(&item)) {
     r.record_ground_truth(truth->record, now);

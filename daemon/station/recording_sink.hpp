@@ -1,7 +1,8 @@
 // The session recording: raw packets per device (with the device's
 // channel metadata), decoded samples, frames (/frames), joint frames
-// (/tf, foxglove.FrameTransforms) and the Agent's bones (/agent/bones,
-// foxglove.SceneUpdate) at tf_rate_hz, ground truth, events (/events) and the
+// (/tf, foxglove.FrameTransforms), the Agent's bones (/agent/bones,
+// foxglove.SceneUpdate) and root pose (/agent/root_pose,
+// foxglove.PoseInFrame) at tf_rate_hz, ground truth, events (/events) and the
 // configuration, profiles and calibration as attachments — the layout of
 // sim/recording/recording.hpp, with the pipeline configuration of
 // sim/recording/recorded_pipeline.hpp so `demtrack replay` needs nothing else.

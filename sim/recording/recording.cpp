@@ -577,6 +577,20 @@ bool Recorder::record_bones(std::int64_t t_ns, std::span<const Bone> bones, std:
   return write(bones_, bones_seq_, t_ns, *bytes, now_ns);
 }
 
+bool Recorder::record_root_pose(std::int64_t t_ns, const Transform& pose, std::int64_t now_ns) {
+  if (!recording()) return ++dropped_, false;
+  const auto bytes =
+      t_ns < 0 ? std::nullopt : encode_pose_in_frame(t_ns + clock_.offset_ns(), pose);
+  if (!bytes)
+    return reject("root pose at " + std::to_string(t_ns) +
+                  " ns: negative time or non-finite value");
+  if (root_ == 0) {
+    root_ = writer_.add_channel(protobuf_schema_id(pose_schema_, "foxglove.PoseInFrame"),
+                                "/agent/root_pose", kProtobufEncoding);
+  }
+  return write(root_, root_seq_, t_ns, *bytes, now_ns);
+}
+
 bool Recorder::record_event(std::int64_t t_ns, EventKind kind, std::string_view source,
                             std::string_view message, std::int64_t now_ns) {
   if (!recording()) return ++dropped_, false;

@@ -19,6 +19,8 @@
 //   /tf                           joint frames, protobuf foxglove.FrameTransforms
 //   /agent/bones                  the Agent's bones as lines and joint spheres in
 //                                 "world", protobuf foxglove.SceneUpdate
+//   /agent/root_pose              the root joint's (hips') pose in "world",
+//                                 protobuf foxglove.PoseInFrame
 // Protobuf channels follow the MCAP protobuf profile: schema encoding
 // "protobuf", schema data a serialized google.protobuf.FileDescriptorSet
 // (the .proto files are sim/recording/proto/), message encoding
@@ -190,6 +192,12 @@ struct Bone {
 std::optional<std::vector<std::uint8_t>> encode_bones_scene(std::int64_t wall_ns,
                                                             std::span<const Bone> bones);
 
+/// The protobuf foxglove.PoseInFrame of `pose` (child frame `pose.child`
+/// in frame `pose.parent`) stamped `wall_ns`; nullopt if a number is not
+/// finite or wall_ns < 0.
+std::optional<std::vector<std::uint8_t>> encode_pose_in_frame(std::int64_t wall_ns,
+                                                              const Transform& pose);
+
 /// The MCAP protobuf profile's schema data for one of our message types
 /// ("demtrack.msg.Frame", "foxglove.FrameTransforms", ...): a serialized
 /// google.protobuf.FileDescriptorSet holding its file and every file it
@@ -251,6 +259,8 @@ class Recorder {
                          std::int64_t now_ns);
   /// The Agent's bones at `t_ns` on /agent/bones.
   bool record_bones(std::int64_t t_ns, std::span<const Bone> bones, std::int64_t now_ns);
+  /// The root joint's pose in the world at `t_ns` on /agent/root_pose.
+  bool record_root_pose(std::int64_t t_ns, const Transform& pose, std::int64_t now_ns);
   bool record_event(std::int64_t t_ns, EventKind kind, std::string_view source,
                     std::string_view message, std::int64_t now_ns);
 
@@ -313,8 +323,10 @@ class Recorder {
   std::uint16_t event_schema_ = 0;
   std::uint16_t tf_schema_ = 0;
   std::uint16_t scene_schema_ = 0;
-  std::uint16_t frames_ = 0, truth_ = 0, events_ = 0, tf_ = 0, bones_ = 0;
-  std::uint32_t frames_seq_ = 0, truth_seq_ = 0, events_seq_ = 0, tf_seq_ = 0, bones_seq_ = 0;
+  std::uint16_t pose_schema_ = 0;
+  std::uint16_t frames_ = 0, truth_ = 0, events_ = 0, tf_ = 0, bones_ = 0, root_ = 0;
+  std::uint32_t frames_seq_ = 0, truth_seq_ = 0, events_seq_ = 0, tf_seq_ = 0, bones_seq_ = 0,
+                root_seq_ = 0;
   ClockMapping clock_;
   std::uint64_t dropped_ = 0;
   std::uint64_t rejected_ = 0;

@@ -175,6 +175,9 @@ ConvertReport convert_recording(const Reader& in, std::unique_ptr<Output> out,
           wrote = rec.record_transforms(t, *tf, t);
           const auto bones = bones_of(*tf);
           if (wrote && !bones.empty() && rec.record_bones(t, bones, t)) ++rep.bones;
+          if (wrote && !tf->empty() && tf->front().parent == "world" &&
+              rec.record_root_pose(t, tf->front(), t))
+            ++rep.bones;
         } else {
           why = "not foxglove.FrameTransforms JSON";
         }

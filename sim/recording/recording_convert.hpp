@@ -4,7 +4,8 @@
 // the Recorder, so the result has exactly the channels, schemas and
 // metadata a new session has. Packets, events, attachments and the
 // pipeline metadata are carried over unchanged, so the converted file
-// replays to the same frames. /agent/bones is rebuilt from /tf.
+// replays to the same frames. /agent/bones and /agent/root_pose are
+// rebuilt from /tf.
 //
 // The wall clock: a v1 file never read it. Unless the caller gives the
 // CLOCK_REALTIME of the first message, the file's modification time is
@@ -39,11 +40,11 @@ struct ConvertOptions {
 
 struct ConvertReport {
   bool ok = false;
-  bool stopped = false;                ///< progress() asked to stop
-  std::string error;                   ///< why not ok
-  std::uint64_t messages = 0;          ///< messages written
-  std::uint64_t bones = 0;             ///< of them, /agent/bones rebuilt from /tf
-  std::uint64_t undecodable = 0;       ///< input messages that did not decode, left out
+  bool stopped = false;           ///< progress() asked to stop
+  std::string error;              ///< why not ok
+  std::uint64_t messages = 0;     ///< messages written
+  std::uint64_t bones = 0;        ///< of them, /agent/bones and /agent/root_pose rebuilt from /tf
+  std::uint64_t undecodable = 0;  ///< input messages that did not decode, left out
   std::uint64_t skipped_channels = 0;  ///< channels of unknown kind, left out
   std::string first_problem;           ///< the first undecodable message or skipped channel
   std::int64_t offset_ns = 0;          ///< the clock mapping used (log = monotonic + offset)

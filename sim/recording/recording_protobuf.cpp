@@ -14,6 +14,7 @@
 #include "demtrack/GloveSample.pb.h"
 #include "demtrack/ImuSample.pb.h"
 #include "foxglove/FrameTransforms.pb.h"
+#include "foxglove/PoseInFrame.pb.h"
 #include "foxglove/SceneUpdate.pb.h"
 #include "sim/recording/recording.hpp"
 
@@ -359,6 +360,17 @@ std::optional<std::vector<std::uint8_t>> encode_bones_scene(std::int64_t wall_ns
     c->set_b(0.2);
     c->set_a(1.0);
   }
+  return serialize(m);
+}
+
+std::optional<std::vector<std::uint8_t>> encode_pose_in_frame(std::int64_t wall_ns,
+                                                              const Transform& pose) {
+  if (wall_ns < 0 || !finite(pose.translation_m) || !finite(pose.rotation)) return std::nullopt;
+  foxglove::PoseInFrame m;
+  stamp(*m.mutable_timestamp(), wall_ns);
+  m.set_frame_id(pose.parent);
+  put(*m.mutable_pose()->mutable_position(), pose.translation_m);
+  put(*m.mutable_pose()->mutable_orientation(), pose.rotation);
   return serialize(m);
 }
 

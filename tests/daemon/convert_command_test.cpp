@@ -166,6 +166,7 @@ TEST_F(Convert, EveryV1ChannelIsRewrittenAsProtobufWithTheSameValues) {
     return true;
   });
   EXPECT_EQ(seen, (std::map<std::string, int>{{"/agent/bones", 1},
+                                              {"/agent/root_pose", 1},
                                               {"/devices/glove0/glove", 1},
                                               {"/devices/imu0/imu", 1},
                                               {"/events", 1},

@@ -10,6 +10,7 @@
 #include <google/protobuf/descriptor.pb.h>
 
 #include "foxglove/FrameTransforms.pb.h"
+#include "foxglove/PoseInFrame.pb.h"
 #include "foxglove/SceneUpdate.pb.h"
 #include "sim/mcap/mcap_reader.hpp"
 #include "sim/recording/recording.hpp"
@@ -218,6 +219,16 @@ TEST(McapRecording, FoxgloveMessagesParseAsTheirSchemas) {
   EXPECT_EQ(e.spheres_size(), 2);  // one per joint at the bone's end
   const Bone bad[] = {{"x", Eigen::Vector3d(0, 0, std::nan("")), Eigen::Vector3d::Zero()}};
   EXPECT_FALSE(encode_bones_scene(0, bad));
+
+  const auto pose = encode_pose_in_frame(7'000'000'001, t[1]);
+  ASSERT_TRUE(pose);
+  foxglove::PoseInFrame p;
+  ASSERT_TRUE(p.ParseFromArray(pose->data(), static_cast<int>(pose->size())));
+  EXPECT_EQ(p.frame_id(), "torso");
+  EXPECT_EQ(p.timestamp().nanos(), 1);
+  EXPECT_EQ(p.pose().position().x(), 0.1);
+  EXPECT_EQ(p.pose().orientation().x(), 1.0);
+  EXPECT_FALSE(encode_pose_in_frame(0, nan[0]));
 }
 
 TEST(McapRecording, SchemasAreFileDescriptorSetsWithEveryImport) {
@@ -268,6 +279,7 @@ TEST(McapRecording, SessionHasTheConventionalChannelsAndAttachments) {
     ASSERT_TRUE(rec.record_transforms(700, t, 0));
     const Bone b[] = {{"wrist", Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1)}};
     ASSERT_TRUE(rec.record_bones(700, b, 0));
+    ASSERT_TRUE(rec.record_root_pose(700, t[0], 0));
     ASSERT_TRUE(rec.record_event(800, EventKind::error, "imu0", "bad_checksum", 0));
     // Rejected, counted, not written.
     FrameRecord bad{900,
@@ -285,11 +297,11 @@ TEST(McapRecording, SessionHasTheConventionalChannelsAndAttachments) {
   ASSERT_TRUE(r.ok()) << r.first_error();
   std::map<std::string, const Channel*> by_topic;
   for (const auto& [id, c] : r.channels()) by_topic[c.topic] = &c;
-  for (const char* topic :
-       {"/devices/imu0/packets", "/devices/can0:0x123/packets", "/devices/imu0/imu",
-        "/devices/glove1/glove", "/frames", "/ground_truth", "/tf", "/events", "/agent/bones"})
+  for (const char* topic : {"/devices/imu0/packets", "/devices/can0:0x123/packets",
+                            "/devices/imu0/imu", "/devices/glove1/glove", "/frames",
+                            "/ground_truth", "/tf", "/events", "/agent/bones", "/agent/root_pose"})
     EXPECT_EQ(by_topic.count(topic), 1U) << topic;
-  ASSERT_EQ(by_topic.size(), 9U);
+  ASSERT_EQ(by_topic.size(), 10U);
   const Channel& pk = *by_topic["/devices/imu0/packets"];
   EXPECT_EQ(pk.metadata.at("device_id"), "imu0");
   EXPECT_EQ(pk.metadata.at("transport"), "usb");
@@ -302,7 +314,7 @@ TEST(McapRecording, SessionHasTheConventionalChannelsAndAttachments) {
   EXPECT_EQ(by_topic["/tf"]->message_encoding, "protobuf");
   EXPECT_EQ(r.schemas().at(by_topic["/agent/bones"]->schema_id).name, "foxglove.SceneUpdate");
   for (const char* topic : {"/devices/imu0/imu", "/devices/glove1/glove", "/frames",
-                            "/ground_truth", "/events", "/agent/bones"}) {
+                            "/ground_truth", "/events", "/agent/bones", "/agent/root_pose"}) {
     EXPECT_EQ(by_topic[topic]->message_encoding, "protobuf") << topic;
     EXPECT_EQ(r.schemas().at(by_topic[topic]->schema_id).encoding, "protobuf") << topic;
   }
@@ -344,7 +356,7 @@ TEST(McapRecording, SessionHasTheConventionalChannelsAndAttachments) {
     }
     return true;
   });
-  EXPECT_EQ(n, 9U);
+  EXPECT_EQ(n, 10U);
 }
 
 TEST(McapRecording, AFullDiskStopsTheRecordingOnly) {

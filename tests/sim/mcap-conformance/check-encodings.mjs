@@ -128,6 +128,9 @@ async function checkFile(file, wallBefore, wallAfter) {
       const e = v.entities[0];
       check(file, v.entities.length === 1 && e.frame_id === "world" && toNs(e.timestamp) === m.logTime, "/agent/bones: one entity in world at the log time");
       check(file, e.lines[0].points.length === 2 * e.spheres.length && e.spheres.length > 10, "/agent/bones: a line and a sphere per bone");
+    } else if (ch.topic === "/agent/root_pose") {
+      const q = v.pose.orientation;
+      check(file, v.frame_id === "world" && toNs(v.timestamp) === m.logTime && Math.abs(Math.hypot(q.x, q.y, q.z, q.w) - 1) < 1e-9, "/agent/root_pose: a unit pose in world at the log time");
     } else if (ch.topic === "/frames" || ch.topic === "/ground_truth") {
       check(file, v.joints.length > 10 && v.joints.every((j) => typeof j.name === "string" && j.name.length > 0 && Number.isFinite(j.angle_deg) && typeof j.orientation_valid === "boolean" && typeof j.pose_source === "string"), `${ch.topic}: joints with name, angle_deg, flags by name`);
     } else if (ch.topic.endsWith("/imu")) {
@@ -141,7 +144,7 @@ async function checkFile(file, wallBefore, wallAfter) {
   // Log times in the wall clock of the recording, not 1970.
   check(file, first > wallBefore - 1000000000n && first < wallAfter + 1000000000n, `first log time ${first} not within a second of the wall clock ${wallBefore}..${wallAfter}`);
   const topics = [...count.keys()];
-  for (const t of ["/frames", "/tf", "/agent/bones", "/events"])
+  for (const t of ["/frames", "/tf", "/agent/bones", "/agent/root_pose", "/events"])
     check(file, topics.includes(t), `no ${t} messages`);
   check(file, topics.some((t) => t.endsWith("/imu")) && topics.some((t) => t.endsWith("/glove")), "no IMU or glove samples");
   const decoded = [...reader.channelsById.values()].filter((c) => types.has(c.id)).length;
