@@ -84,6 +84,7 @@ std::vector<mcap::Bone> agent_bones(const fusion::Frame& frame, const skel::Skel
     const auto& info = skeleton.info(j);
     if (info.parent == skel::kNoParent) continue;  // the hips: a joint, no bone to a parent
     mcap::Bone b;
+    b.parent = std::string(skeleton.info(info.parent).name);
     b.joint = std::string(info.name);
     b.from_m = dem::translation(frame.joints[info.parent].world);
     b.to_m = dem::translation(frame.joints[j].world);

@@ -182,13 +182,15 @@ std::optional<std::vector<std::uint8_t>> encode_frame_transforms(
 
 /// One bone of the Agent, in the world frame (m).
 struct Bone {
+  std::string parent;                                ///< the parent joint the bone starts at
   std::string joint;                                 ///< the child joint the bone ends at
   Eigen::Vector3d from_m = Eigen::Vector3d::Zero();  ///< parent joint position
   Eigen::Vector3d to_m = Eigen::Vector3d::Zero();    ///< child joint position
 };
 /// The protobuf foxglove.SceneUpdate showing `bones`: one entity "agent"
-/// in frame "world" with a line per bone and a sphere per joint, stamped
-/// `wall_ns`; nullopt if a number is not finite or wall_ns < 0.
+/// in frame "world", one LINE_LIST with a point per joint and an index
+/// pair per bone, stamped `wall_ns`; nullopt if a number is not finite or
+/// wall_ns < 0.
 std::optional<std::vector<std::uint8_t>> encode_bones_scene(std::int64_t wall_ns,
                                                             std::span<const Bone> bones);
 

@@ -76,7 +76,7 @@ std::vector<Bone> bones_of(const std::vector<Transform>& transforms) {
     const Pose base = parent == world.end() ? Pose{} : parent->second;
     const Pose child{base.q * t.rotation, base.p + base.q * t.translation_m};
     world[t.child] = child;
-    if (parent != world.end()) bones.push_back({t.child, base.p, child.p});
+    if (parent != world.end()) bones.push_back({t.parent, t.child, base.p, child.p});
   }
   return bones;
 }

@@ -6,6 +6,7 @@
 #include <google/protobuf/descriptor.pb.h>
 
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <set>
 
@@ -236,8 +237,6 @@ std::vector<std::uint8_t> encode_frame(const FrameRecord& f) {
     put(*o->mutable_dem_linear_m(), j.pose[3], j.pose[4], j.pose[5]);
     put(*o->mutable_angular_velocity_rad_s(), j.velocity[0], j.velocity[1], j.velocity[2]);
     put(*o->mutable_linear_velocity_m_s(), j.velocity[3], j.velocity[4], j.velocity[5]);
-    put(*o->mutable_angular_velocity_dps(), j.velocity[0] * kDegPerRad, j.velocity[1] * kDegPerRad,
-        j.velocity[2] * kDegPerRad);
     o->set_orientation_valid((j.flags & 1U) != 0);
     o->set_orientation_tracked((j.flags & 2U) != 0);
     o->set_angular_velocity_valid((j.flags & 4U) != 0);
@@ -335,30 +334,28 @@ std::optional<std::vector<std::uint8_t>> encode_bones_scene(std::int64_t wall_ns
   stamp(*e->mutable_timestamp(), wall_ns);
   e->set_frame_id("world");
   e->set_id("agent");
+  // One point per joint and a pair of indices per bone: each joint's
+  // position is written once (what keeps the channel small).
   foxglove::LinePrimitive* lines = e->add_lines();
   lines->set_type(foxglove::LinePrimitive::LINE_LIST);
   lines->mutable_pose()->mutable_orientation()->set_w(1);
   lines->set_thickness(4);  // screen pixels: visible at any zoom
   lines->set_scale_invariant(true);
-  auto* line_color = lines->mutable_color();
-  line_color->set_r(0.2);
-  line_color->set_g(0.6);
-  line_color->set_b(1.0);
-  line_color->set_a(1.0);
+  auto* color = lines->mutable_color();
+  color->set_r(0.2);
+  color->set_g(0.6);
+  color->set_b(1.0);
+  color->set_a(1.0);
+  std::map<std::string_view, std::uint32_t> index;
+  const auto point = [&](std::string_view joint, const Eigen::Vector3d& p) {
+    const auto [it, added] = index.emplace(joint, static_cast<std::uint32_t>(index.size()));
+    if (added) put(*lines->add_points(), p);
+    return it->second;
+  };
   for (const Bone& b : bones) {
     if (!finite(b.from_m) || !finite(b.to_m)) return std::nullopt;
-    put(*lines->add_points(), b.from_m);
-    put(*lines->add_points(), b.to_m);
-    foxglove::SpherePrimitive* joint = e->add_spheres();
-    foxglove::Pose* pose = joint->mutable_pose();
-    put(*pose->mutable_position(), b.to_m);
-    pose->mutable_orientation()->set_w(1);
-    put(*joint->mutable_size(), 0.02, 0.02, 0.02);  // 2 cm
-    auto* c = joint->mutable_color();
-    c->set_r(1.0);
-    c->set_g(0.8);
-    c->set_b(0.2);
-    c->set_a(1.0);
+    lines->add_indices(point(b.parent, b.from_m));
+    lines->add_indices(point(b.joint, b.to_m));
   }
   return serialize(m);
 }

@@ -202,8 +202,9 @@ TEST(McapRecording, FoxgloveMessagesParseAsTheirSchemas) {
   EXPECT_FALSE(encode_frame_transforms(0, nan));
   EXPECT_FALSE(encode_frame_transforms(-1, t));
 
-  const Bone bones[] = {{"spine", Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, 1.3)},
-                        {"head", Eigen::Vector3d(0, 0, 1.3), Eigen::Vector3d(0, 0.1, 1.6)}};
+  const Bone bones[] = {
+      {"hips", "spine", Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, 1.3)},
+      {"spine", "head", Eigen::Vector3d(0, 0, 1.3), Eigen::Vector3d(0, 0.1, 1.6)}};
   const auto scene = encode_bones_scene(5'000'000'000, bones);
   ASSERT_TRUE(scene);
   foxglove::SceneUpdate u;
@@ -214,10 +215,14 @@ TEST(McapRecording, FoxgloveMessagesParseAsTheirSchemas) {
   EXPECT_EQ(e.timestamp().seconds(), 5);
   ASSERT_EQ(e.lines_size(), 1);
   EXPECT_EQ(e.lines(0).type(), foxglove::LinePrimitive::LINE_LIST);
-  ASSERT_EQ(e.lines(0).points_size(), 4);  // two points per bone
-  EXPECT_EQ(e.lines(0).points(3).y(), 0.1);
-  EXPECT_EQ(e.spheres_size(), 2);  // one per joint at the bone's end
-  const Bone bad[] = {{"x", Eigen::Vector3d(0, 0, std::nan("")), Eigen::Vector3d::Zero()}};
+  ASSERT_EQ(e.lines(0).points_size(), 3);  // hips, spine, head: each joint once
+  EXPECT_EQ(e.lines(0).points(2).y(), 0.1);
+  ASSERT_EQ(e.lines(0).indices_size(), 4);  // a pair per bone
+  EXPECT_EQ(e.lines(0).indices(0), 0U);
+  EXPECT_EQ(e.lines(0).indices(1), 1U);
+  EXPECT_EQ(e.lines(0).indices(2), 1U);  // the spine, shared
+  EXPECT_EQ(e.lines(0).indices(3), 2U);
+  const Bone bad[] = {{"w", "x", Eigen::Vector3d(0, 0, std::nan("")), Eigen::Vector3d::Zero()}};
   EXPECT_FALSE(encode_bones_scene(0, bad));
 
   const auto pose = encode_pose_in_frame(7'000'000'001, t[1]);
@@ -277,7 +282,7 @@ TEST(McapRecording, SessionHasTheConventionalChannelsAndAttachments) {
     const Transform t[] = {
         {"world", "wrist", Eigen::Vector3d(0, 0, 1), Eigen::Quaterniond::Identity()}};
     ASSERT_TRUE(rec.record_transforms(700, t, 0));
-    const Bone b[] = {{"wrist", Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1)}};
+    const Bone b[] = {{"world", "wrist", Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1)}};
     ASSERT_TRUE(rec.record_bones(700, b, 0));
     ASSERT_TRUE(rec.record_root_pose(700, t[0], 0));
     ASSERT_TRUE(rec.record_event(800, EventKind::error, "imu0", "bad_checksum", 0));

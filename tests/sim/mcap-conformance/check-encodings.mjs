@@ -127,7 +127,8 @@ async function checkFile(file, wallBefore, wallAfter) {
     } else if (ch.topic === "/agent/bones") {
       const e = v.entities[0];
       check(file, v.entities.length === 1 && e.frame_id === "world" && toNs(e.timestamp) === m.logTime, "/agent/bones: one entity in world at the log time");
-      check(file, e.lines[0].points.length === 2 * e.spheres.length && e.spheres.length > 10, "/agent/bones: a line and a sphere per bone");
+      const l = e.lines[0];
+      check(file, l.type === "LINE_LIST" && l.points.length > 10 && l.indices.length === 2 * (l.points.length - 1) && l.indices.every((i) => i < l.points.length), "/agent/bones: a point per joint, an index pair per bone");
     } else if (ch.topic === "/agent/root_pose") {
       const q = v.pose.orientation;
       check(file, v.frame_id === "world" && toNs(v.timestamp) === m.logTime && Math.abs(Math.hypot(q.x, q.y, q.z, q.w) - 1) < 1e-9, "/agent/root_pose: a unit pose in world at the log time");
