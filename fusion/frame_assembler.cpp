@@ -75,6 +75,18 @@ bool same_bits(const anat::HandAngles& a, const anat::HandAngles& b) {
 
 }  // namespace
 
+std::array<Quaterniond, skel::kJointCount> neutral_pose(const skel::Skeleton& skeleton) {
+  std::array<Quaterniond, skel::kJointCount> pose;
+  pose.fill(Quaterniond::Identity());
+  const anat::PostureAngles n = anat::n_pose();
+  anat::set_spine(n.spine, pose);
+  for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
+    anat::set_arm(skeleton, side, n.arms[static_cast<std::size_t>(side)], pose);
+    anat::set_hand(skeleton, side, reference_hand(HandCalibrationPose::open), pose);
+  }
+  return pose;
+}
+
 FrameAssembler::FrameAssembler(const FuserConfig& config, const skel::Skeleton& skeleton)
     : skeleton_(skeleton),
       hold_ns_(config.degrade.hold_ns),
@@ -98,13 +110,7 @@ FrameAssembler::FrameAssembler(const FuserConfig& config, const skel::Skeleton& 
     }
   }
 
-  neutral_.fill(Quaterniond::Identity());
-  const anat::PostureAngles n = anat::n_pose();
-  anat::set_spine(n.spine, neutral_);
-  for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
-    anat::set_arm(skeleton_, side, n.arms[static_cast<std::size_t>(side)], neutral_);
-    anat::set_hand(skeleton_, side, reference_hand(HandCalibrationPose::open), neutral_);
-  }
+  neutral_ = neutral_pose(skeleton_);
   for (std::size_t j = 0; j < skel::kJointCount; ++j) {
     const auto axes = two_axes(skeleton_, static_cast<JointIndex>(j));
     const JointIndex parent = skeleton_.info(static_cast<JointIndex>(j)).parent;

@@ -49,6 +49,13 @@ struct FrameInputs {
   std::array<Hand, 2> hands;  ///< indexed by skel::Side
 };
 
+/// The pose a joint with no usable data is reported in (PoseSource::
+/// invalid, and what decaying joints blend to): standing in the N-pose
+/// (anat::n_pose: arms hanging, palms towards the thighs) with open hands.
+/// Local rotations, joint → parent. Outputs that must send something for
+/// such a joint send this, so the Agent looks the same in all of them.
+std::array<Eigen::Quaterniond, skel::kJointCount> neutral_pose(const skel::Skeleton& skeleton);
+
 class FrameAssembler {
  public:
   /// Span of the finger-rate difference, ns.

@@ -115,7 +115,8 @@ const GloveState& GloveRateFilter::update(std::int64_t t_ns, const anat::HandAng
       const double innovation = z[i] - predicted;
       const double s = a.p00 + r;
       const double k0 = a.p00 / s, k1 = a.p01 / s;
-      m.model[j] = {predicted + k0 * innovation, mixed[j].rate + k1 * innovation,
+      m.model[j] = {predicted + k0 * innovation,
+                    mixed[j].rate + k1 * innovation,
                     {(1 - k0) * a.p00, (1 - k0) * a.p01, a.p11 - k1 * a.p01}};
       posterior[j] = prior[j] * std::exp(-0.5 * innovation * innovation / s) / std::sqrt(s);
     }

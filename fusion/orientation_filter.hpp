@@ -53,12 +53,12 @@ namespace demtrack::fusion {
 
 /// Counts of inputs the filter could not use in full.
 struct OrientationFilterCounters {
-  std::uint64_t samples = 0;             ///< update() calls
-  std::uint64_t used = 0;                ///< samples that advanced the filter
-  std::uint64_t non_finite_gyro = 0;     ///< skipped: gyro had NaN/inf
-  std::uint64_t non_finite_acc = 0;      ///< acc correction skipped: NaN/inf
-  std::uint64_t zero_acc = 0;            ///< acc correction skipped: |acc| == 0
-  std::uint64_t implausible_acc = 0;     ///< acc correction skipped: |acc| > acc_max_m_s2
+  std::uint64_t samples = 0;          ///< update() calls
+  std::uint64_t used = 0;             ///< samples that advanced the filter
+  std::uint64_t non_finite_gyro = 0;  ///< skipped: gyro had NaN/inf
+  std::uint64_t non_finite_acc = 0;   ///< acc correction skipped: NaN/inf
+  std::uint64_t zero_acc = 0;         ///< acc correction skipped: |acc| == 0
+  std::uint64_t implausible_acc = 0;  ///< acc correction skipped: |acc| > acc_max_m_s2
   /// Excursions beyond acc_max_m_s2 that rewound the inclination state.
   std::uint64_t acc_excursions = 0;
   /// Plausible acc samples not used: within acc_excursion_hold_s of one beyond.

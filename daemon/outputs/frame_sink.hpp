@@ -34,6 +34,14 @@ struct SinkStats {
 /// at most, so one clean frame is not yet proof).
 inline constexpr std::uint64_t kReceiverWindowFrames = 30;
 
+/// Where the station's calibration plan stands, for outputs whose
+/// protocol reports it (VMC's /VMC/Ext/OK).
+enum class CalibrationPhase : std::uint8_t {
+  running = 0,  ///< a plan is running: the trainee holds its poses
+  done,         ///< the plan finished and its result is applied
+  failed,       ///< the plan failed: the body waits for another one
+};
+
 class FrameSink {
  public:
   virtual ~FrameSink() = default;
@@ -49,6 +57,10 @@ class FrameSink {
   virtual bool never_waits() const { return false; }
   /// Flush buffered output (SIGTERM, SIGHUP, end of replay).
   virtual void flush() {}
+  /// The calibration's phase changed; any thread (the pipeline's), so an
+  /// output that uses it keeps it atomically. Outputs that do not report
+  /// it ignore it.
+  virtual void set_calibration_phase(CalibrationPhase /*phase*/) {}
   virtual SinkStats stats() const = 0;
 };
 

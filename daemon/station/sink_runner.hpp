@@ -57,6 +57,9 @@ class SinkRunner {
   bool offer(FramePtr frame);
   /// True when the sink is written on the offering thread (see above).
   bool is_inline() const { return inline_; }
+  /// Passed to the sink at once (FrameSink::set_calibration_phase takes
+  /// any thread); not queued behind the frames.
+  void set_calibration_phase(CalibrationPhase phase) { sink_->set_calibration_phase(phase); }
 
   /// Waits until every frame offered before the call was written, then
   /// calls the sink's flush(). Not for the pipeline thread.

@@ -336,6 +336,7 @@ bool Station::start(std::string& error) {
   {
     std::lock_guard lock(sinks_mutex_);
     runners_ = std::move(runners);
+    phase_sent_ = false;
   }
 
   if (config_.source == SourceKind::simulated && config_.simulation.auto_calibrate) {
@@ -533,6 +534,7 @@ void Station::on_frame(const fusion::Frame& f) {
   if (stale) stale_frames_.fetch_add(1, std::memory_order_relaxed);
   {
     std::lock_guard lock(sinks_mutex_);
+    send_calibration_phase();
     for (auto& r : runners_) {
       if (stale)
         r->note_stale();
@@ -547,6 +549,18 @@ void Station::on_frame(const fusion::Frame& f) {
   if (recording_) recording_->frame(shared);
   last_frame_ = std::move(shared);
   if (frame_observer_) frame_observer_(f);
+}
+
+void Station::send_calibration_phase() {
+  const fusion::CalibrationProcedure* c = pipeline_->calibration();
+  if (c == nullptr) return;  // no plan has run: the outputs keep their own default
+  CalibrationPhase phase = CalibrationPhase::running;
+  if (c->status() == fusion::CalibrationStatus::done) phase = CalibrationPhase::done;
+  if (c->status() == fusion::CalibrationStatus::failed) phase = CalibrationPhase::failed;
+  if (phase_sent_ && phase == calibration_phase_) return;
+  calibration_phase_ = phase;
+  phase_sent_ = true;
+  for (auto& r : runners_) r->set_calibration_phase(phase);
 }
 
 void Station::refresh_snapshot(std::int64_t now, bool force) {
@@ -706,6 +720,7 @@ bool Station::reload(const DaemonConfig& config, std::string& error) {
   {
     std::lock_guard lock(sinks_mutex_);
     old = std::exchange(runners_, std::move(runners));
+    phase_sent_ = false;  // the new outputs learn the phase with the next frame
   }
   for (auto& r : old) r->stop();  // flushed; frames offered later go to the new ones
   if (config.user.calibration_file) {

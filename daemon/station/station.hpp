@@ -227,6 +227,11 @@ class Station {
   std::thread thread_;
 
   // Pipeline-thread state.
+  /// Tells the outputs the calibration plan's phase when it changed (or
+  /// the outputs did); under sinks_mutex_, on the pipeline thread.
+  void send_calibration_phase();
+  CalibrationPhase calibration_phase_ = CalibrationPhase::running;
+  bool phase_sent_ = false;  ///< the runners have calibration_phase_ (sinks_mutex_)
   const Packet* current_packet_ = nullptr;
   std::int64_t last_frame_t_ = 0;
   std::shared_ptr<const fusion::Frame> last_frame_;

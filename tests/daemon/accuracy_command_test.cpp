@@ -80,7 +80,7 @@ struct AccuracyCommand : test::RecordingFiles {
   // and /ground_truth of equal t_ns (the raw writer, so a test can store
   // what the Recorder would refuse), the calibration event at kStart.
   std::string write_session(const std::string& name, const Session& s) const {
-    const std::string p = path(name);
+    std::string p = path(name);
     auto w = mcap::Writer::open_file(p, mcap::WriterOptions{});
     const auto schema = w->add_schema("demtrack.Frame", "demtrack.layout", "frame.v1");
     const auto frames = w->add_channel(schema, "/frames", "demtrack.frame.v1");

@@ -174,7 +174,7 @@ const Broken kBroken[] = {
     {"unknown_top_level_key",
      "\n\nsorce = 1\n",
      {"c.toml:3:1: key 'sorce': unknown key; expected one of: source, simulation, device, replay, "
-      "user, fusion, output, recording, status"}},
+      "user, fusion, output, recording, status, view"}},
     {"unknown_kind",
      "[source]\nkind = \"usb\"\n",
      {"c.toml:2:8: key 'source.kind': 'usb' is not valid; expected one of: simulated, live, "

@@ -26,6 +26,7 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 
 struct VmcFrame {
   double time_s = -1;
+  int calibration_state = -1;                       ///< /VMC/Ext/OK's second argument
   std::map<std::string, Eigen::Quaterniond> bones;  // Unity localRotation
   std::vector<std::string> order;
 };
@@ -45,6 +46,8 @@ std::vector<VmcFrame> parse(const std::vector<std::vector<std::uint8_t>>& datagr
         auto f = [&](std::size_t i) { return static_cast<double>(std::get<float>(m.args.at(i))); };
         frames.back().bones[name] = Eigen::Quaterniond(f(7), f(4), f(5), f(6));
         frames.back().order.push_back(name);
+      } else if (m.address == "/VMC/Ext/OK" && m.args.size() >= 2) {
+        frames.back().calibration_state = std::get<std::int32_t>(m.args.at(1));
       } else if (m.address == "/VMC/Ext/T") {
         frames.back().time_s = static_cast<double>(std::get<float>(m.args.at(0)));
         frames.emplace_back();
@@ -102,6 +105,17 @@ TEST(E2eVmc, PerformerBonesMatchGroundTruthAfterCalibration) {
   // 100 Hz frames decimated to 50 Hz over 14 s: 700 VMC frames (±1 for
   // the clock's first tick and the silent-latency tail).
   EXPECT_NEAR(static_cast<double>(vmc_frames.size()), 700.0, 2.0);
+
+  // /VMC/Ext/OK follows the plan: calibrating (2) while it runs,
+  // calibrated (3) once it is done.
+  for (const VmcFrame& f : vmc_frames) {
+    if (f.time_s > 0.5 && f.time_s < 8.0) {
+      ASSERT_EQ(f.calibration_state, 2) << "at T=" << f.time_s;
+    }
+    if (f.time_s > 10.0) {
+      ASSERT_EQ(f.calibration_state, 3) << "at T=" << f.time_s;
+    }
+  }
 
   const auto bones = vmc::performer_bones();
   ASSERT_EQ(bones.size(), 41U);

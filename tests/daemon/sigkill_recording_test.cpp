@@ -16,8 +16,8 @@
 #include <thread>
 
 #include "sim/mcap/mcap_reader.hpp"
-#include "sim/recording/recording.hpp"
 #include "sim/mcap/mcap_recover.hpp"
+#include "sim/recording/recording.hpp"
 #include "subprocess_test_support.hpp"
 
 #ifndef DEMTRACK_CLI_PATH
@@ -69,6 +69,9 @@ TEST(SigkillRecording, RecoveredFileKeepsDataUpToTheKill) {
     if (comma == std::string::npos) continue;
     unsigned long long messages = 0, bytes = 0;
     long long at = 0;
+    // A line that does not match fails the count of 3 and is skipped; the
+    // numbers are the program's own, far from overflow.
+    // NOLINTNEXTLINE(cert-err34-c)
     if (std::sscanf(l.c_str() + comma + 4, "%llu messages, %llu bytes at t=%lld ns", &messages,
                     &bytes, &at) != 3)
       continue;

@@ -11,6 +11,7 @@
 
 #include "daemon/outputs/vmc/vmc_bones.hpp"
 #include "daemon/outputs/vmc/vmc_coordinates.hpp"
+#include "fusion/frame_assembler.hpp"
 #include "tests/daemon/liblo_osc_reader.hpp"
 #include "tests/daemon/output_test_support.hpp"
 
@@ -181,7 +182,10 @@ TEST_F(VmcSinkTest, ConvertsAxesByTheDocumentedSwap) {
   EXPECT_TRUE(vmc::to_unity(vmc::to_unity(ours)).coeffs().isApprox(ours.coeffs()));
 }
 
-TEST_F(VmcSinkTest, InvalidJointsGoOutAtTheTPoseAndClearTrackingStatus) {
+TEST_F(VmcSinkTest, InvalidJointsGoOutInTheFusersNeutralPoseAndClearTrackingStatus) {
+  // The pose every other output shows for a joint with no data (the
+  // N-pose with open hands), not VMC's T-pose: the Agent looks the same
+  // in every receiver, and a hand does not jump when its glove drops out.
   auto sink = make(VmcOptions::Mode::performer);
   fusion::Frame frame = test::random_frame(skeleton_, 8);
   const auto idx = skel::joint(skel::Side::left, skel::HandJoint::index_intermediate);
@@ -190,19 +194,23 @@ TEST_F(VmcSinkTest, InvalidJointsGoOutAtTheTPoseAndClearTrackingStatus) {
   frame.joints[mid].local.real.coeffs().setConstant(std::nan(""));
   sink->write(frame);
   const ReceivedFrame got = receive_frame(rx_);
+  const auto neutral = fusion::neutral_pose(skeleton_);
   EXPECT_LT(
-      angle_between(got.bones.at("LeftIndexIntermediate").rotation, Eigen::Quaterniond::Identity()),
-      1e-7);
-  EXPECT_LT(
-      angle_between(got.bones.at("RightMiddleDistal").rotation, Eigen::Quaterniond::Identity()),
-      1e-7);
+      angle_between(got.bones.at("LeftIndexIntermediate").rotation, vmc::to_unity(neutral[idx])),
+      1e-6);
+  EXPECT_LT(angle_between(got.bones.at("RightMiddleDistal").rotation, vmc::to_unity(neutral[mid])),
+            1e-6);
+  // The neutral hand is open, not flat: the intermediate phalanx is bent.
+  EXPECT_GT(angle_between(vmc::to_unity(neutral[idx]), Eigen::Quaterniond::Identity()), 1e-3);
   for (const auto& [n, b] : got.bones) {
     EXPECT_TRUE(b.rotation.coeffs().allFinite()) << n;
     EXPECT_TRUE(b.position.allFinite()) << n;
   }
   // A neighbour keeps its own rotation.
-  EXPECT_GT(angle_between(got.bones.at("LeftIndexDistal").rotation, Eigen::Quaterniond::Identity()),
-            1e-3);
+  const auto dist = skel::joint(skel::Side::left, skel::HandJoint::index_distal);
+  EXPECT_LT(angle_between(got.bones.at("LeftIndexDistal").rotation,
+                          vmc::to_unity(frame.joints[dist].local.real.normalized())),
+            1e-6);
   EXPECT_EQ(got.ok.at(3), 0);  // tracking status
   EXPECT_EQ(static_cast<VmcSink*>(sink.get())->neutral_bones(), 2u);
 }

@@ -140,7 +140,8 @@ TEST(GloveRateFilter, AStillFingerIsQuietAndAStartIsFollowed) {
       ++still_n;
       EXPECT_LT(a.agile[kMiddleMcp], 0.5) << "t " << t;
     }
-    if (t >= 2.0 && t < 2.1) most_agile_at_start = std::max(most_agile_at_start, a.agile[kMiddleMcp]);
+    if (t >= 2.0 && t < 2.1)
+      most_agile_at_start = std::max(most_agile_at_start, a.agile[kMiddleMcp]);
     if (t > 2.25) {  // after the start's overshoot
       EXPECT_NEAR(a.rate.fingers[1].mcp_flexion, kRate, 0.1 * kRate) << "t " << t;
     }

@@ -374,7 +374,7 @@ TEST(McapRecording, AFullDiskStopsTheRecordingOnly) {
   for (int i = 0; i < 200; ++i) {
     for (auto& b : p.bytes)
       b = static_cast<std::uint8_t>((x = x * 1664525U + 1013904223U) >> 24);  // incompressible
-    p.t_ns = 10'000'000 * i;
+    p.t_ns = std::int64_t{10'000'000} * i;
     if (rec.record_packet(p, p.t_ns)) ++accepted;
   }
   EXPECT_FALSE(rec.recording());
@@ -395,7 +395,7 @@ TEST(McapRecording, SameSessionGivesTheSameBytes) {
     Recorder rec(std::move(owned), {}, ClockMapping{5, 1'798'000'000'000'000'000});
     for (int i = 0; i < 500; ++i) {
       Packet p = sample_packet();
-      p.t_ns = i * 1'000'000;
+      p.t_ns = std::int64_t{i} * 1'000'000;
       rec.record_packet(p, p.t_ns);
       const Transform t[] = {
           {"world", "hand", Eigen::Vector3d(0.001 * i, 0, 0), Eigen::Quaterniond::Identity()}};

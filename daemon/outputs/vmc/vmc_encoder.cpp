@@ -6,6 +6,7 @@
 #include "daemon/outputs/vmc/osc_message.hpp"
 #include "daemon/outputs/vmc/vmc_coordinates.hpp"
 #include "fusion/dem.hpp"
+#include "fusion/frame_assembler.hpp"
 
 namespace demtrack::daemon::vmc {
 namespace {
@@ -52,7 +53,7 @@ bool usable(const fusion::JointState& j) {
 }  // namespace
 
 Encoder::Encoder(VmcOptions::Mode mode, const skel::Skeleton& skeleton)
-    : bones_(bones_for(mode)), skeleton_(skeleton) {
+    : bones_(bones_for(mode)), skeleton_(skeleton), neutral_(fusion::neutral_pose(skeleton)) {
   bytes_.reserve(8 * kMaxDatagram);
 }
 
@@ -72,8 +73,8 @@ void Encoder::encode(const fusion::Frame& frame, double time_s, CalibrationState
 
   for (const BoneMapping& bone : bones_) {
     // The bone's pose in Unity's parent bone: our local poses from the
-    // parent (exclusive) down to the joint, rotations replaced by the rest
-    // (identity) where not usable, translations always the rest offsets
+    // parent (exclusive) down to the joint, rotations replaced by the
+    // neutral pose's where not usable, translations always the rest offsets
     // (the skeleton never changes lengths) — except the hips, whose
     // "offset" is its world position.
     bool neutral = false;
@@ -84,8 +85,7 @@ void Encoder::encode(const fusion::Frame& frame, double time_s, CalibrationState
       const fusion::JointState& js = frame.joints[k];
       const bool ok = usable(js);
       neutral = neutral || !ok;
-      const Eigen::Quaterniond qk =
-          ok ? js.local.real.normalized() : Eigen::Quaterniond::Identity();
+      const Eigen::Quaterniond qk = ok ? js.local.real.normalized() : neutral_[k];
       Eigen::Vector3d tk = skeleton_.info(k).rest_offset;
       if (skeleton_.info(k).parent == skel::kNoParent) {
         const Eigen::Vector3d tw = dem::translation(js.local);

@@ -19,11 +19,13 @@
 // Invalid joints. VMC has no "invalid" bone, and a receiver keeps a bone
 // it is not sent at its last value, which would freeze a hand mid-grip
 // when a glove drops out. So every bone is sent every frame, and a joint
-// whose orientation is not valid (or not finite) is sent at its T-pose
-// (identity local rotation) — the same neutral pose the fuser reports for
-// it — and counted.
+// whose orientation is not valid (or not finite) is sent in the fuser's
+// neutral pose (fusion::neutral_pose: the N-pose with open hands, what
+// every other output shows for it) and counted.
 #pragma once
 
+#include <Eigen/Geometry>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -70,6 +72,7 @@ class Encoder {
  private:
   std::span<const BoneMapping> bones_;
   const skel::Skeleton& skeleton_;
+  std::array<Eigen::Quaterniond, skel::kJointCount> neutral_;  ///< fusion::neutral_pose
   std::vector<std::uint8_t> bytes_;
   std::vector<std::size_t> ends_;  // end offset of each datagram in bytes_
   std::size_t neutral_bones_ = 0;

@@ -19,6 +19,18 @@ void VmcSink::set_calibration_state(vmc::CalibrationState s) {
   calibration_.store(static_cast<int>(s));
 }
 
+void VmcSink::set_calibration_phase(CalibrationPhase phase) {
+  switch (phase) {
+    case CalibrationPhase::running:
+      set_calibration_state(vmc::CalibrationState::calibrating);
+      return;
+    case CalibrationPhase::done: set_calibration_state(vmc::CalibrationState::calibrated); return;
+    case CalibrationPhase::failed:
+      set_calibration_state(vmc::CalibrationState::waiting_for_calibration);
+      return;
+  }
+}
+
 void VmcSink::write(const fusion::Frame& frame) {
   if (!rate_.due(frame.t_ns)) return;
   if (!have_t0_) {

@@ -38,6 +38,9 @@ class VmcSink final : public FrameSink {
   /// What /VMC/Ext/OK reports as the calibration state; any thread. Until
   /// set: calibrated once a frame has a tracked joint, else waiting.
   void set_calibration_state(vmc::CalibrationState s);
+  /// The plan's phase as VMC's states: running → calibrating (2), done →
+  /// calibrated (3), failed → waiting for calibration (1).
+  void set_calibration_phase(CalibrationPhase phase) override;
   /// Bones sent at the T-pose because their joints were invalid (total).
   std::uint64_t neutral_bones() const { return neutral_bones_.load(); }
 
