@@ -52,9 +52,9 @@ class TransportTestbed {
   virtual void settle() {}
 };
 
-/// The storm's cycles: DEMTRACK_STORM_CYCLES when set (the long form, e.g.
-/// DEMTRACK_VM_GUEST_ENV=DEMTRACK_STORM_CYCLES=100 scripts/tiers/vm), else
-/// the testbed's own count.
+/// The storm's cycles: DEMTRACK_STORM_CYCLES when set (e.g.
+/// DEMTRACK_VM_GUEST_ENV=DEMTRACK_STORM_CYCLES=10 scripts/tiers/vm for a
+/// quick run), else the testbed's own count.
 inline std::size_t storm_cycles(const TransportTestbed& tb) {
   // NOLINTNEXTLINE(concurrency-mt-unsafe): nothing in the tests sets the environment
   const char* env = std::getenv("DEMTRACK_STORM_CYCLES");

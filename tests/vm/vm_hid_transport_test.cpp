@@ -94,9 +94,10 @@ class UhidTestbed : public HidTestbed {
   std::chrono::milliseconds short_watchdog() const override { return 300ms; }
   // A uhid cycle itself is quick (100 cycles measured 14 s), but each one
   // gives udevd a handful of events whose rules run programs on the
-  // emulated CPU: after 100 cycles udevd was still busy more than 30 s
-  // later. The tier runs 25; DEMTRACK_STORM_CYCLES=100 runs the full storm.
-  std::size_t storm_cycles() const override { return 25; }
+  // emulated CPU; settle() waits for them before the next case (the whole
+  // binary measured 12.4 s with the 100 cycles). DEMTRACK_STORM_CYCLES
+  // overrides.
+  std::size_t storm_cycles() const override { return 100; }
   void settle() override { settle_udev(); }
 
  private:

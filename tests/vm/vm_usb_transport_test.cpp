@@ -118,10 +118,10 @@ class GadgetTestbed : public UsbTestbed {
   std::chrono::milliseconds short_watchdog() const override { return 300ms; }
   // Every replug is a full enumeration by the guest's hub driver (the
   // port's 100 ms debounce, dummy_hcd's 50 ms reset, the configuration,
-  // udevd's event for libusb's hotplug) on an emulated CPU: about 0.7 s a
-  // cycle (100 cycles measured 74 s), so the tier runs 25 (about 18 s);
-  // DEMTRACK_STORM_CYCLES=100 runs the full storm.
-  std::size_t storm_cycles() const override { return 25; }
+  // udevd's event for libusb's hotplug) on an emulated CPU: about 0.5–0.7 s
+  // a cycle (the whole binary measured 56 s with 100 cycles, within the
+  // tier's 120 s per binary). DEMTRACK_STORM_CYCLES overrides.
+  std::size_t storm_cycles() const override { return 100; }
   void settle() override { settle_udev(); }
 
  private:
