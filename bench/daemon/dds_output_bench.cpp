@@ -20,6 +20,7 @@
 #ifdef DEMTRACK_HAVE_CYCLONEDDS
 #include <dds/dds.h>
 
+#include "bench/daemon/bench_frame.hpp"
 #include "daemon/outputs/dds/dds_domain.hpp"
 #include "daemon/outputs/dds/dds_qos.hpp"
 #include "daemon/outputs/dds/ros2_frame_messages.hpp"
@@ -31,24 +32,7 @@ using namespace demtrack;
 
 constexpr std::uint32_t kDomain = 211;
 
-fusion::Frame bench_frame(const skel::Skeleton& s, std::int64_t t_ns) {
-  std::mt19937_64 rng(1);
-  std::uniform_real_distribution<double> u(-1, 1);
-  fusion::Frame f;
-  f.t_ns = t_ns;
-  for (std::size_t j = 0; j < skel::kJointCount; ++j) {
-    const Eigen::Quaterniond q(
-        Eigen::AngleAxisd(u(rng), Eigen::Vector3d(u(rng), u(rng), 1).normalized()));
-    auto& js = f.joints[j];
-    js.local =
-        dem::from_rotation_translation(q, s.info(static_cast<skel::JointIndex>(j)).rest_offset);
-    js.pose = dem::log(js.local);
-    js.world = js.local;
-    js.twist.ang = Eigen::Vector3d(u(rng), u(rng), u(rng));
-    js.flags.orientation_valid = true;
-  }
-  return f;
-}
+using bench::bench_frame;
 
 std::int64_t clock_ns(clockid_t id) {
   timespec ts{};

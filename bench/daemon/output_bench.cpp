@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "bench/daemon/bench_frame.hpp"
 #include "client/demtrack_client.hpp"
 #include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
 #include "daemon/outputs/vmc/vmc_encoder.hpp"
@@ -13,24 +14,7 @@ namespace {
 
 using namespace demtrack;
 
-fusion::Frame bench_frame(const skel::Skeleton& s) {
-  std::mt19937_64 rng(1);
-  std::uniform_real_distribution<double> u(-1, 1);
-  fusion::Frame f;
-  f.t_ns = 123'456'789;
-  for (std::size_t j = 0; j < skel::kJointCount; ++j) {
-    const Eigen::Quaterniond q(
-        Eigen::AngleAxisd(u(rng), Eigen::Vector3d(u(rng), u(rng), 1).normalized()));
-    auto& js = f.joints[j];
-    js.local =
-        dem::from_rotation_translation(q, s.info(static_cast<skel::JointIndex>(j)).rest_offset);
-    js.pose = dem::log(js.local);
-    js.world = js.local;
-    js.twist.ang = Eigen::Vector3d(u(rng), u(rng), u(rng));
-    js.flags.orientation_valid = true;
-  }
-  return f;
-}
+using bench::bench_frame;
 
 void BM_VmcEncode(benchmark::State& state) {
   const auto skeleton = skel::Skeleton::from_measurements({});
