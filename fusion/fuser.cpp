@@ -92,7 +92,6 @@ void Fuser::push(const GloveSample& s) {
     ++counters_.rejected_samples;
     return;
   }
-  g.latest = s;
   g.samples.push_back(s);
   while (g.samples.size() > kGloveSamplesKept) g.samples.pop_front();
   if (!g.filtered_with.maps_like(g.calibration)) {
@@ -114,7 +113,9 @@ void Fuser::refilter(GloveTrack& g) {
 }
 
 std::optional<GloveSample> Fuser::latest_glove(skel::Side side) const {
-  return gloves_[static_cast<std::size_t>(side)].latest;
+  const GloveTrack& g = gloves_[static_cast<std::size_t>(side)];
+  if (g.samples.empty()) return std::nullopt;
+  return g.samples.back();
 }
 
 std::optional<GloveState> Fuser::glove_at(const GloveTrack& g, std::int64_t t,

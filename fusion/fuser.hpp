@@ -153,9 +153,8 @@ class Fuser {
     /// rates do not see the mapping's step as motion.
     GloveCalibration filtered_with;
     GloveRateFilter filter;
-    std::deque<GloveSample> samples;  // the newest raw samples, host ns
+    std::deque<GloveSample> samples;  // the newest raw samples (latest_glove: the last), host ns
     std::deque<GloveState> history;   // filtered, host ns
-    std::optional<GloveSample> latest;
     bool bound = false;
   };
   static void refilter(GloveTrack& g);

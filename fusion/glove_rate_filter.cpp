@@ -50,6 +50,22 @@ anat::HandAngles advance(const GloveState& s, double dt_s) {
 
 GloveRateFilter::GloveRateFilter(GloveRateFilterParams params) : params_(params) {}
 
+GloveRateFilter::ModelEstimate GloveRateFilter::moment_matched(
+    const std::array<ModelEstimate, 2>& models, const std::array<double, 2>& weight) {
+  ModelEstimate x;
+  for (std::size_t k = 0; k < 2; ++k) {
+    x.angle += weight[k] * models[k].angle;
+    x.rate += weight[k] * models[k].rate;
+  }
+  for (std::size_t k = 0; k < 2; ++k) {
+    const double da = models[k].angle - x.angle, dr = models[k].rate - x.rate;
+    x.p.p00 += weight[k] * (models[k].p.p00 + da * da);
+    x.p.p01 += weight[k] * (models[k].p.p01 + da * dr);
+    x.p.p11 += weight[k] * (models[k].p.p11 + dr * dr);
+  }
+  return x;
+}
+
 void GloveRateFilter::restart(std::int64_t t_ns, const anat::HandAngles& measured) {
   const double r = params_.angle_noise * params_.angle_noise;
   const AngleCovariance p0{r, 0, params_.initial_rate * params_.initial_rate};
@@ -95,17 +111,7 @@ const GloveState& GloveRateFilter::update(std::int64_t t_ns, const anat::HandAng
     for (std::size_t j = 0; j < 2; ++j) {
       prior[j] = pi[0][j] * m.weight[0] + pi[1][j] * m.weight[1];
       const double w0 = pi[0][j] * m.weight[0] / prior[j];
-      const double w1 = 1 - w0;
-      ModelEstimate& x = mixed[j];
-      x.angle = w0 * m.model[0].angle + w1 * m.model[1].angle;
-      x.rate = w0 * m.model[0].rate + w1 * m.model[1].rate;
-      for (std::size_t k = 0; k < 2; ++k) {
-        const double wk = k == 0 ? w0 : w1;
-        const double da = m.model[k].angle - x.angle, dr = m.model[k].rate - x.rate;
-        x.p.p00 += wk * (m.model[k].p.p00 + da * da);
-        x.p.p01 += wk * (m.model[k].p.p01 + da * dr);
-        x.p.p11 += wk * (m.model[k].p.p11 + dr * dr);
-      }
+      mixed[j] = moment_matched(m.model, {w0, 1 - w0});
     }
     // Each model predicts and takes the report; its likelihood re-weights it.
     std::array<double, 2> posterior{};
@@ -126,20 +132,12 @@ const GloveState& GloveRateFilter::update(std::int64_t t_ns, const anat::HandAng
     m.weight = total > 0 ? std::array<double, 2>{posterior[0] / total, posterior[1] / total}
                          : std::array<double, 2>{0.0, 1.0};
     // The combined (moment-matched) state.
-    const double w0 = m.weight[0], w1 = m.weight[1];
-    angle[i] = w0 * m.model[0].angle + w1 * m.model[1].angle;
-    rate[i] = w0 * m.model[0].rate + w1 * m.model[1].rate;
-    AngleCovariance c;
-    for (std::size_t k = 0; k < 2; ++k) {
-      const double wk = m.weight[k];
-      const double da = m.model[k].angle - angle[i], dr = m.model[k].rate - rate[i];
-      c.p00 += wk * (m.model[k].p.p00 + da * da);
-      c.p01 += wk * (m.model[k].p.p01 + da * dr);
-      c.p11 += wk * (m.model[k].p.p11 + dr * dr);
-    }
-    state_.covariance[i] = c;
-    state_.step_accel_psd[i] = w0 * q[0] + w1 * q[1];
-    state_.agile[i] = w1;
+    const ModelEstimate c = moment_matched(m.model, m.weight);
+    angle[i] = c.angle;
+    rate[i] = c.rate;
+    state_.covariance[i] = c.p;
+    state_.step_accel_psd[i] = m.weight[0] * q[0] + m.weight[1] * q[1];
+    state_.agile[i] = m.weight[1];
   }
   state_.angle = hand(angle);
   state_.rate = hand(rate);

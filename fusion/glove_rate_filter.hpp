@@ -117,6 +117,10 @@ class GloveRateFilter {
     std::array<double, 2> weight{};
   };
   void restart(std::int64_t t_ns, const anat::HandAngles& measured);
+  /// The weighted mean of two estimates with its covariance (the spread
+  /// between them included).
+  static ModelEstimate moment_matched(const std::array<ModelEstimate, 2>& models,
+                                      const std::array<double, 2>& weight);
 
   GloveRateFilterParams params_;
   bool started_ = false;
