@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "fusion/elbow_axis_calibration.hpp"
+#include "fusion/heading_rereference.hpp"
 
 namespace demtrack::fusion {
 namespace {
@@ -362,8 +363,12 @@ CalibrationStatus CalibrationProcedure::update(Fuser& fuser, std::int64_t t_ns) 
     m.body_done = false;
     ++step_;
   }
-  if (step_ >= plan_.steps.size())
+  if (step_ >= plan_.steps.size() && status_ == CalibrationStatus::running) {
+    // The poses' headings with what the filters learnt since (the
+    // averaging the hard-iron fit restarted, a transient field at a pose).
+    rereference_headings(fuser, m.static_captures, m.mounting);
     status_ = m.failed ? CalibrationStatus::failed : CalibrationStatus::done;
+  }
   return status_;
 }
 

@@ -82,6 +82,7 @@ void replace_heading_outliers(const FuserConfig& config, double max_deviation, B
   }
   const double mean = std::atan2(s, c);
   std::vector<double> offsets;
+  offsets.reserve(earth.size());
   for (const std::size_t i : earth)
     offsets.push_back(std::remainder(cal.imus[i].heading - mean, 2 * std::numbers::pi));
   std::sort(offsets.begin(), offsets.end());
@@ -107,8 +108,15 @@ StaticPoseCapture capture_static_pose(const Fuser& fuser, const anat::PostureAng
   c.t_ns = t_ns;
   const std::size_t n = fuser.config().imus.size();
   c.sensor_to_earth.resize(n);
+  c.heading_offset.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    if (const auto q = fuser.imu_track(i).at(t_ns)) c.sensor_to_earth[i] = q->state.orientation;
+    const ImuTrack& track = fuser.imu_track(i);
+    const auto q = track.at(t_ns);
+    if (!q) continue;
+    c.sensor_to_earth[i] = q->state.orientation;
+    const ImuTrackOptions& o = fuser.config().imus[i].track;
+    if (o.use_magnetometer && !o.use_device_orientation)
+      c.heading_offset[i] = track.filter().heading_offset();
   }
   return c;
 }
@@ -123,6 +131,7 @@ std::vector<MultiPoseImuResult> refine_mounting(Fuser& fuser,
     return out;
   }
   std::vector<std::array<Quaterniond, skel::kJointCount>> expected;
+  expected.reserve(poses.size());
   for (const StaticPoseCapture& p : poses)
     expected.push_back(posture_orientations(fuser.skeleton(), p.posture));
 

@@ -64,6 +64,11 @@ struct StaticPoseCapture {
   /// Per FuserConfig::imus entry: the track's orientation (sensor → its
   /// earth frame) at t_ns; nullopt when the track had no data.
   std::vector<std::optional<Eigen::Quaterniond>> sensor_to_earth;
+  /// Per entry, for tracks running their own 9D filter: the filter's
+  /// heading offset then (rad, OrientationFilter::heading_offset), so the
+  /// heading taken at this pose can later follow what the filter learnt
+  /// since (rereference_headings); nullopt for other tracks.
+  std::vector<std::optional<double>> heading_offset;
 };
 
 /// The tracks' orientations at t_ns while the trainee holds `posture`.

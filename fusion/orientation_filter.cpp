@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 namespace demtrack::fusion {
 
@@ -222,15 +223,16 @@ void OrientationFilter::correct_heading(const Eigen::Vector3d& mag, double gyro_
       mag_reject_time_s_ = std::max(mag_reject_time_s_ - params_.mag_rejection_factor * dt, 0.0);
     }
   }
-  // Fast first heading: average the first tau_mag seconds (gains 1, 1/2,
-  // 1/3, ...), so there is a heading at all before any field is accepted.
-  // The average spans one homogeneous field only, or a tool brought near
-  // the sensor while the first heading forms shifts it for good. Before a
-  // reference is accepted, that is the first field seen (disturbances come
-  // and go, so the field at start-up is the better guess); once one is
-  // accepted, disturbed samples are left out, as later on, and if the
-  // accepted field is not the first one (the sensor started next to a
-  // magnet) the average starts again in it.
+  // Fast first heading: the median of the first tau_mag seconds'
+  // headings (HeadingMedian: a field from the side that the detector
+  // cannot see moves it far less than a mean), so there is a heading at
+  // all before any field is accepted. The average spans one homogeneous field only, or a tool
+  // brought near the sensor while the first heading forms shifts it for good. Before a reference is
+  // accepted, that is the first field seen (disturbances come and go, so the field at start-up is
+  // the better guess); once one is accepted, disturbed samples are left out, as later on, and if
+  // the accepted field is not the first one (the sensor started next to a magnet) the average
+  // starts again in it.
+  std::optional<double> first_step;  // the first heading's median, while it forms
   if (k_mag_init_ > 0.0) {
     bool use = true;
     if (params_.mag_disturbance_rejection) {
@@ -246,6 +248,9 @@ void OrientationFilter::correct_heading(const Eigen::Vector3d& mag, double gyro_
       }
     }
     if (use) {
+      if (k_mag_init_ == 1.0) first_heading_.reset();
+      const double median = first_heading_.add(measured);
+      first_step = wrap_angle(median - delta_);
       k = std::max(k, k_mag_init_);
       k_mag_init_ = k_mag_init_ / (k_mag_init_ + 1.0);
     } else {
@@ -263,7 +268,7 @@ void OrientationFilter::correct_heading(const Eigen::Vector3d& mag, double gyro_
     ++counters_.mag_innovation_held;
   }
   mag_had_reference_ = mag_dist_.has_reference();
-  const double step = k * error;
+  const double step = first_step ? *first_step : k * error;
   delta_ = wrap_angle(delta_ + step);
   mag_used_ = true;
 

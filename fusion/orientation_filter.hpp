@@ -46,6 +46,7 @@
 #include "fusion/orientation_bias_estimator.hpp"
 #include "fusion/orientation_filter_params.hpp"
 #include "fusion/orientation_heading_gate.hpp"
+#include "fusion/orientation_heading_median.hpp"
 #include "fusion/orientation_mag_disturbance.hpp"
 #include "fusion/orientation_rest_detector.hpp"
 
@@ -139,10 +140,11 @@ class OrientationFilter {
   bool mag_disturbed() const { return mag_dist_.disturbed(); }
   /// True once a magnetometer sample has corrected the heading.
   bool mag_used() const { return mag_used_; }
-  /// Starts the fast first-heading averaging again (gains 1, 1/2, ... over
-  /// tau_mag): for when the magnetometer readings have just become
-  /// better (a hard-iron calibration was applied), so the heading moves to
-  /// the corrected field at once instead of over several tau_mag.
+  /// Starts the fast first-heading averaging (the median of the headings
+  /// over tau_mag, orientation_heading_median.hpp) again: for when the
+  /// magnetometer readings have just become better (a hard-iron
+  /// calibration was applied), so the heading moves to the corrected field
+  /// at once instead of over several tau_mag.
   void restart_heading_average() {
     k_mag_init_ = 1.0;
     mag_init_time_s_ = 0.0;
@@ -177,7 +179,8 @@ class OrientationFilter {
   OrientationMagDisturbance mag_dist_;
   OrientationHeadingGate heading_gate_;
   double k_mag_ = 0.0;
-  double k_mag_init_ = 1.0;  // 1, 1/2, 1/3, ... for a fast first heading
+  double k_mag_init_ = 1.0;      // 1, 1/2, 1/3, ... for a fast first heading
+  HeadingMedian first_heading_;  // the headings while the first heading forms
   double mag_init_time_s_ = 0.0;
   double mag_reject_time_s_ = 0.0;
   double normal_heading_time_s_ = 0.0;  // time the heading gain has been k_mag_

@@ -89,13 +89,13 @@ fs::path mocap_dir() { return fs::path(demtrack::test::shared_dir()) / "data" / 
 TEST_F(DefaultAccuracy, EveryDevClip) {
   // Per clip: what it gives today, with the margin.
   const std::map<std::string, Bounds> bounds = {
-      {"bandai-1_bye_normal_001", {1.1, 1.55, 3.3, 0.028, 0.42}},
-      {"bandai-1_byebye_active_001", {1.85, 2.5, 3.0, 0.056, 0.3}},
-      {"bandai-1_call_normal_001", {1.3, 1.45, 3.2, 0.039, 0.32}},
-      {"bandai-1_guide_normal_001", {1.02, 1.3, 3.0, 0.027, 0.34}},
-      {"bandai-1_punch_normal_001", {2.6, 5.45, 3.0, 0.068, 0.3}},
-      {"bandai-1_respond_normal_001", {0.9, 1.3, 3.4, 0.02, 0.41}},
-      {"cmu_131_01", {2.55, 1.55, 2.9, 0.066, 0.31}},
+      {"bandai-1_bye_normal_001", {1.0, 1.5, 3.3, 0.029, 0.42}},
+      {"bandai-1_byebye_active_001", {1.7, 2.45, 3.0, 0.05, 0.3}},
+      {"bandai-1_call_normal_001", {1.4, 1.75, 3.2, 0.039, 0.32}},
+      {"bandai-1_guide_normal_001", {0.92, 1.85, 3.0, 0.028, 0.34}},
+      {"bandai-1_punch_normal_001", {2.15, 2.8, 3.0, 0.065, 0.3}},
+      {"bandai-1_respond_normal_001", {0.75, 1.0, 3.4, 0.018, 0.41}},
+      {"cmu_131_01", {2.55, 1.5, 2.9, 0.067, 0.31}},
   };
   std::size_t seen = 0;
   std::error_code ec;
@@ -116,12 +116,10 @@ TEST_F(DefaultAccuracy, EveryDevClip) {
 }
 
 TEST_F(DefaultAccuracy, ScriptedSessionsOfSeveralSeeds) {
-  // Seed 303's chest and arm trackers disagree on the heading by a few
-  // degrees after the calibration (no joint ties the chest to an upper arm).
   const std::map<std::uint64_t, Bounds> bounds = {
-      {101, {0.85, 0.7, 2.6, 0.031, 0.215}},
-      {202, {0.8, 0.9, 2.3, 0.025, 0.31}},
-      {303, {2.9, 4.25, 2.25, 0.071, 0.265}},
+      {101, {0.85, 0.65, 2.6, 0.032, 0.215}},
+      {202, {0.72, 0.78, 2.3, 0.024, 0.31}},
+      {303, {1.42, 1.25, 2.25, 0.035, 0.265}},
   };
   for (const auto& [seed, b] : bounds) {
     SimCommandOptions o;

@@ -11,6 +11,7 @@
 #include <random>
 
 #include "fusion/elbow_axis_calibration.hpp"
+#include "fusion/heading_rereference.hpp"
 
 namespace demtrack::fusion {
 namespace {
@@ -315,6 +316,55 @@ TEST(RefineMounting, InconsistentPosesKeepTheSinglePoseCalibration) {
   // One capture only.
   const auto one = refine_mounting(f, {cap});
   EXPECT_EQ(one[0].why_not, "fewer than two static poses");
+}
+
+TEST(RereferenceHeadings, AFieldThatTurnedAnImuAtThePosesLeavesNoHeadingErrorOnceItIsGone) {
+  // While the poses are held (and the filters form their first heading),
+  // a field from the side turns IMU 0's magnetometer heading by 8° more
+  // than its own constant error; then it goes, and the filter's heading
+  // follows over the next minute. The calibration taken at the poses
+  // carries the 8° unless the headings are re-referenced.
+  const Station st = station(true);
+  Station disturbed = st;
+  disturbed.mag_heading_error[0] += 8 * kDeg;
+  Fuser plain(st.config), rereferenced(st.config);
+  std::int64_t t = 1'000'000'000;
+  const std::int64_t tt =
+      move({&plain, &rereferenced}, disturbed, anat::t_pose(), anat::t_pose(), 0, 4.0, &t);
+  std::vector<StaticPoseCapture> caps = {capture_static_pose(rereferenced, anat::t_pose(), tt)};
+  const std::int64_t tn =
+      move({&plain, &rereferenced}, disturbed, anat::t_pose(), anat::n_pose(), 1.0, 4.0, &t);
+  caps.push_back(capture_static_pose(rereferenced, anat::n_pose(), tn));
+  ASSERT_TRUE(caps[0].heading_offset[0] && caps[1].heading_offset[0]);
+  for (Fuser* f : {&plain, &rereferenced}) {
+    EXPECT_FALSE(f->calibrate(anat::n_pose(), tn));
+    refine_mounting(*f, caps);
+  }
+  const auto refined = refine_mounting(rereferenced, caps);
+  move({&plain, &rereferenced}, st, anat::n_pose(), anat::n_pose(), 0, 60.0, &t);
+  const double change = rereference_headings(rereferenced, caps, refined);
+  EXPECT_NEAR(change, 8 * kDeg, 0.5 * kDeg);
+  const std::int64_t tr = move({&plain, &rereferenced}, st, anat::n_pose(), reach(), 1.0, 2.0, &t);
+  EXPECT_GT(segment_error(plain, st, reach(), tr, 0), 6 * kDeg);
+  EXPECT_LT(segment_error(rereferenced, st, reach(), tr, 0), 0.5 * kDeg);
+  // The undisturbed IMUs' filters did not move: their headings stay.
+  EXPECT_LT(segment_error(rereferenced, st, reach(), tr, 1), 0.1 * kDeg);
+  EXPECT_NEAR(rereferenced.body_calibration().imus[1].heading,
+              plain.body_calibration().imus[1].heading, 0.05 * kDeg);
+}
+
+TEST(RereferenceHeadings, SixDimensionalImusAreLeftAlone) {
+  const Station st = station(false);
+  Fuser f(st.config);
+  std::int64_t t = 1'000'000'000;
+  const std::int64_t tn = move({&f}, st, anat::n_pose(), anat::n_pose(), 0, 4.0, &t);
+  ASSERT_FALSE(f.calibrate(anat::n_pose(), tn));
+  const auto cap = capture_static_pose(f, anat::n_pose(), tn);
+  for (const auto& h : cap.heading_offset) EXPECT_FALSE(h);
+  const BodyCalibration before = f.body_calibration();
+  EXPECT_EQ(rereference_headings(f, {cap}, {}), 0.0);
+  for (std::size_t i = 0; i < 3; ++i)
+    EXPECT_EQ(f.body_calibration().imus[i].heading, before.imus[i].heading);
 }
 
 }  // namespace

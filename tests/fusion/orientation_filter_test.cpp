@@ -286,14 +286,15 @@ TEST(OrientationFilter, PersistentHeadingErrorIsCorrectedThroughTheGate) {
 
 // A tool near the sensor while the first heading forms: at rest, a field
 // 15 µT east and 15 µT down (norm +30 %, heading 37° off north) from t = 1 s
-// to 3 s. Returns the heading error at t = 5 s.
+// to 4 s, more than half of the window so far. Returns the heading error
+// at t = 5 s.
 double first_heading_error_with_early_disturbance(const OrientationFilterParams& p,
                                                   OrientationFilterCounters* counters) {
   OrientationFilter f(kTs, p);
   SyntheticImu imu = noisy_imu(tilted(10.0, {1, 0, 0}));
   for (int i = 0; i < 500; ++i) {
     imu.mag_disturbance_enu =
-        (i >= 100 && i < 300) ? Eigen::Vector3d(15, 0, -15) : Eigen::Vector3d::Zero();
+        (i >= 100 && i < 400) ? Eigen::Vector3d(15, 0, -15) : Eigen::Vector3d::Zero();
     const auto s = imu.step(Eigen::Vector3d::Zero());
     f.update_dt(kTs, s.gyro, s.acc, &s.mag);
   }
@@ -305,9 +306,10 @@ TEST(OrientationFilter, FirstHeadingIgnoresAnEarlyDisturbance) {
   OrientationFilterCounters c;
   const double with = first_heading_error_with_early_disturbance({}, &c);
   EXPECT_LT(with, 1.0 * kDeg);
-  EXPECT_GE(c.mag_init_skipped, 150u);  // most of the 200 disturbed samples
+  EXPECT_GE(c.mag_init_skipped, 250u);  // most of the 300 disturbed samples
   EXPECT_EQ(c.mag_init_restarts, 0u);
-  // Without disturbance rejection the 2 s enter the average: ~15° off.
+  // Without disturbance rejection the 3 s are most of the first heading's
+  // headings, and its median is one of them: tens of degrees off.
   OrientationFilterParams off;
   off.mag_disturbance_rejection = false;
   const double without = first_heading_error_with_early_disturbance(off, &c);

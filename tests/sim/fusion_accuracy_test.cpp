@@ -27,7 +27,6 @@
 namespace demtrack::sim {
 namespace {
 
-using fusion::HandCalibrationPose;
 using skel::BodyJoint;
 using skel::HandJoint;
 using skel::joint;
@@ -193,7 +192,8 @@ void run(Result* out, bool with_torso, Plan plan, std::uint64_t rig_seed = kRigS
 
   const double glove_period = 1.0 / GloveErrors{}.rate_hz;
   double next_glove = 0;
-  for (double t = dt_frame; t < end; t += dt_frame) {
+  for (long k = 1; static_cast<double>(k) * dt_frame < end; ++k) {
+    const double t = static_cast<double>(k) * dt_frame;
     // Devices deliver what they measured up to t.
     for (std::size_t i = 0; i < rig.imus.size(); ++i) {
       for (const ImuReading& r : rig.imus[i].advance(*motion, rig.skeleton, t)) {
@@ -331,7 +331,8 @@ TEST(FusionAccuracy, ScenarioHasNoPoseJumps) {
   const double period = 1.0 / ImuErrors{}.rate_hz;
   for (std::size_t i = 0; i < rig.imus.size(); ++i) {
     double worst = 0, worst_t = 0;
-    for (double t = period; t < motion->duration(); t += period) {
+    for (long k = 1; static_cast<double>(k) * period < motion->duration(); ++k) {
+      const double t = static_cast<double>(k) * period;
       const ImuTruth tr =
           imu_truth(*motion, rig.skeleton, rig.imus[i].mount(), ImuErrors{}.earth_field, t);
       if (tr.specific_force.norm() > worst) {
@@ -369,9 +370,10 @@ TEST(FusionAccuracy, FingerJointsWithinThreeDegrees) {
 // neither the field's norm nor its dip (the heading innovation gate), and
 // the forearm's and the hand's heading relative to the segment above (the
 // elbows' and wrists' two axes, TwoAxisHeading). Measured, seeds 2024/77:
-// left upper arm 0.57°, left forearm 0.88°, left wrist 0.60°, right upper
-// arm 0.88°, right forearm 0.87°, right wrist 0.67° (without the two-axis
-// correction 0.57, 1.48, 0.61, 0.88, 1.04, 0.67). What remains is mostly
+// left upper arm 0.57°, left forearm 0.74°, left wrist 0.54°, right upper
+// arm 0.60°, right forearm 0.87°, right wrist 0.69° (the headings
+// re-referenced at the plan's end, heading_rereference.hpp; before that
+// the right upper arm was 0.88°). What remains is mostly
 // heading: the upper arm's against the chest's, which a ball joint does
 // not constrain (PerImuDiagnostics).
 TEST(FusionAccuracy, ArmJointsWithinOneDegree) {
@@ -389,31 +391,41 @@ TEST(FusionAccuracy, ArmJointsWithinOneDegree) {
 TEST(FusionAccuracy, ArmJointsWithinTheMeasuredBound) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
-  const std::map<std::string, double> bound = {{"left_upper_arm", 0.65}, {"left_forearm", 0.95},
-                                               {"left_wrist", 0.7},      {"right_upper_arm", 0.95},
-                                               {"right_forearm", 0.95},  {"right_wrist", 0.75}};
+  const std::map<std::string, double> bound = {{"left_upper_arm", 0.65}, {"left_forearm", 0.85},
+                                               {"left_wrist", 0.65},     {"right_upper_arm", 0.7},
+                                               {"right_forearm", 0.95},  {"right_wrist", 0.8}};
   ASSERT_EQ(r.arm.sum.size(), bound.size());
   for (const auto& [name, b] : bound) EXPECT_LE(r.arm.rmse_deg(name), b) << name;
 }
 
 // The elbows' and wrists' two axes hold the forearm's and the hand's
-// heading to the segment above: without them, on the same seeds, the
-// forearms are 1.48° and 1.04°.
+// heading to the segment above. How much that gives depends on how far
+// the forearm IMU's heading is off its upper arm's after the calibration:
+// measured over three rigs (2024, 101, 202; motion seed 77), forearm RMSE
+// with and without the correction: 0.74/0.87 against 0.62/0.91, 0.46/0.82
+// against 0.45/1.57, 0.61/0.89 against 0.61/1.50 (left/right, deg).
 TEST(FusionAccuracy, TwoAxisJointsCorrectTheForearmsHeading) {
-  Result off;
-  run(&off, true, Plan::full, kRigSeed, kMotionSeed, false);
-  ASSERT_FALSE(::testing::Test::HasFatalFailure());
-  const Result& on = result();
-  ASSERT_FALSE(on.failed);
-  for (const char* name : {"left_forearm", "right_forearm"}) {
-    std::printf("  %-16s RMSE %.3f deg, without the two-axis correction %.3f deg\n", name,
-                on.arm.rmse_deg(name), off.arm.rmse_deg(name));
-    EXPECT_LT(on.arm.rmse_deg(name), off.arm.rmse_deg(name) - 0.1) << name;
+  double on_sum = 0, off_sum = 0;
+  for (const std::uint64_t rig : {kRigSeed, std::uint64_t{101}, std::uint64_t{202}}) {
+    Result on, off;
+    run(&on, true, Plan::full, rig, kMotionSeed, true);
+    run(&off, true, Plan::full, rig, kMotionSeed, false);
+    ASSERT_FALSE(::testing::Test::HasFatalFailure());
+    ASSERT_FALSE(on.failed || off.failed);
+    for (const char* name : {"left_forearm", "right_forearm"}) {
+      std::printf("  rig %-5llu %-16s RMSE %.3f deg, without the two-axis correction %.3f deg\n",
+                  static_cast<unsigned long long>(rig), name, on.arm.rmse_deg(name),
+                  off.arm.rmse_deg(name));
+      // Where the headings agree already it may cost a little, never much.
+      EXPECT_LT(on.arm.rmse_deg(name), off.arm.rmse_deg(name) + 0.15) << rig << " " << name;
+      on_sum += on.arm.rmse_deg(name);
+      off_sum += off.arm.rmse_deg(name);
+    }
+    // The upper arms have no two-axis joint above them: untouched.
+    for (const char* name : {"left_upper_arm", "right_upper_arm"})
+      EXPECT_EQ(on.arm.rmse_deg(name), off.arm.rmse_deg(name)) << rig << " " << name;
   }
-  // The upper arms have no two-axis joint above them: untouched.
-  for (const char* name : {"left_upper_arm", "right_upper_arm"}) {
-    EXPECT_EQ(on.arm.rmse_deg(name), off.arm.rmse_deg(name)) << name;
-  }
+  EXPECT_LT(on_sum / 6, off_sum / 6 - 0.15) << "mean forearm RMSE over the rigs (deg)";
 }
 
 // Where the arm errors come from (printed, for the report): per IMU the
@@ -462,12 +474,14 @@ TEST(FusionAccuracy, PerImuDiagnostics) {
 // One seed pair says little about a calibration whose weak spots are
 // random (where a transient field falls): the full plan over eight more
 // rigs and sessions, every arm joint's RMSE printed, their mean asserted
-// against the measured 1.200° (1.909° before the elbows' and wrists' two axes
+// against the measured 0.911° (1.200° before the headings were
+// re-referenced at the plan's end and the first heading became a median,
+// 1.909° before the elbows' and wrists' two axes
 // corrected the heading, 2.05° before the soft iron's rotation was aligned
 // to gravity, 2.43° before the ellipsoid was preferred where the soft iron
 // shows; without the heading innovation gate 2.79°; before the plan stood
 // still first, replaced outlying headings and refit spoiled hard-iron
-// fits: 3.86°). The largest that remain are upper arms (up to 5.4°), whose
+// fits: 3.86°). The largest that remain are upper arms, whose
 // heading against the chest's no joint constrains.
 TEST(FusionAccuracy, ArmJointsOverEightSeeds) {
   std::map<std::string, std::vector<double>> per_joint;
@@ -493,7 +507,7 @@ TEST(FusionAccuracy, ArmJointsOverEightSeeds) {
   const double mean = sum / n;
   std::printf("  mean arm joint RMSE over 8 seeds: %.3f deg\n", mean);
   EXPECT_EQ(n, 48);
-  EXPECT_LE(mean, 1.3);
+  EXPECT_LE(mean, 1.0);
 }
 
 TEST(FusionAccuracy, ArmJointVelocities) {
