@@ -43,8 +43,12 @@
 //                parent frame; f64
 //   104    48    rates: DEM parameter rates ė₁ (rad/s), ė₂ (m/s); f64
 //   152    32    world rotation, unit quaternion x y z w (joint → world
-//                frame: +x right, +y forward, +z up); f64
-//   184    24    world position of the joint origin (m) x y z; f64
+//                frame: +x right, +y forward, +z up, origin on the floor
+//                below the hips); f64
+//   184    24    world position of the joint origin (m) x y z; f64. The
+//                hips (not position-tracked) stay at (0, 0, h), h the
+//                configured body's standing hips height; their pose is
+//                the same pose, their parent being the world
 //
 // All floating-point values are finite; a receiver drops a part that
 // carries a NaN or infinity.

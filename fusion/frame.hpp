@@ -45,8 +45,10 @@ struct JointState {
   /// DEM parameter rates ė (rad/s, m/s): ė₁ = J_l⁻¹ ω, ė₂ from the twist.
   dem::Dem rates;
   /// σ_world: joint frame → calibrated world frame (body heading along +y,
-  /// +z up, right-handed, origin at the hips joint: the root is not
-  /// position-tracked, so the hips stay at the origin; skeleton.hpp's body frame).
+  /// +z up, right-handed, origin on the floor below the hips joint: the
+  /// root is not position-tracked, so the hips stay at (0, 0,
+  /// skel::standing_hips_height) of the configured body and only rotate).
+  /// The hips' `local` is this same pose (its parent is the world).
   dem::DualQuat world;
   Eigen::Vector3d angular_velocity_world = Eigen::Vector3d::Zero();  ///< rad/s, world frame
   Eigen::Vector3d velocity_world = Eigen::Vector3d::Zero();          ///< m/s of the joint origin

@@ -89,6 +89,7 @@ std::array<Quaterniond, skel::kJointCount> neutral_pose(const skel::Skeleton& sk
 
 FrameAssembler::FrameAssembler(const FuserConfig& config, const skel::Skeleton& skeleton)
     : skeleton_(skeleton),
+      hips_position_(0.0, 0.0, skel::standing_hips_height(skeleton.measurements())),
       hold_ns_(config.degrade.hold_ns),
       decay_ns_(config.degrade.decay_ns),
       joint_limits_(config.joint_limits),
@@ -299,10 +300,13 @@ const Frame& FrameAssembler::assemble(const FrameInputs& in) {
         source = PoseSource::invalid;
         rate_valid = false;
       }
-      js.local = dem::from_rotation_translation(local, info.rest_offset);
+      // The root's offset in the world: the hips stand at the body's
+      // standing height (frame.hpp), the one place every output takes it from.
+      const Vector3d offset = root ? Vector3d(info.rest_offset + hips_position_) : info.rest_offset;
+      js.local = dem::from_rotation_translation(local, offset);
       js.pose = dem::log(js.local);
       js.twist.ang = omega_rel;
-      js.twist.lin = -omega_rel.cross(info.rest_offset);  // ṫ = 0: segment lengths are fixed
+      js.twist.lin = -omega_rel.cross(offset);  // ṫ = 0: segment lengths are fixed
       js.rates = dem::dem_rates_from_spatial_twist(js.pose, js.twist);
       if (finite) {
         memo = {in_local, in_omega, local, limited, true, js.local, js.pose, js.twist, js.rates};

@@ -93,6 +93,8 @@ class FrameAssembler {
   };
 
   skel::Skeleton skeleton_;
+  /// The hips in the world, m: (0, 0, skel::standing_hips_height).
+  Eigen::Vector3d hips_position_;
   std::vector<skel::JointIndex> imu_segment_;            ///< per binding
   std::array<int, skel::kJointCount> imu_of_segment_{};  ///< binding index or −1
   std::array<bool, 2> glove_bound_{false, false};

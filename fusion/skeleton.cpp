@@ -56,6 +56,7 @@ const std::array<std::string, kJointCount>& names() {
 }
 
 // Anthropometric ratios, segment length / stature.
+constexpr double kHipsHeight = 0.530;  // hip joint centre above the floor
 constexpr double kHipsToSpine = 0.100;
 constexpr double kSpineToChest = 0.090;
 constexpr double kChestToShoulderLine = 0.098;  // hips 0.530 H, shoulders 0.818 H
@@ -227,6 +228,8 @@ std::optional<JointIndex> Skeleton::find(std::string_view name) const {
   }
   return std::nullopt;
 }
+
+double standing_hips_height(const BodyMeasurements& m) { return kHipsHeight * m.height; }
 
 void forward_kinematics(const Skeleton& s, const dem::DualQuat& root,
                         std::span<const Eigen::Quaterniond, kJointCount> local_rotation,

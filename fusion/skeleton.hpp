@@ -4,8 +4,9 @@
 //
 // Frames. The body frame B is right-handed: +x to the trainee's right,
 // +y forward, +z up, origin at the hips joint; the calibrated world frame
-// of fusion/frame.hpp is this frame with +y the heading at calibration
-// (the hips are not position-tracked). Every joint has a frame
+// of fusion/frame.hpp has +y the heading at calibration and its origin on
+// the floor below the hips, which stand at standing_hips_height (they are
+// not position-tracked). Every joint has a frame
 // whose origin is the joint centre. In the rest pose (a T-pose: arms
 // straight out sideways, palms down, fingers straight, thumbs forward)
 // every joint frame is parallel to B, so a joint's local rotation is
@@ -106,6 +107,13 @@ struct BodyMeasurements {
   std::optional<double> hand_length;     ///< wrist crease to middle fingertip, m
   std::optional<double> hand_breadth;    ///< across the metacarpal heads, m
 };
+
+/// The hips joint's height above the floor when standing upright, m: 0.530
+/// of stature (the hip joint centre, Drillis & Contini; the skeleton's
+/// trunk ratios start there). The hips are not position-tracked: the
+/// fused frames stand them this high above the world origin, which is on
+/// the floor below them (fusion/frame.hpp).
+double standing_hips_height(const BodyMeasurements& m);
 
 /// Empty when the measurements are plausible; else a message naming the
 /// field and the range expected.

@@ -57,7 +57,7 @@ std::string encode_scene(const skel::Skeleton& skeleton) {
   const double height = skeleton.measurements().height;
   put(out, height, 4);
   out += R"(,"hips_height":)";
-  put(out, height * kHipsHeightPerStature, 4);
+  put(out, skel::standing_hips_height(skeleton.measurements()), 4);
   out += R"(,"joints":[)";
   const auto joints = skeleton.joints();
   for (std::size_t i = 0; i < joints.size(); ++i) {

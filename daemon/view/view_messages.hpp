@@ -10,7 +10,8 @@
 // array per joint in the skeleton's order:
 //   [px, py, pz,  qx, qy, qz, qw,  state,  ex, ey, ez,  rx, ry, rz]
 // p: the joint's origin in the calibrated world frame (m, +y forward,
-// +z up, origin at the hips joint); q: σ_world's rotation; state: see
+// +z up, origin on the floor below the hips, which stand at the scene's
+// hips_height); q: σ_world's rotation; state: see
 // ViewJointState; e: the DEM rotation e₁ of σ_local (rad); r: its rate
 // ė₁ (rad/s).
 #pragma once
@@ -35,13 +36,9 @@ enum class ViewJointState : std::uint8_t {
 };
 ViewJointState view_joint_state(const fusion::JointFlags& flags);
 
-/// Standing hips height as a fraction of stature (hip joint centre,
-/// Drillis & Contini's segment ratios): the page stands the Agent's hips
-/// this high above the floor, since the hips are not position-tracked.
-inline constexpr double kHipsHeightPerStature = 0.530;
-
 /// {"type":"scene","height":H,"hips_height":h,"joints":[{"name","parent","rest":[x,y,z]}...]}
-/// (parent -1 for the root; rest: rest offset in the parent frame, m).
+/// (parent -1 for the root; rest: rest offset in the parent frame, m; h:
+/// skel::standing_hips_height, where the frames put the hips).
 std::string encode_scene(const skel::Skeleton& skeleton);
 
 /// One frame message (see above).

@@ -19,6 +19,8 @@ bool finite(const std::array<double, 6>& a) {
   return std::all_of(a.begin(), a.end(), [](double v) { return std::isfinite(v); });
 }
 
+constexpr double kOriginTolerance = 1e-9;  // m
+
 void indent(std::ostream& out, int depth) {
   for (int i = 0; i < depth; ++i) out << '\t';
 }
@@ -54,6 +56,11 @@ std::optional<BvhPose> bvh_pose(const mcap::FrameRecord& f, const skel::Skeleton
     if (*j == skel::joint(skel::BodyJoint::hips)) {
       p.hips_rotation = sigma.real;
       p.hips_position = dem::translation(sigma);
+      // Recordings made before the frames stood the hips at the body's
+      // standing height have them at the world origin, in the floor.
+      if (p.hips_position.norm() < kOriginTolerance) {
+        p.hips_position = Eigen::Vector3d(0.0, 0.0, skel::standing_hips_height(s.measurements()));
+      }
     } else {
       p.local[*j] = sigma.real;
     }

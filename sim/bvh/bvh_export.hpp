@@ -39,7 +39,9 @@ struct BvhPose {
 /// From a fused frame: local rotations, hips world pose.
 BvhPose bvh_pose(const fusion::Frame& f);
 /// From a recorded frame (/frames): joints found by name in `s` (others
-/// stay at rest); the hips' DEM pose is its pose in the world. nullopt
+/// stay at rest); the hips' DEM pose is its pose in the world (hips at
+/// the world origin — recordings made before the frames stood them at
+/// standing height — stand at skel::standing_hips_height of `s`). nullopt
 /// with `error` when a pose is not finite.
 std::optional<BvhPose> bvh_pose(const mcap::FrameRecord& f, const skel::Skeleton& s,
                                 std::string& error);

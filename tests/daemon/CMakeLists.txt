@@ -31,7 +31,7 @@ set_tests_properties(recording_encodings PROPERTIES LABELS "daemon;conformance" 
 # Suites that read what the VMC output sent do so with liblo
 # (liblo_osc_reader.hpp), a third-party OSC reader.
 foreach(t osc_liblo_conformance_test osc_message_test vmc_sink_test e2e_vmc_test
-          demtrackd_stall_test)
+          demtrackd_stall_test hips_height_test)
   target_link_libraries(${t} PRIVATE PkgConfig::LIBLO)
 endforeach()
 

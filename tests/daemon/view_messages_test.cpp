@@ -77,7 +77,7 @@ TEST(ViewMessages, SceneNamesEveryJointWithItsParentAndTheStandingHipsHeight) {
   const auto j = nlohmann::json::parse(encode_scene(skeleton));
   EXPECT_EQ(j["type"], "scene");
   EXPECT_DOUBLE_EQ(j["height"].get<double>(), 1.6);
-  EXPECT_NEAR(j["hips_height"].get<double>(), 1.6 * kHipsHeightPerStature, 1e-4);
+  EXPECT_NEAR(j["hips_height"].get<double>(), 1.6 * 0.530, 1e-4);
   ASSERT_EQ(j["joints"].size(), skel::kJointCount);
   EXPECT_EQ(j["joints"][0]["name"], "hips");
   EXPECT_EQ(j["joints"][0]["parent"], -1);

@@ -6,7 +6,8 @@
 //                              "<station>/<parent joint>" (σ_local: translation
 //                              m, rotation x y z w); the hips in "<station>/world"
 //                              (their world pose: the calibrated world frame,
-//                              fusion/frame.hpp).
+//                              origin on the floor, the hips at the body's
+//                              standing height; fusion/frame.hpp).
 //   rt/<station>/joint_states  sensor_msgs/JointState: three entries per joint,
 //                              "<joint>_rx", "_ry", "_rz": position = the local
 //                              rotation's rotation vector (rad, parent axes),

@@ -3,8 +3,9 @@
 // JSON's devices, outputs and calibration, and a plot of one joint.
 //
 // World frame as the daemon sends it: +x right, +y forward, +z up, metres,
-// origin at the hips joint; the page stands the hips at the scene's
-// hips_height above the floor (the hips are not position-tracked).
+// origin on the floor below the hips, which the frames stand at the
+// scene's hips_height (the hips are not position-tracked). A figure is
+// drawn relative to its hips; its group stands at the hips' position.
 "use strict";
 
 (function () {
@@ -173,7 +174,7 @@
       q[i] = q[j.parent].clone().multiply(local[i]);
     };
     for (let i = 0; i < n; i++) visit(i);
-    // Relative to the hips joint, as the live frames are.
+    // Relative to the hips joint, as placeFigure draws.
     const hips = pos[0].clone();
     return pos.map((p) => p.sub(hips).toArray());
   }
@@ -326,7 +327,10 @@
     if (!agent) return;
     view.frames++;
     view.lastFrame = msg;
-    placeFigure(agent, msg.j.map((j) => [j[0], j[1], j[2]]), msg.j.map((j) => j[7]));
+    const h = msg.j[0];
+    agent.group.position.set(h[0], h[1], h[2]);
+    placeFigure(agent, msg.j.map((j) => [j[0] - h[0], j[1] - h[1], j[2] - h[2]]),
+      msg.j.map((j) => j[7]));
     const j = msg.j[plotJoint];
     if (j) {
       history.push({ t: msg.t, e: [j[8], j[9], j[10]], r: [j[11], j[12], j[13]] });
