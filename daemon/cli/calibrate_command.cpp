@@ -12,6 +12,7 @@
 
 #include "daemon/cli/calibration_prompt.hpp"
 #include "daemon/cli/record_command.hpp"
+#include "daemon/cli/remote_calibration.hpp"
 #include "daemon/cli/run_command.hpp"
 #include "daemon/process/logging.hpp"
 #include "daemon/process/signals.hpp"
@@ -96,6 +97,19 @@ int run_calibrate_command(const CalibrateCommandOptions& o, std::ostream& out, s
     return kExitConfigError;
   }
   const fusion::CalibrationPlan& plan = *named;
+  // Beside a running demtrackd (which holds the devices) the plan runs there.
+  if (!o.standalone && !o.virtual_clock) {
+    if (const auto socket = running_daemon_status_socket(
+            !o.socket.empty() ? o.socket : config->status.socket_path)) {
+      RemoteCalibration r;
+      r.status_socket = *socket;
+      r.plan_name = o.plan + (o.functional ? "+functional" : "");
+      r.plan = plan;
+      r.output = output;
+      r.terminal = o.terminal;
+      return run_remote_calibration(r, signals, out, err);
+    }
+  }
   const bool simulated = config->source == SourceKind::simulated;
   if (simulated) {
     // The trainee performs exactly this plan from the station's start.
@@ -219,9 +233,16 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--output", opts->output,
                   "calibration file to write (default: user.calibration of the configuration)");
   cmd->add_option("--lead-in", opts->lead_in_s, "live devices: seconds to get ready (default 3)");
+  cmd->add_option("--socket", opts->socket,
+                  "a running demtrackd's status socket (default: the configuration's [status] "
+                  "socket, then where `demtrack status` looks)");
+  cmd->add_flag("--standalone", opts->standalone,
+                "open the devices here even when a demtrackd runs (it must not hold them)");
   cmd->add_option("--log-level", opts->log_level,
                   "trace, debug, info, warn (default), error, critical, off");
   cmd->footer(
+      "When a demtrackd runs, the plan runs on it (its outputs keep streaming) and this "
+      "command shows the steps and writes the result; else it opens the devices itself.\n"
       "With the simulated source the trainee performs the plan itself.\nExit codes: 0 written; "
       "1 bad arguments or configuration error; 2 a step failed, interrupted or the file could "
       "not be written (then nothing is written).");

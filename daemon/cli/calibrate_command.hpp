@@ -1,5 +1,11 @@
-// `demtrack calibrate [-c FILE] [--plan NAME] [--functional] [--output CAL.toml]`:
-// the guided calibration. Runs the station of the configuration (no
+// `demtrack calibrate [-c FILE] [--plan NAME] [--functional] [--output CAL.toml]
+//  [--socket PATH] [--standalone]`: the guided calibration.
+//
+// Beside a running demtrackd (its status socket answers: --socket, the
+// configuration's [status] socket, or where `demtrack status` looks) the
+// plan runs on the daemon's station over its control socket, which keeps
+// streaming (remote_calibration.hpp); the daemon refuses while another
+// calibration runs. Otherwise (or --standalone) it runs the station of the configuration (no
 // outputs, no recording), and for each step of the plan (--plan: full,
 // the default: stand still and magnetometer rotations, which also remove
 // each 9D IMU's gyro bias and hard iron, then two-pose's steps; two-pose, a
@@ -45,7 +51,13 @@ struct CalibrateCommandOptions {
   bool terminal = false;  ///< countdown redrawn in place (set when stdout is a terminal)
   /// Live source: seconds of "get ready" before the first step.
   double lead_in_s = 3.0;
-  /// Tests: run on the station's virtual clock (as fast as the CPU allows).
+  /// A running demtrackd's status socket ("" = the configuration's, then
+  /// where `demtrack status` looks); with one running the plan runs there.
+  std::string socket;
+  /// Open the devices here even when a demtrackd runs.
+  bool standalone = false;
+  /// Tests: run on the station's virtual clock (as fast as the CPU allows;
+  /// always standalone).
   bool virtual_clock = false;
   /// Tests: called after the station is built, before it starts (fault
   /// injection, e.g. unplugging a simulated device).

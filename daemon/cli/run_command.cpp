@@ -9,12 +9,14 @@
 #include <iostream>
 #include <memory>
 
+#include "daemon/cli/control_wiring.hpp"
 #include "daemon/cli/view_wiring.hpp"
 #include "daemon/config/config_loader.hpp"
 #include "daemon/process/logging.hpp"
 #include "daemon/process/service_notify.hpp"
 #include "daemon/process/signals.hpp"
 #include "daemon/process/terminal_panel.hpp"
+#include "daemon/station/calibration_gate.hpp"
 #include "daemon/station/station.hpp"
 #include "daemon/status/status_json.hpp"
 #include "daemon/status/status_server.hpp"
@@ -96,7 +98,8 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
     return kExitConfigError;
   }
   // Before start(): the view observes the station's frames.
-  auto web_view = start_station_view(config, *station, error);
+  auto gate = std::make_shared<CalibrationGate>(*station);
+  auto web_view = start_station_view(config, *station, gate, error);
   if (!web_view && !error.empty()) {
     spdlog::warn("{} (the live view is off; tracking and outputs go on)", error);
   }
@@ -113,6 +116,10 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
   } else {
     spdlog::info("status at {}", socket_path);
   }
+  // Beside the status: `demtrack calibrate` runs the plan on this station.
+  auto control =
+      start_station_control(config, *station, gate, control_socket_path(socket_path), error);
+  if (!control) spdlog::warn("{} (demtrack calibrate cannot reach this daemon)", error);
   const auto view_period = std::chrono::milliseconds(
       config.status.terminal_rate_hz > 0 ? static_cast<int>(1000.0 / config.status.terminal_rate_hz)
                                          : 250);
@@ -166,7 +173,8 @@ int run_daemon(const RunOptions& options, std::ostream& err) {
     if (deadline != 0 && drivers::monotonic_ns() >= deadline) break;
   }
   notify_stopping();
-  station->stop();  // before the view: the pipeline thread feeds it
+  if (control) control->stop();  // its requests use the station
+  station->stop();               // before the view: the pipeline thread feeds it
   if (web_view) web_view->stop();
   if (server) server->stop();
   const StationStatus final_status = station->status();

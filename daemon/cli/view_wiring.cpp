@@ -1,10 +1,9 @@
 #include "daemon/cli/view_wiring.hpp"
 
-#include <chrono>
 #include <filesystem>
-#include <mutex>
 
 #include "daemon/config/daemon_config.hpp"
+#include "daemon/station/calibration_gate.hpp"
 #include "daemon/station/station.hpp"
 #include "daemon/view/view_messages.hpp"
 #include "devices/install_location.hpp"
@@ -24,32 +23,6 @@ fusion::CalibrationPlan heading_reset_plan() {
   return plan;
 }
 
-// Refuses a second calibration while one runs; the station's status says
-// "running" only from its next snapshot (≤ 100 ms), so a start within the
-// last second counts as running too.
-class CalibrationGate {
- public:
-  explicit CalibrationGate(Station& station) : station_(station) {}
-  std::string start(const fusion::CalibrationPlan& plan, const char* what) {
-    std::lock_guard lock(mutex_);
-    const StationStatus s = station_.status();
-    const auto now = std::chrono::steady_clock::now();
-    if (s.calibration.state == "running" || now - last_start_ < std::chrono::seconds(1)) {
-      return std::string(what) + " refused: a calibration is running (step " +
-             std::to_string(s.calibration.step_number) + " of " +
-             std::to_string(s.calibration.steps) + "); wait for it to finish";
-    }
-    station_.start_calibration(plan);
-    last_start_ = now;
-    return "";
-  }
-
- private:
-  Station& station_;
-  std::mutex mutex_;
-  std::chrono::steady_clock::time_point last_start_{};
-};
-
 }  // namespace
 
 std::string default_view_page_dir() {
@@ -59,12 +32,12 @@ std::string default_view_page_dir() {
 }
 
 std::unique_ptr<ViewServer> start_station_view(const DaemonConfig& config, Station& station,
+                                               const std::shared_ptr<CalibrationGate>& gate,
                                                std::string& error) {
   error.clear();
   if (!config.view.enabled) return nullptr;
   ViewOptions options = config.view;
   if (options.page_dir.empty()) options.page_dir = default_view_page_dir();
-  auto gate = std::make_shared<CalibrationGate>(station);
   const fusion::CalibrationPlan plan =
       config.simulation.trainee.calibration.value_or(fusion::CalibrationPlan::standard());
   ViewServer::Controls controls;

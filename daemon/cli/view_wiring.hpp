@@ -12,6 +12,7 @@
 
 namespace demtrack::daemon {
 
+class CalibrationGate;
 class Station;
 struct DaemonConfig;
 
@@ -20,9 +21,12 @@ struct DaemonConfig;
 std::string default_view_page_dir();
 
 /// Starts the view of a running station (before Station::start(): it sets
-/// the station's frame observer). nullptr and `error` when [view] is
-/// disabled (error empty) or it cannot listen (the daemon runs without it).
+/// the station's frame observer); its buttons start plans through `gate`
+/// (shared with the control socket: one calibration at a time). nullptr
+/// and `error` when [view] is disabled (error empty) or it cannot listen
+/// (the daemon runs without it).
 std::unique_ptr<ViewServer> start_station_view(const DaemonConfig& config, Station& station,
+                                               const std::shared_ptr<CalibrationGate>& gate,
                                                std::string& error);
 
 /// The view of a replay: frames only, the buttons answer that a replay

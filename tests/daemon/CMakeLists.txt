@@ -39,7 +39,7 @@ endforeach()
 # definitions, and the programs built first.
 foreach(t sigkill_recording_test demtrackd_config_errors_test sigpipe_test
           demtrackd_notify_test demtrackd_stall_test demtrackd_recording_test
-          long_work_feedback_test user_messages_test)
+          long_work_feedback_test user_messages_test calibrate_beside_daemon_test)
   if(TARGET ${t})
     target_compile_definitions(${t} PRIVATE DEMTRACK_CLI_PATH="$<TARGET_FILE:demtrack>"
                                             DEMTRACKD_PATH="$<TARGET_FILE:demtrackd>")
