@@ -14,6 +14,7 @@
 #include "daemon/cli/view_wiring.hpp"
 #include "daemon/outputs/dem_stream/dem_stream_sink.hpp"
 #include "daemon/outputs/vmc/vmc_sink.hpp"
+#include "daemon/station/calibration_status.hpp"
 #include "daemon/station/replay_station_source.hpp"
 #include "daemon/station/sink_runner.hpp"
 #include "daemon/status/status_json.hpp"
@@ -83,9 +84,10 @@ int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::os
       err << "demtrack replay: " << error << " (playing without the live view)\n";
     }
   }
-  // The page's status: what a replay knows (frames, outputs), a few times a second.
+  // The page's status: what a replay knows (the recorded devices, the
+  // recording's calibration as it replays, frames, outputs), a few times a second.
   auto next_status = std::chrono::steady_clock::now();
-  const auto publish_view_status = [&] {
+  const auto publish_view_status = [&](std::int64_t t_ns) {
     const auto now = std::chrono::steady_clock::now();
     if (!view || now < next_status) return;
     next_status = now + std::chrono::milliseconds(250);
@@ -93,6 +95,14 @@ int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::os
     s.source = "replay";
     s.config_file = o.file;
     s.frames = frames;
+    for (const auto& [slot, device_id] : src->recorded().attached) {
+      DeviceStatus d;
+      d.slot = slot;
+      d.device_id = device_id;
+      d.state = "recorded";
+      s.devices.push_back(std::move(d));
+    }
+    s.calibration = calibration_status(src->pipeline(), t_ns);
     for (const auto& r : runners) s.outputs.push_back(r->status());
     for (auto& v : view->status()) s.outputs.push_back(std::move(v));
     view->publish_status(to_json(s));
@@ -115,7 +125,7 @@ int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::os
     for (auto& r : runners) r->offer(shared);
     if (view) {
       view->offer_frame(f);
-      publish_view_status();
+      publish_view_status(f.t_ns);
     }
     ++frames;
     last_t = f.t_ns;

@@ -12,6 +12,7 @@
 #include "daemon/outputs/vmc/vmc_sink.hpp"
 #include "daemon/process/thread_name.hpp"
 #include "daemon/process/thread_priority.hpp"
+#include "daemon/station/calibration_status.hpp"
 #include "daemon/station/config_pipeline.hpp"
 #include "daemon/station/live_source.hpp"
 #include "daemon/station/recording_files.hpp"
@@ -35,19 +36,6 @@ namespace demtrack::daemon {
 
 namespace {
 
-// CalibrationStatusView::pose: the step's pose by name, for the view's picture.
-std::string calibration_pose_name(const fusion::CalibrationStep& step) {
-  using K = fusion::CalibrationStepKind;
-  switch (step.kind) {
-    case K::stand_still: return "stand_still";
-    case K::mag_rotation: return "mag_rotation";
-    case K::body_t_pose: return "t_pose";
-    case K::body_n_pose: return "n_pose";
-    case K::elbow_flexion: return "elbow_flexion";
-    case K::hand_pose: return "hand_" + std::string(fusion::to_string(step.hand_pose));
-  }
-  return "";
-}
 constexpr std::int64_t kSecondNs = 1'000'000'000;
 constexpr std::int64_t kSnapshotPeriodNs = 100'000'000;  // status refresh
 constexpr auto kPopWait = std::chrono::milliseconds(1);  // pipeline thread idle step
@@ -650,19 +638,7 @@ void Station::refresh_snapshot(std::int64_t now, bool force) {
     s.recording.path = config_.recording.path;
     s.recording.error = recording_failure_;
   }
-  if (const auto* c = pipeline_->calibration()) {
-    s.calibration.state = std::string(to_string(c->status()));
-    if (c->step() < c->plan().steps.size()) {
-      s.calibration.step = c->plan().steps[c->step()].instruction;
-      s.calibration.step_number = static_cast<std::uint32_t>(c->step() + 1);
-      s.calibration.steps = static_cast<std::uint32_t>(c->plan().steps.size());
-      s.calibration.progress = c->step_progress(now);
-      const fusion::CalibrationStep& step = c->plan().steps[c->step()];
-      s.calibration.pose = calibration_pose_name(step);
-      s.calibration.step_remaining_s = step.duration_s * (1.0 - s.calibration.progress);
-    }
-    s.calibration.messages = c->messages();
-  }
+  s.calibration = calibration_status(*pipeline_, now);
   log_drops(now, s);
   std::lock_guard lock(status_mutex_);
   status_ = std::move(s);

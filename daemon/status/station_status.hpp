@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,19 @@ struct RecordingStatus {
   std::string error;  ///< why it stopped, "" while fine
 };
 
+/// One IMU's result once a calibration plan has ended.
+struct CalibrationSegmentStatus {
+  std::string slot;     ///< the IMU's pipeline slot
+  std::string segment;  ///< the joint it drives ("left_forearm")
+  bool calibrated = false;
+  /// Quality of the multi-pose mounting solve (plans with two static body
+  /// poses: two-pose, full): the largest angle, deg, between a measured
+  /// direction and what the solved mounting predicts over the poses. NaN
+  /// (JSON null) when not solved; `note` says why.
+  double residual_deg = std::numeric_limits<double>::quiet_NaN();
+  std::string note;
+};
+
 struct CalibrationStatusView {
   std::string state = "none";     ///< "none", "running", "done", "failed"
   std::string step;               ///< current step's instruction
@@ -76,6 +90,8 @@ struct CalibrationStatusView {
   std::string pose;
   double step_remaining_s = 0;  ///< of the current step, s
   std::vector<std::string> messages;
+  /// Per IMU, its result once the plan has ended (empty while it runs).
+  std::vector<CalibrationSegmentStatus> segments;
 };
 
 struct StationStatus {

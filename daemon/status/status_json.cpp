@@ -24,9 +24,10 @@ constexpr int kMaxDepth = 32;
 constexpr const char* kSides[] = {"left", "right"};  // StationStatus::sides, as an object
 
 template <typename T>
-constexpr bool kIsRecord = std::is_same_v<T, DeviceStatus> || std::is_same_v<T, SideStatus> ||
-                           std::is_same_v<T, OutputStatus> || std::is_same_v<T, RecordingStatus> ||
-                           std::is_same_v<T, CalibrationStatusView>;
+constexpr bool kIsRecord =
+    std::is_same_v<T, DeviceStatus> || std::is_same_v<T, SideStatus> ||
+    std::is_same_v<T, OutputStatus> || std::is_same_v<T, RecordingStatus> ||
+    std::is_same_v<T, CalibrationStatusView> || std::is_same_v<T, CalibrationSegmentStatus>;
 
 // S is T, or const T when writing.
 template <typename S, typename T>
@@ -78,6 +79,14 @@ void fields(V& v, S& r) {
   v("dropped", r.dropped);
   v("error", r.error);
 }
+template <typename V, either<CalibrationSegmentStatus> S>
+void fields(V& v, S& c) {
+  v("slot", c.slot);
+  v("segment", c.segment);
+  v("calibrated", c.calibrated);
+  v("residual_deg", c.residual_deg);
+  v("note", c.note);
+}
 template <typename V, either<CalibrationStatusView> S>
 void fields(V& v, S& c) {
   v("state", c.state);
@@ -88,6 +97,7 @@ void fields(V& v, S& c) {
   v("pose", c.pose);
   v("step_remaining_s", c.step_remaining_s);
   v("messages", c.messages);
+  v("segments", c.segments);
 }
 template <typename V, either<StationStatus> S>
 void fields(V& v, S& s) {
@@ -135,7 +145,8 @@ class Writer {
     if constexpr (kIsRecord<T>) {
       return object(v);
     } else if constexpr (std::is_same_v<T, std::vector<DeviceStatus>> ||
-                         std::is_same_v<T, std::vector<OutputStatus>>) {
+                         std::is_same_v<T, std::vector<OutputStatus>> ||
+                         std::is_same_v<T, std::vector<CalibrationSegmentStatus>>) {
       Out a = Out::array();
       for (const auto& item : v) a.push_back(object(item));
       return a;

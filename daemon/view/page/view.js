@@ -282,6 +282,13 @@
       li.appendChild(text(m));
       return li;
     }));
+    // After a plan: per IMU its result and the mounting solve's residual
+    // (the largest unexplained angle over the poses), or why there is none.
+    fillTable("calib-segments", (c.segments || []).map((g) => [
+      g.segment, g.slot,
+      { text: g.calibrated ? "calibrated" : "not calibrated", cls: g.calibrated ? "ok" : "err" },
+      g.residual_deg == null ? { text: g.note || "–", cls: "" } : Number(g.residual_deg).toFixed(1),
+    ]));
     document.getElementById("btn-calibrate").disabled = running;
     document.getElementById("btn-reset").disabled = running;
     showGhost(running ? c.pose || "" : "");

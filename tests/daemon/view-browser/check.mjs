@@ -11,7 +11,8 @@
 //     in the step's pose are shown;
 //   - a control action is refused with a reason while calibration runs.
 // Then the same page from `demtrack replay` of a short simulated recording:
-// it loads without a console error and its Agent moves.
+// it loads without a console error, its Agent moves, and it lists the
+// recorded devices and the recording's calibration step as it replays.
 // Screenshots go to OUT/view.png and OUT/view-replay.png.
 //
 // Usage: node check.mjs DEMTRACKD DEMTRACK OUT   (chromium: $CHROMIUM or /usr/bin/chromium)
@@ -190,6 +191,18 @@ try {
   const source = await until(() => rp.page.evaluate(() => window.demtrackView.status && window.demtrackView.status.source),
     "the replay's status");
   check(source === "replay", `replay: the status says ${source}`);
+  // The recorded devices and the recording's calibration as it replays
+  // (the sim recording starts with the full plan).
+  const replayRows = await until(() => rp.page.evaluate(() => {
+    const n = document.querySelectorAll("#devices tbody tr").length;
+    return n > 0 ? n : null;
+  }), "the replay's device rows");
+  check(replayRows === 9, `replay: device table lists the ${replayRows} recorded devices`);
+  const replayCal = await until(() => rp.page.evaluate(() => {
+    const t = document.getElementById("calib-state").textContent;
+    return /step \d+ of \d+/.test(t) ? t : null;
+  }), "the replay's calibration state");
+  check(true, `replay: calibration state shown: "${replayCal}"`);
   await rp.page.screenshot({ path: join(out, "view-replay.png") });
   check(rp.consoleErrors.length === 0,
     `replay: no console error${rp.consoleErrors.length ? ": " + rp.consoleErrors.join(" | ") : ""}`);
