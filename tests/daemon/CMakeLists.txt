@@ -31,7 +31,7 @@ set_tests_properties(recording_encodings PROPERTIES LABELS "daemon;conformance" 
 # Suites that read what the VMC output sent do so with liblo
 # (liblo_osc_reader.hpp), a third-party OSC reader.
 foreach(t osc_liblo_conformance_test osc_message_test vmc_sink_test e2e_vmc_test
-          demtrackd_stall_test)
+          demtrackd_stall_test hips_height_test)
   target_link_libraries(${t} PRIVATE PkgConfig::LIBLO)
 endforeach()
 
@@ -39,7 +39,7 @@ endforeach()
 # definitions, and the programs built first.
 foreach(t sigkill_recording_test demtrackd_config_errors_test sigpipe_test
           demtrackd_notify_test demtrackd_stall_test demtrackd_recording_test
-          long_work_feedback_test user_messages_test)
+          long_work_feedback_test user_messages_test calibrate_beside_daemon_test)
   if(TARGET ${t})
     target_compile_definitions(${t} PRIVATE DEMTRACK_CLI_PATH="$<TARGET_FILE:demtrack>"
                                             DEMTRACKD_PATH="$<TARGET_FILE:demtrackd>")
