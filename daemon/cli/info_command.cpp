@@ -32,7 +32,10 @@ std::string printable(const std::vector<std::uint8_t>& data, std::size_t max) {
 
 int run_info(const InfoOptions& o, std::ostream& out, std::ostream& err) {
   using namespace demtrack::mcap;
-  const Reader r = Reader::open_file(o.input);
+  ReaderOptions ro;
+  ro.streaming = true;
+  ro.verify_data = o.check;
+  const Reader r = Reader::open_file(o.input, ro);
   if (!r.readable()) {
     err << o.input << ": " << r.first_error() << "\n";
     return 1;
@@ -124,6 +127,9 @@ int run_info(const InfoOptions& o, std::ostream& out, std::ostream& err) {
   }
   if (r.ok()) {
     out << "integrity:   ok\n";
+    if (r.opened_from_summary())
+      out << "checked:     footer, summary and the records between chunks (--check: the chunks "
+             "too)\n";
     return 0;
   }
   out << "integrity:   DAMAGED — " << r.error_count() << " error(s); readable up to offset "
@@ -149,6 +155,8 @@ void add_info_command(CLI::App& app, int& exit_code) {
       "Exit codes: 0 intact, 1 unreadable (missing, not MCAP), 2 damaged or truncated.");
   cmd->add_option("FILE", opts->input, "MCAP recording")->required();
   cmd->add_option("--max-errors", opts->max_errors, "errors to list (all are counted)");
+  cmd->add_flag("--check", opts->check,
+                "read and check every chunk (CRCs, message indexes), not only the summary");
   cmd->callback([opts, &exit_code] {
     std::ostringstream out;
     std::ostringstream err;

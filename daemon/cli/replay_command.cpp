@@ -37,9 +37,12 @@ int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::os
   std::string error;
   // Opened here, not by open_file(): a file that is not MCAP at all is
   // said to be so, not reported as lacking the pipeline's metadata.
-  const mcap::Reader reader = mcap::Reader::open_file(o.file, ro.reader);
-  if (!reader.readable()) {
-    err << "demtrack replay: " << o.file << ": " << unreadable_recording_reason(reader) << '\n';
+  // Streaming: opened from the summary, chunks read as the replay reaches
+  // them (constant memory at any length).
+  ro.reader.streaming = true;
+  auto reader = std::make_shared<const mcap::Reader>(mcap::Reader::open_file(o.file, ro.reader));
+  if (!reader->readable()) {
+    err << "demtrack replay: " << o.file << ": " << unreadable_recording_reason(*reader) << '\n';
     return 1;
   }
   auto src = sim::ReplaySource::open(reader, ro, error);

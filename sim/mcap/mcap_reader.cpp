@@ -15,6 +15,7 @@
 #include "sim/mcap/mcap_bytes.hpp"
 #include "sim/mcap/mcap_chunk_prefetch.hpp"
 #include "sim/mcap/mcap_compression.hpp"
+#include "sim/mcap/mcap_message_stream.hpp"
 #include "sim/mcap/mcap_records.hpp"
 #include "sim/mcap/mcap_writer.hpp"
 
@@ -58,6 +59,39 @@ std::string opname(std::uint8_t op) {
   const auto n = to_string(static_cast<Opcode>(op));
   if (n != "unknown") return std::string(n);
   return "opcode " + std::to_string(op);
+}
+
+// FNV-1a over a chunk's (channel, message index offset) pairs in channel
+// order: what a streaming reader keeps of them (ChunkInfo).
+std::uint64_t message_index_digest(const std::map<std::uint16_t, std::uint64_t>& offsets) {
+  std::uint64_t h = 14695981039346656037ULL;
+  const auto mix = [&](std::uint64_t v, int bytes) {
+    for (int i = 0; i < bytes; ++i) {
+      h ^= (v >> (8 * i)) & 0xFFU;
+      h *= 1099511628211ULL;
+    }
+  };
+  for (const auto& [channel, offset] : offsets) {
+    mix(channel, 2);
+    mix(offset, 8);
+  }
+  return h;
+}
+
+// A summary's Chunk Index as a streaming reader keeps it.
+ChunkInfo chunk_info_of(const ChunkIndex& x) {
+  ChunkInfo c;
+  c.offset = x.chunk_start_offset;
+  c.length = x.chunk_length;
+  c.header.message_start_time = x.message_start_time;
+  c.header.message_end_time = x.message_end_time;
+  c.header.uncompressed_size = x.uncompressed_size;
+  c.header.compression = x.compression;
+  c.header.compressed_size = x.compressed_size;
+  c.valid = true;  // until reading it says otherwise
+  c.message_index_length = x.message_index_length;
+  c.message_index_digest = message_index_digest(x.message_index_offsets);
+  return c;
 }
 
 bool is_magic(View data, std::uint64_t at) {
@@ -123,11 +157,31 @@ namespace {
 struct FileMapping {
   void* base = nullptr;
   std::size_t size = 0;
-  FileMapping(void* b, std::size_t n) : base(b), size(n) {}
+  int fd = -1;  ///< kept open by a streaming reader, which reads chunks with pread
+  FileMapping(void* b, std::size_t n, int f) : base(b), size(n), fd(f) {}
   FileMapping(const FileMapping&) = delete;
   FileMapping& operator=(const FileMapping&) = delete;
-  ~FileMapping() { ::munmap(base, size); }
+  ~FileMapping() {
+    ::munmap(base, size);
+    if (fd >= 0) ::close(fd);
+  }
 };
+
+// pread until `n` bytes are read; false with errno set on failure.
+bool read_at(int fd, std::uint8_t* out, std::size_t n, std::uint64_t offset) {
+  while (n > 0) {
+    const ssize_t got = ::pread(fd, out, n, static_cast<off_t>(offset));
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) {
+      if (got == 0) errno = EIO;  // the file shrank
+      return false;
+    }
+    out += got;
+    n -= static_cast<std::size_t>(got);
+    offset += static_cast<std::uint64_t>(got);
+  }
+  return true;
+}
 
 }  // namespace
 
@@ -144,9 +198,18 @@ Reader Reader::open_file(const std::string& path, ReaderOptions options) {
     const auto size = static_cast<std::size_t>(st.st_size);
     void* base = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
     if (base != MAP_FAILED) {
-      ::close(fd);
-      (void)::madvise(base, size, MADV_SEQUENTIAL);
-      auto mapping = std::make_shared<const FileMapping>(base, size);
+      // Streaming: chunks are read with pread into one buffer rather than
+      // through the mapping, whose pages the kernel does not reliably
+      // drop (large folios), so the mapping serves the summary and the
+      // records between chunks only.
+      if (options.streaming) {
+        (void)::posix_fadvise(fd, 0, 0, POSIX_FADV_SEQUENTIAL);
+        r.fd_ = fd;
+      } else {
+        ::close(fd);
+        (void)::madvise(base, size, MADV_SEQUENTIAL);
+      }
+      auto mapping = std::make_shared<const FileMapping>(base, size, r.fd_);
       r.data_ = std::span<const std::uint8_t>(static_cast<const std::uint8_t*>(base), size);
       r.owned_ = mapping;
       r.mapped_ = true;
@@ -191,8 +254,13 @@ std::uint32_t Reader::crc_to(std::uint64_t end) {
 void Reader::release_range(std::uint64_t offset, std::uint64_t length) const {
   if (!mapped_ || offset >= data_.size()) return;
   const auto page = static_cast<std::uint64_t>(::sysconf(_SC_PAGESIZE));
-  const std::uint64_t first = (offset + page - 1) / page * page;
-  const std::uint64_t end = std::min<std::uint64_t>(offset + length, data_.size()) / page * page;
+  // Rounded outwards: the pages a chunk shares with its neighbours (and
+  // its message indexes) go too, or a long file would leave one or two
+  // pages resident per chunk. A neighbour read later faults its page in
+  // again from the page cache.
+  const std::uint64_t first = offset / page * page;
+  const std::uint64_t end =
+      std::min<std::uint64_t>((offset + length + page - 1) / page * page, data_.size());
   if (end <= first) return;
   auto* base = const_cast<std::uint8_t*>(
       data_.data());  // NOLINT(cppcoreguidelines-pro-type-const-cast): madvise takes void*
@@ -220,7 +288,7 @@ std::string Reader::first_error() const {
          e.message;
 }
 
-void Reader::error(ReadErrorKind kind, std::uint64_t offset, std::string message) {
+void Reader::error(ReadErrorKind kind, std::uint64_t offset, std::string message) const {
   ++error_total_;
   ++error_counts_[static_cast<std::size_t>(kind)];
   if (errors_.size() < options_.max_errors_kept)
@@ -244,6 +312,8 @@ void Reader::scan() {
               : "file does not start with the MCAP magic");
     return;
   }
+  if (options_.streaming && !options_.verify_data && open_from_summary()) return;
+  data_scanned_ = true;
   const unsigned threads =
       std::max(1U, std::min(options_.threads, std::max(1U, std::thread::hardware_concurrency())));
   ChunkPrefetch prefetch(data_, threads, options_.max_chunk_bytes, options_.retain_chunk_bytes,
@@ -450,7 +520,11 @@ bool Reader::add_message_ref(std::uint64_t pos, std::uint16_t channel_id, std::u
                                  : " at offset " + std::to_string(offset) + " in the chunk"));
     return false;
   }
-  messages_.push_back({log_time, offset, chunk, channel_id, 0});
+  if (options_.streaming && chunk != kNoChunk) {
+    chunk_scratch_.push_back({log_time, offset, chunk, channel_id, 0});
+  } else {
+    messages_.push_back({log_time, offset, chunk, channel_id, 0});
+  }
   if (scanned_.message_count == 0)
     scanned_.message_start_time = scanned_.message_end_time = log_time;
   scanned_.message_start_time = std::min(scanned_.message_start_time, log_time);
@@ -475,8 +549,18 @@ bool Reader::decompress_chunk(std::size_t i, std::vector<std::uint8_t>& out, std
     return false;
   }
   const ChunkInfo& c = chunks_[i];
-  const View content = data_.subspan(static_cast<std::size_t>(c.offset + kRecordPrefixSize),
-                                     static_cast<std::size_t>(c.length - kRecordPrefixSize));
+  View content;
+  if (fd_ >= 0) {
+    chunk_read_.resize(static_cast<std::size_t>(c.length - kRecordPrefixSize));
+    if (!read_at(fd_, chunk_read_.data(), chunk_read_.size(), c.offset + kRecordPrefixSize)) {
+      err = "cannot read the chunk: " + errno_text(errno);
+      return false;
+    }
+    content = chunk_read_;
+  } else {
+    content = data_.subspan(static_cast<std::size_t>(c.offset + kRecordPrefixSize),
+                            static_cast<std::size_t>(c.length - kRecordPrefixSize));
+  }
   ChunkHeader h;
   View stored;
   if (!records::decode(content, h, stored)) {
@@ -485,7 +569,8 @@ bool Reader::decompress_chunk(std::size_t i, std::vector<std::uint8_t>& out, std
   }
   const bool inflated =
       decompress(h.compression, stored, h.uncompressed_size, options_.max_chunk_bytes, out, err);
-  release_range(c.offset, c.length);  // read once per pass: not worth keeping resident
+  // Read once per pass: not worth keeping resident (nor its message indexes).
+  release_range(c.offset, c.length + c.message_index_length);
   if (!inflated) return false;
   if (check_crc && h.uncompressed_crc != 0) {
     const std::uint32_t crc = crc32(0, out.data(), out.size());
@@ -512,6 +597,7 @@ void Reader::scan_chunk(std::uint64_t pos, std::uint64_t length, View content) {
   chunk_messages_.push_back({messages_.size(), messages_.size()});
   last_chunk_ = index;
   ChunkInfo& c = chunks_.back();
+  chunk_scratch_.clear();
   // Decompressed on another thread when prefetched (same result).
   ChunkPrefetch::Chunk* pre = prefetch_ ? prefetch_->take(pos) : nullptr;
   std::vector<std::uint8_t>& records_buf = pre ? pre->records : scan_buffer_;
@@ -540,6 +626,7 @@ void Reader::scan_chunk(std::uint64_t pos, std::uint64_t length, View content) {
   std::uint64_t min_t = UINT64_MAX;
   std::uint64_t max_t = 0;
   const std::size_t first_message = messages_.size();
+  const Statistics before = scanned_;  // restored if the chunk is not valid (streaming)
   while (p < recs.size()) {
     const std::uint64_t left = recs.size() - p;
     if (left < kRecordPrefixSize) {
@@ -599,6 +686,12 @@ void Reader::scan_chunk(std::uint64_t pos, std::uint64_t length, View content) {
     }
     p += kRecordPrefixSize + len;
   }
+  if (!ok && options_.streaming) {
+    // Forget this chunk's messages: a chunk is read whole or not at all.
+    chunk_scratch_.clear();
+    scanned_ = before;
+    return;
+  }
   if (!ok) {
     // Forget this chunk's messages: a chunk is read whole or not at all.
     for (std::size_t i = first_message; i < messages_.size(); ++i) {
@@ -619,7 +712,7 @@ void Reader::scan_chunk(std::uint64_t pos, std::uint64_t length, View content) {
     }
     return;
   }
-  c.message_count = messages_.size() - first_message;
+  c.message_count = options_.streaming ? chunk_scratch_.size() : messages_.size() - first_message;
   chunk_messages_.back().second = messages_.size();
   if (c.message_count > 0 &&
       (c.header.message_start_time != min_t || c.header.message_end_time != max_t)) {
@@ -661,10 +754,15 @@ void Reader::scan_message_index(std::uint64_t pos, std::uint64_t length, View co
   // Every entry must point at a message of this channel with this log time,
   // and every message of the channel must have an entry.
   std::vector<std::pair<std::uint64_t, std::uint64_t>> actual;  // (offset, log_time)
-  const auto [b, e] = chunk_messages_[*last_chunk_];
-  for (std::size_t i = b; i < e; ++i)
-    if (messages_[i].channel_id == mi.channel_id)
-      actual.push_back({messages_[i].offset, messages_[i].log_time});
+  if (options_.streaming) {
+    for (const Located& m : chunk_scratch_)
+      if (m.channel_id == mi.channel_id) actual.push_back({m.offset, m.log_time});
+  } else {
+    const auto [b, e] = chunk_messages_[*last_chunk_];
+    for (std::size_t i = b; i < e; ++i)
+      if (messages_[i].channel_id == mi.channel_id)
+        actual.push_back({messages_[i].offset, messages_[i].log_time});
+  }
   std::vector<std::pair<std::uint64_t, std::uint64_t>> listed;
   listed.reserve(mi.records.size());
   for (const auto& r : mi.records) listed.push_back({r.offset, r.log_time});
@@ -684,6 +782,23 @@ void Reader::finish_chunk_indexes() {
   ChunkInfo& c = chunks_[*last_chunk_];
   const std::size_t idx = *last_chunk_;
   last_chunk_.reset();
+  if (options_.streaming) {
+    // Only a digest of the offsets is kept (a map per chunk is most of a
+    // long recording's reader).
+    c.message_index_digest = message_index_digest(c.message_index_offsets);
+    const auto offsets = std::move(c.message_index_offsets);
+    c.message_index_offsets = {};
+    if (!c.valid || offsets.empty()) return;
+    for (const Located& m : chunk_scratch_) {
+      if (offsets.count(m.channel_id) == 0) {
+        error(ReadErrorKind::bad_index, c.offset,
+              "chunk has messages on channel " + std::to_string(m.channel_id) +
+                  " but no message index for it");
+        return;
+      }
+    }
+    return;
+  }
   if (!c.valid || c.message_index_offsets.empty()) return;  // unindexed chunks are allowed
   const auto [b, e] = chunk_messages_[idx];
   for (std::size_t i = b; i < e; ++i) {
@@ -825,7 +940,12 @@ void Reader::read_summary() {
         case Opcode::chunk_index: {
           ChunkIndex x;
           ok = !offsets && records::decode(content, x);
-          if (ok) s.chunk_indexes.push_back(std::move(x));
+          if (ok) ++s.chunk_index_count;
+          if (ok && options_.streaming) {
+            summary_chunks_.push_back(chunk_info_of(x));
+          } else if (ok) {
+            s.chunk_indexes.push_back(std::move(x));
+          }
           break;
         }
         case Opcode::attachment_index: {
@@ -885,6 +1005,26 @@ void Reader::check_summary() {
   // Chunk indexes against the chunks scanned (same offsets, same facts).
   std::map<std::uint64_t, const ChunkInfo*> by_offset;
   for (const auto& c : chunks_) by_offset[c.offset] = &c;
+  for (const auto& ci : summary_chunks_) {  // streaming: the compact copies
+    const auto it = by_offset.find(ci.offset);
+    if (it == by_offset.end()) {
+      error(ReadErrorKind::bad_index, at,
+            "chunk index points at offset " + std::to_string(ci.offset) +
+                ", where no chunk was read");
+      continue;
+    }
+    const ChunkInfo& c = *it->second;
+    if (ci.length != c.length || ci.header.compression != c.header.compression ||
+        ci.header.compressed_size != c.header.compressed_size ||
+        ci.header.uncompressed_size != c.header.uncompressed_size ||
+        ci.header.message_start_time != c.header.message_start_time ||
+        ci.header.message_end_time != c.header.message_end_time ||
+        ci.message_index_digest != c.message_index_digest ||
+        ci.message_index_length != c.message_index_length)
+      error(ReadErrorKind::bad_index, at,
+            "chunk index for the chunk at offset " + std::to_string(c.offset) +
+                " disagrees with the chunk or its message indexes");
+  }
   for (const auto& ci : s.chunk_indexes) {
     const auto it = by_offset.find(ci.chunk_start_offset);
     if (it == by_offset.end()) {
@@ -905,7 +1045,7 @@ void Reader::check_summary() {
             "chunk index for the chunk at offset " + std::to_string(c.offset) +
                 " disagrees with the chunk or its message indexes");
   }
-  if (s.chunk_indexes.empty() && !chunks_.empty()) {
+  if (s.chunk_index_count == 0 && !chunks_.empty()) {
     // Both optional (spec: "Summary Section", "Chunk Index"): the scan
     // found every chunk anyway, so this is no damage.
     const std::string found =
@@ -916,9 +1056,9 @@ void Reader::check_summary() {
     else
       warning(ReadWarningKind::no_chunk_indexes, at,
               "the summary has no chunk index records; " + found);
-  } else if (s.chunk_indexes.size() != chunks_.size()) {
+  } else if (s.chunk_index_count != chunks_.size()) {
     error(ReadErrorKind::bad_index, at,
-          "summary has " + std::to_string(s.chunk_indexes.size()) + " chunk indexes, file has " +
+          "summary has " + std::to_string(s.chunk_index_count) + " chunk indexes, file has " +
               std::to_string(chunks_.size()) + " chunks (a summary indexes all chunks or none)");
   }
   for (const auto& ai : s.attachment_indexes) {
@@ -974,6 +1114,15 @@ void Reader::check_summary() {
 
 std::uint64_t Reader::for_each_message(Order order,
                                        const std::function<bool(const MessageRef&)>& fn) const {
+  if (options_.streaming) {
+    MessageStream stream(*this, order);
+    std::uint64_t delivered = 0;
+    while (const MessageRef* m = stream.next()) {
+      ++delivered;
+      if (!fn(*m)) break;
+    }
+    return delivered;
+  }
   // Recorders write nearly in time order; a log-time pass that needs
   // sorting sorts positions into messages_ (4 bytes each), not a copy.
   const auto earlier = [](const Located& a, const Located& b) { return a.log_time < b.log_time; };
@@ -1044,6 +1193,22 @@ std::uint64_t Reader::for_each_message(Order order,
     if (!go_on) break;
   }
   return delivered;
+}
+
+std::uint64_t Reader::for_each_message_in_chunk(
+    std::size_t i, const std::function<bool(const MessageRef&)>& fn) const {
+  MessageStream stream(*this, i);
+  std::uint64_t delivered = 0;
+  while (const MessageRef* m = stream.next()) {
+    ++delivered;
+    if (!fn(*m)) break;
+  }
+  return delivered;
+}
+
+std::uint64_t Reader::messages_outside_chunks() const {
+  return static_cast<std::uint64_t>(std::count_if(
+      messages_.begin(), messages_.end(), [](const Located& m) { return m.chunk == kNoChunk; }));
 }
 
 std::vector<Message> Reader::read_all(Order order) const {

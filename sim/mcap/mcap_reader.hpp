@@ -37,6 +37,21 @@
 // after their last one (without a second CRC check: the scan checked the
 // same bytes, which the reader never changes). Deterministic; not
 // thread-safe (the scan's own helper threads end before open() returns).
+//
+// Streaming (ReaderOptions::streaming, what the recording tools use): no
+// per-message index at all, so a reader's memory does not grow with the
+// recording. A file whose summary indexes its chunks is opened from the
+// summary alone (footer, summary CRC, schemas, channels, chunk indexes,
+// statistics; the data section's records outside chunks are read, the
+// chunks are not), so opening takes milliseconds at any length; any other
+// file (cut, no summary, no chunk indexes) is scanned as above, keeping
+// per chunk only its ChunkInfo. Iteration (MessageStream,
+// for_each_message) decompresses each chunk when the merge by log time
+// reaches its start time and drops it after its last message, so only the
+// chunks overlapping in time are held; the order is the same as the
+// indexed reader's (log time, ties in file order). Damage found then (a
+// chunk that does not decompress, fails its CRC or does not parse) is
+// added to errors() as it is found: ok() is final only after a full pass.
 #pragma once
 
 #include <array>
@@ -45,6 +60,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <span>
 #include <string>
 #include <string_view>
@@ -111,6 +127,12 @@ struct ReaderOptions {
   /// depend on it (sim/mcap/mcap_chunk_prefetch.hpp). Capped by the machine's
   /// hardware threads.
   unsigned threads = 2;
+  /// Constant memory (see above): no per-message index; opened from the
+  /// summary when it indexes the chunks.
+  bool streaming = false;
+  /// With streaming: scan and check the whole data section even when the
+  /// summary indexes it (`demtrack info --check`), still in constant memory.
+  bool verify_data = false;
 };
 
 /// What the scan learned about one Chunk record.
@@ -122,6 +144,9 @@ struct ChunkInfo {
   std::uint64_t message_count = 0;
   std::map<std::uint16_t, std::uint64_t> message_index_offsets;  ///< as found after the chunk
   std::uint64_t message_index_length = 0;
+  /// Streaming: message_index_offsets is left empty; this digest of it
+  /// (FNV-1a over the (channel, offset) pairs in channel order) is kept.
+  std::uint64_t message_index_digest = 0;
 };
 
 /// One message handed to the iteration callback. `data` stays valid only
@@ -142,6 +167,8 @@ struct MessageRef {
 };
 
 /// The summary section as stored (present only when the footer is intact).
+/// A streaming reader leaves chunk_indexes empty (its chunks() hold them,
+/// compactly) and counts them in chunk_index_count.
 struct Summary {
   std::uint64_t summary_start = 0;
   std::vector<Schema> schemas;
@@ -151,6 +178,7 @@ struct Summary {
   std::vector<MetadataIndex> metadata_indexes;
   std::optional<Statistics> statistics;
   std::vector<SummaryOffset> summary_offsets;
+  std::uint64_t chunk_index_count = 0;  ///< Chunk Index records read
 };
 
 struct AttachmentInfo {
@@ -171,6 +199,7 @@ enum class Order : std::uint8_t {
 };
 
 class ChunkPrefetch;
+class MessageStream;
 
 class Reader {
  public:
@@ -180,8 +209,12 @@ class Reader {
   /// reader with one `io` error and nothing else.
   static Reader open_file(const std::string& path, ReaderOptions options = {});
 
-  /// No error of any kind.
+  /// No error of any kind (streaming: of what was read so far).
   bool ok() const { return error_total_ == 0; }
+  /// Streaming reader (ReaderOptions::streaming).
+  bool streaming() const { return options_.streaming; }
+  /// Opened from the summary without scanning the data section.
+  bool opened_from_summary() const { return from_summary_; }
   /// False when nothing of the file could be used: it could not be read, or
   /// its leading magic is wrong and no record parsed (not MCAP at all).
   bool readable() const {
@@ -213,8 +246,10 @@ class Reader {
   const std::vector<MetadataInfo>& metadata() const { return metadata_; }
   const std::optional<Summary>& summary() const { return summary_; }
   /// Statistics computed from what the scan found (messages of valid chunks
-  /// and outside chunks).
+  /// and outside chunks); opened from the summary: the summary's.
   const Statistics& scanned_statistics() const { return scanned_; }
+  /// Messages not inside a chunk (other writers; never demtrack's recorder).
+  std::uint64_t messages_outside_chunks() const;
   /// Offset just past the last record that was read completely.
   std::uint64_t valid_end() const { return valid_end_; }
   std::uint64_t file_size() const { return data_.size(); }
@@ -227,6 +262,12 @@ class Reader {
   /// Convenience for tests and tools: every message, copied.
   std::vector<Message> read_all(Order order = Order::file) const;
 
+  /// Calls `fn` for every message of chunk `i` of chunks(), in record
+  /// order (decompressed for the call; damage is added to errors()).
+  /// Returns the number delivered.
+  std::uint64_t for_each_message_in_chunk(std::size_t i,
+                                          const std::function<bool(const MessageRef&)>& fn) const;
+
   /// Decompresses and CRC-checks chunk `i` of chunks() into `out`.
   bool load_chunk(std::size_t i, std::vector<std::uint8_t>& out, std::string& error) const;
   /// The decompressed records of chunk i kept from the scan (see
@@ -236,6 +277,7 @@ class Reader {
   std::shared_ptr<const std::vector<std::uint8_t>> retained_chunk(std::size_t i) const;
 
  private:
+  friend class MessageStream;
   struct Located {  // 24 bytes: one per message of the file
     std::uint64_t log_time;
     std::uint64_t offset;  ///< message record offset in the chunk's records, or in the file
@@ -259,14 +301,19 @@ class Reader {
   std::optional<std::uint64_t> resync_from(std::uint64_t pos) const;
   void read_summary();
   void check_summary();
-  void error(ReadErrorKind kind, std::uint64_t offset, std::string message);
+  /// Streaming: opens from the summary and its chunk indexes; false (and
+  /// nothing changed) when the file has none to open from.
+  bool open_from_summary();
+  /// Streaming: the records outside the indexed chunks, [from, to).
+  void read_between_chunks(std::uint64_t from, std::uint64_t to);
+  void error(ReadErrorKind kind, std::uint64_t offset, std::string message) const;
   void warning(ReadWarningKind kind, std::uint64_t offset, std::string message);
   /// Lets the kernel drop a mapped file's pages before `pos` (see open_file).
   void release_before(std::uint64_t pos) const;
   /// Mapped files: the data-section CRC over [0, end), extended as the
   /// scan goes (end only grows).
   std::uint32_t crc_to(std::uint64_t end);
-  /// The same for the whole pages inside [offset, offset + length).
+  /// The same for the pages touching [offset, offset + length) (rounded outwards).
   void release_range(std::uint64_t offset, std::uint64_t length) const;
   /// load_chunk's work; check_crc false skips the CRC (chunks the scan
   /// already checked).
@@ -276,15 +323,18 @@ class Reader {
   /// What data_ points into when the reader owns it (a mapping or a copy).
   std::shared_ptr<const void> owned_;
   std::span<const std::uint8_t> data_;
-  bool mapped_ = false;                 ///< data_ is a file mapping
-  mutable std::uint64_t released_ = 0;  ///< mapping pages before this were released
-  std::uint64_t crc_end_ = 0;           ///< mapped: data CRC computed over [0, crc_end_)
+  bool mapped_ = false;  ///< data_ is a file mapping
+  int fd_ = -1;          ///< streaming: the mapped file, open (owned_ closes it); chunks are pread
+  mutable std::vector<std::uint8_t> chunk_read_;  ///< a chunk as stored, read with pread
+  mutable std::uint64_t released_ = 0;            ///< mapping pages before this were released
+  std::uint64_t crc_end_ = 0;                     ///< mapped: data CRC computed over [0, crc_end_)
   std::uint32_t crc_value_ = 0;
   ReaderOptions options_;
 
-  std::vector<ReadError> errors_;
-  std::array<std::uint64_t, kReadErrorKindCount> error_counts_{};
-  std::uint64_t error_total_ = 0;
+  // Mutable: a streaming reader finds damage while iterating.
+  mutable std::vector<ReadError> errors_;
+  mutable std::array<std::uint64_t, kReadErrorKindCount> error_counts_{};
+  mutable std::uint64_t error_total_ = 0;
   std::vector<ReadWarning> warnings_;
   std::array<std::uint64_t, kReadWarningKindCount> warning_counts_{};
   std::uint64_t warning_total_ = 0;
@@ -306,7 +356,15 @@ class Reader {
   std::vector<std::pair<std::size_t, std::size_t>>
       chunk_messages_;                     ///< per chunk: range in messages_
   std::vector<std::uint8_t> scan_buffer_;  ///< the scan's decompressed chunk, reused
-  ChunkPrefetch* prefetch_ = nullptr;      ///< during scan() only
+  bool from_summary_ = false;              ///< streaming, opened from the summary
+  bool data_scanned_ = false;              ///< the scan read (and CRC-checked) the chunks
+  /// Streaming: the chunk being scanned's messages (its message indexes
+  /// are checked against them), and the summary's chunk indexes, compact.
+  std::vector<Located> chunk_scratch_;
+  std::vector<ChunkInfo> summary_chunks_;
+  /// Chunks whose damage iteration has reported (once each, however often read).
+  mutable std::set<std::size_t> chunk_errors_reported_;
+  ChunkPrefetch* prefetch_ = nullptr;  ///< during scan() only
   /// Per chunk: its decompressed records when retained (else null).
   std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> retained_;
   std::uint64_t retained_bytes_ = 0;

@@ -51,24 +51,36 @@ ReplaySource::~ReplaySource() = default;
 
 std::unique_ptr<ReplaySource> ReplaySource::open_file(const std::string& path,
                                                       ReplayOptions options, std::string& error) {
-  const mcap::Reader reader = mcap::Reader::open_file(path, options.reader);
-  if (reader.error_count(mcap::ReadErrorKind::io) > 0) {
-    error = path + ": " + reader.first_error();
+  auto reader = std::make_shared<const mcap::Reader>(mcap::Reader::open_file(path, options.reader));
+  if (reader->error_count(mcap::ReadErrorKind::io) > 0) {
+    error = path + ": " + reader->first_error();
     return nullptr;
   }
-  auto src = open(reader, std::move(options), error);
+  auto src = open(std::move(reader), std::move(options), error);
   if (!src) error = path + ": " + error;
   return src;
 }
 
 std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader, ReplayOptions options,
                                                  std::string& error) {
-  auto recorded = read_pipeline(reader, error);
+  return open(std::make_shared<const mcap::Reader>(reader), std::move(options), error);
+}
+
+std::unique_ptr<ReplaySource> ReplaySource::open(std::shared_ptr<const mcap::Reader> reader,
+                                                 ReplayOptions options, std::string& error) {
+  auto recorded = read_pipeline(*reader, error);
   if (!recorded) return nullptr;
-  return open(reader, std::move(*recorded), std::move(options), error);
+  return open(std::move(reader), std::move(*recorded), std::move(options), error);
 }
 
 std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
+                                                 RecordedPipeline config, ReplayOptions options,
+                                                 std::string& error) {
+  return open(std::make_shared<const mcap::Reader>(reader), std::move(config), std::move(options),
+              error);
+}
+
+std::unique_ptr<ReplaySource> ReplaySource::open(std::shared_ptr<const mcap::Reader> reader,
                                                  RecordedPipeline config, ReplayOptions options,
                                                  std::string& error) {
   std::unique_ptr<ReplaySource> s(new ReplaySource());
@@ -80,17 +92,16 @@ std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
     return nullptr;
   }
   s->recorded_ = std::move(config);
-  s->reader_errors_ = reader.errors();
-  s->reader_error_count_ = reader.error_count();
+  s->reader_ = std::move(reader);
+  const mcap::Reader& r = *s->reader_;
   // Log times are wall-clock (format v2) or the monotonic times (v1):
   // the offset turns either back into the recorded CLOCK_MONOTONIC times.
-  const auto clock = mcap::read_clock(reader, error);
+  const auto clock = mcap::read_clock(r, error);
   if (!clock) return nullptr;
-  const std::int64_t offset = clock->offset_ns();
+  s->clock_offset_ = clock->offset_ns();
 
-  std::map<std::uint16_t, std::uint16_t> device_of_channel;  // packet channels
   std::map<std::string, std::uint16_t> device_index;
-  for (const auto& [id, ch] : reader.channels()) {
+  for (const auto& [id, ch] : r.channels()) {
     if (ch.message_encoding != "demtrack.packet.v1") continue;
     const std::string dev = device_id_of(ch);
     auto it = device_index.find(dev);
@@ -99,91 +110,129 @@ std::unique_ptr<ReplaySource> ReplaySource::open(const mcap::Reader& reader,
       it = device_index.emplace(dev, static_cast<std::uint16_t>(s->device_ids_.size())).first;
       s->device_ids_.push_back(dev);
     }
-    device_of_channel[id] = it->second;
+    s->device_of_channel_[id] = it->second;
+    if (const auto n = r.scanned_statistics().channel_message_counts.find(id);
+        n != r.scanned_statistics().channel_message_counts.end())
+      s->packet_count_ += static_cast<std::size_t>(n->second);
   }
 
-  const auto skip = [&](const mcap::MessageRef& m, const std::string& why) {
-    if (s->skipped_++ == 0) {
-      s->first_skip_ = "message " + std::to_string(m.sequence) + " on '" +
-                       (m.channel ? m.channel->topic : std::string("?")) + "' (record at offset " +
-                       std::to_string(m.record_offset) + "): " + why;
-    }
-  };
-  s->entries_.reserve(static_cast<std::size_t>(reader.scanned_statistics().message_count));
-  s->chunks_.resize(reader.chunks().size());
-  for (std::size_t i = 0; i < reader.chunks().size(); ++i) s->chunks_[i] = reader.retained_chunk(i);
-  Packet header;  // the fields of each packet; its bytes stay where they are
-  reader.for_each_message(mcap::Order::log_time, [&](const mcap::MessageRef& m) {
-    if (m.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 2)) {
-      skip(m, "log time out of range");
-      return true;
-    }
-    const std::int64_t t = static_cast<std::int64_t>(m.log_time) - offset;
-    if (t < 0 || t > std::numeric_limits<std::int64_t>::max() / 4) {
-      skip(m, "log time out of range");
-      return true;
-    }
-    if (const auto dev = device_of_channel.find(m.channel_id); dev != device_of_channel.end()) {
-      std::string why;
-      std::span<const std::uint8_t> payload;
-      if (!mcap::decode_packet_view(m.data, header, payload, why)) {
-        skip(m, why);
-        return true;
-      }
-      Entry e{};
-      const auto* retained = m.in_chunk ? s->chunks_[m.chunk].get() : nullptr;
-      if (retained) {
-        e.chunk = static_cast<std::uint32_t>(m.chunk);
-        e.offset = static_cast<std::uint32_t>(payload.data() - retained->data());
-      } else {
-        if (s->bytes_.size() + payload.size() > std::numeric_limits<std::uint32_t>::max()) {
-          skip(m, "recording too large to replay (4 GiB of packet bytes)");
-          return true;
-        }
-        e.chunk = kCopied;
-        e.offset = static_cast<std::uint32_t>(s->bytes_.size());
-        s->bytes_.insert(s->bytes_.end(), payload.begin(), payload.end());
-      }
-      e.t_ns = t;
-      e.seq = header.seq;
-      e.size = static_cast<std::uint32_t>(payload.size());
-      e.can_id = header.can_id;
-      e.device = dev->second;
-      e.transport = static_cast<std::uint8_t>(header.transport);
-      e.kind = static_cast<std::uint8_t>(header.kind);
-      e.can_flags = header.can_flags;
-      e.endpoint = header.endpoint;
-      s->entries_.push_back(e);
-      ++s->packet_count_;
-      return true;
-    }
-    if (s->options_.calibration_events && m.channel && m.channel->topic == "/events") {
-      std::string why;
-      const auto plan = calibration_event_plan(m.channel->message_encoding, m.data, why);
-      if (!plan) {
-        if (!why.empty()) skip(m, why);
-        return true;
-      }
-      Entry e{};
-      e.t_ns = t;
-      e.device = kCalibration;
-      e.offset = static_cast<std::uint32_t>(s->plans_.size());
-      s->plans_.push_back(*plan);
-      s->entries_.push_back(e);
-      ++s->calibration_count_;
-    }
-    return true;
-  });
-
-  if (!s->entries_.empty()) {
-    s->start_ns_ = s->entries_.front().t_ns;
-    s->end_ns_ = s->entries_.back().t_ns;
+  s->restart();
+  if (s->next_) {
+    s->has_entries_ = true;
+    s->start_ns_ = s->next_->t_ns;
+    s->end_ns_ = s->last_entry_time().value_or(s->start_ns_);
   }
   if (!s->build(error)) return nullptr;
   const std::int64_t period = s->pipeline_->config().output_period_ns;
   const std::int64_t span = s->end_ns_ - s->start_ns_;
   s->lap_ns_ = (span / period + 1) * period + period;
   return s;
+}
+
+bool ReplaySource::entry_of(const mcap::MessageRef& m, Entry& e, bool count_skips) {
+  const auto skip = [&](const std::string& why) {
+    if (!count_skips) return;
+    if (skipped_++ == 0) {
+      first_skip_ = "message " + std::to_string(m.sequence) + " on '" +
+                    (m.channel ? m.channel->topic : std::string("?")) + "' (record at offset " +
+                    std::to_string(m.record_offset) + "): " + why;
+    }
+    if (device_of_channel_.count(m.channel_id) != 0) ++skipped_packets_;
+  };
+  if (m.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 2)) {
+    skip("log time out of range");
+    return false;
+  }
+  const std::int64_t t = static_cast<std::int64_t>(m.log_time) - clock_offset_;
+  if (t < 0 || t > std::numeric_limits<std::int64_t>::max() / 4) {
+    skip("log time out of range");
+    return false;
+  }
+  if (const auto dev = device_of_channel_.find(m.channel_id); dev != device_of_channel_.end()) {
+    std::string why;
+    std::span<const std::uint8_t> payload;
+    Packet& header = decoded_;  // the fields of the packet; its bytes stay where they are
+    if (!mcap::decode_packet_view(m.data, header, payload, why)) {
+      skip(why);
+      return false;
+    }
+    e = Entry{};
+    e.t_ns = t;
+    e.seq = header.seq;
+    e.payload = payload;
+    e.can_id = header.can_id;
+    e.device = dev->second;
+    e.transport = static_cast<std::uint8_t>(header.transport);
+    e.kind = static_cast<std::uint8_t>(header.kind);
+    e.can_flags = header.can_flags;
+    e.endpoint = header.endpoint;
+    return true;
+  }
+  if (options_.calibration_events && m.channel && m.channel->topic == "/events") {
+    std::string why;
+    auto plan = calibration_event_plan(m.channel->message_encoding, m.data, why);
+    if (!plan) {
+      if (!why.empty()) skip(why);
+      return false;
+    }
+    e = Entry{};
+    e.t_ns = t;
+    e.device = kCalibration;
+    e.plan = std::move(*plan);
+    return true;
+  }
+  return false;
+}
+
+void ReplaySource::restart() {
+  if (!first_pass_done_) {
+    // Counted again from the start: a pass that did not reach the end
+    // (a seek) must not count twice.
+    calibration_count_ = 0;
+    skipped_ = 0;
+    skipped_packets_ = 0;
+    first_skip_.clear();
+  }
+  stream_ = std::make_unique<mcap::MessageStream>(*reader_, mcap::Order::log_time);
+  fetch();
+}
+
+void ReplaySource::fetch() {
+  Entry e;
+  while (const mcap::MessageRef* m = stream_->next()) {
+    if (!entry_of(*m, e, !first_pass_done_)) continue;
+    if (e.device == kCalibration && !first_pass_done_) ++calibration_count_;
+    next_ = std::move(e);
+    return;
+  }
+  next_.reset();
+  first_pass_done_ = true;
+}
+
+std::optional<std::int64_t> ReplaySource::last_entry_time() {
+  // The chunks by their last log time, latest first: the last entry is in
+  // the first one holding any (or a later chunk overlapping it in time).
+  const mcap::Reader& r = *reader_;
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < r.chunks().size(); ++i)
+    if (r.chunks()[i].valid) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return r.chunks()[a].header.message_end_time > r.chunks()[b].header.message_end_time;
+  });
+  std::optional<std::uint64_t> last;  // log time
+  Entry e;
+  const auto consider = [&](const mcap::MessageRef& m) {
+    if ((!last || m.log_time > *last) && entry_of(m, e, false)) last = m.log_time;
+    return true;
+  };
+  for (const std::size_t i : order) {
+    if (last && r.chunks()[i].header.message_end_time < *last) break;
+    r.for_each_message_in_chunk(i, consider);
+  }
+  // Messages outside chunks (other writers' files): all looked at.
+  if (r.messages_outside_chunks() > 0) r.for_each_message(mcap::Order::file, consider);
+  if (!last) return std::nullopt;
+  return static_cast<std::int64_t>(*last) - clock_offset_;
 }
 
 bool ReplaySource::build(std::string& error) {
@@ -196,7 +245,6 @@ bool ReplaySource::build(std::string& error) {
       return false;
     }
   }
-  next_ = 0;
   finished_ = false;
   pushed_ = false;
   return true;
@@ -205,7 +253,7 @@ bool ReplaySource::build(std::string& error) {
 void ReplaySource::play(const Entry& e, const FrameCallback& on_frame) {
   const std::int64_t t = e.t_ns + shift();
   if (e.device == kCalibration) {
-    pipeline_->start_calibration(plans_[e.offset], t);
+    pipeline_->start_calibration(*e.plan, t);
     return;
   }
   scratch_.device_id = device_ids_[e.device];
@@ -216,8 +264,7 @@ void ReplaySource::play(const Entry& e, const FrameCallback& on_frame) {
   scratch_.can_id = e.can_id;
   scratch_.can_flags = e.can_flags;
   scratch_.endpoint = e.endpoint;
-  const std::uint8_t* base = e.chunk == kCopied ? bytes_.data() : chunks_[e.chunk]->data();
-  scratch_.bytes.assign(base + e.offset, base + e.offset + e.size);
+  scratch_.bytes.assign(e.payload.begin(), e.payload.end());
   pipeline_->push(scratch_, on_frame);
   pushed_ = true;
 }
@@ -229,16 +276,19 @@ void ReplaySource::finish(const FrameCallback& on_frame) {
 
 bool ReplaySource::step_packet(const FrameCallback& on_frame) {
   const FrameCallback& cb = on_frame ? on_frame : kIgnore;
-  if (next_ >= entries_.size()) {
+  if (!next_) {
     if (!finished_) finish(cb);
-    if (!options_.loop || entries_.empty()) return false;
+    if (!options_.loop || !has_entries_) return false;
     // Next lap: a fresh pipeline, times shifted by one more lap.
     std::string error;
     ++lap_index_;
     if (!build(error)) return false;  // it was built once from the same config
+    restart();
+    if (!next_) return false;
   }
-  play(entries_[next_++], cb);
-  if (next_ == entries_.size()) finish(cb);
+  play(*next_, cb);
+  fetch();  // after play: the entry's bytes are the stream's until it moves on
+  if (!next_) finish(cb);
   return true;
 }
 
@@ -256,10 +306,11 @@ bool ReplaySource::step_frame(const FrameCallback& on_frame) {
 
 void ReplaySource::play_until(std::int64_t t_ns, const FrameCallback& frame_cb) {
   const FrameCallback& on_frame = frame_cb ? frame_cb : kIgnore;
-  while (next_ < entries_.size() && entries_[next_].t_ns + shift() <= t_ns) {
-    play(entries_[next_++], on_frame);
+  while (next_ && next_->t_ns + shift() <= t_ns) {
+    play(*next_, on_frame);
+    fetch();
   }
-  if (next_ >= entries_.size() && !finished_) {
+  if (!next_ && !finished_) {
     finish(on_frame);
   } else if (pushed_ && !finished_) {
     pipeline_->advance_to(t_ns, on_frame);
@@ -307,22 +358,23 @@ std::uint64_t ReplaySource::run(const FrameCallback& on_frame) {
 }
 
 std::optional<std::int64_t> ReplaySource::next_time() const {
-  if (next_ < entries_.size()) return entries_[next_].t_ns + shift();
-  if (options_.loop && !entries_.empty()) return entries_.front().t_ns + shift() + lap_ns_;
+  if (next_) return next_->t_ns + shift();
+  if (options_.loop && has_entries_) return start_ns_ + shift() + lap_ns_;
   return std::nullopt;
 }
 
-bool ReplaySource::at_end() const { return next_ >= entries_.size() && !options_.loop; }
+bool ReplaySource::at_end() const { return !next_ && !options_.loop; }
 
 void ReplaySource::rewind() {
   std::string error;
   lap_index_ = 0;
   build(error);  // the configuration built before; cannot fail now
+  restart();
 }
 
 void ReplaySource::seek(std::int64_t t_ns) {
   rewind();
-  if (entries_.empty() || t_ns < start_ns_) return;
+  if (!has_entries_ || t_ns < start_ns_) return;
   play_until(std::min(t_ns, end_ns_), nullptr);
 }
 

@@ -32,10 +32,13 @@
 // Packets that do not decode as packet.v1 are skipped and counted
 // (skipped_messages(), first_skip()).
 //
-// Memory: packets stay in the reader's retained chunks
-// (mcap::ReaderOptions::retain_chunk_bytes), which the source keeps alive;
-// bytes of chunks beyond that budget are copied into one buffer. About 40
-// bytes of index per packet beside them.
+// Memory: constant. The source keeps the reader and pulls one message at
+// a time from it (mcap::MessageStream: chunks decompressed when the merge
+// by log time reaches them, dropped after their last message); nothing is
+// kept per packet. Opening reads the first and the last chunks (the
+// recording's first and last packet times); with a streaming reader
+// (mcap::ReaderOptions::streaming) nothing else, so a replay starts at
+// once at any length. Each pass (a lap, a seek) reads the file again.
 //
 // Determinism: the same recording (and the same calls) gives bit-identical
 // frames, at any speed and however the calls are split.
@@ -44,12 +47,15 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "devices/pipeline/pipeline.hpp"
+#include "sim/mcap/mcap_message_stream.hpp"
 #include "sim/mcap/mcap_reader.hpp"
 #include "sim/recording/recorded_pipeline.hpp"
 
@@ -83,13 +89,19 @@ class ReplaySource {
   /// reader_errors()).
   static std::unique_ptr<ReplaySource> open_file(const std::string& path, ReplayOptions options,
                                                  std::string& error);
-  /// The same on an opened reader (which need not outlive the source).
+  /// The same on an opened reader (copied: it need not outlive the source).
   static std::unique_ptr<ReplaySource> open(const mcap::Reader& reader, ReplayOptions options,
                                             std::string& error);
+  /// The same on a shared reader, kept (not copied).
+  static std::unique_ptr<ReplaySource> open(std::shared_ptr<const mcap::Reader> reader,
+                                            ReplayOptions options, std::string& error);
   /// With a configuration of the caller's (e.g. another output rate)
   /// instead of the recorded one.
   static std::unique_ptr<ReplaySource> open(const mcap::Reader& reader, RecordedPipeline config,
                                             ReplayOptions options, std::string& error);
+  static std::unique_ptr<ReplaySource> open(std::shared_ptr<const mcap::Reader> reader,
+                                            RecordedPipeline config, ReplayOptions options,
+                                            std::string& error);
 
   /// Plays one entry; false at the end (after the final advance).
   bool step_packet(const FrameCallback& on_frame);
@@ -118,16 +130,21 @@ class ReplaySource {
   std::int64_t end_ns() const { return end_ns_; }      ///< last entry's log time
   std::int64_t lap() const { return lap_ns_; }
   std::size_t laps_done() const { return lap_index_; }
-  std::size_t entries() const { return entries_.size(); }
-  std::size_t packets() const { return packet_count_; }
+  /// Messages on the packet channels (the reader's statistics), less
+  /// those found undecodable so far.
+  std::size_t packets() const { return packet_count_ - skipped_packets_; }
+  /// Calibration events played in the first pass so far (all of them once
+  /// a pass reached the end).
   std::size_t calibration_events() const { return calibration_count_; }
 
   const RecordedPipeline& recorded() const { return recorded_; }
   Pipeline& pipeline() { return *pipeline_; }
   const Pipeline& pipeline() const { return *pipeline_; }
 
-  const std::vector<mcap::ReadError>& reader_errors() const { return reader_errors_; }
-  std::uint64_t reader_error_count() const { return reader_error_count_; }
+  /// The reader's errors: from opening, and (a streaming reader) from the
+  /// chunks played so far.
+  const std::vector<mcap::ReadError>& reader_errors() const { return reader_->errors(); }
+  std::uint64_t reader_error_count() const { return reader_->error_count(); }
   std::uint64_t skipped_messages() const { return skipped_; }
   const std::string& first_skip() const { return first_skip_; }
 
@@ -137,37 +154,45 @@ class ReplaySource {
 
  private:
   struct Entry {
-    std::int64_t t_ns;
-    std::uint64_t seq;
-    std::uint32_t offset;  ///< into the buffer `chunk` names (packets); calibration: into plans_
-    std::uint32_t size;
-    std::uint32_t chunk;  ///< index into chunks_, or kCopied: the bytes are in bytes_
-    std::uint32_t can_id;
-    std::uint16_t device;  ///< index into device_ids_; kCalibration for events
-    std::uint8_t transport;
-    std::uint8_t kind;
-    std::uint8_t can_flags;
-    std::uint8_t endpoint;
+    std::int64_t t_ns = 0;
+    std::uint64_t seq = 0;
+    std::span<const std::uint8_t> payload;  ///< valid until the stream moves on
+    std::uint32_t can_id = 0;
+    std::uint16_t device = 0;  ///< index into device_ids_; kCalibration for events
+    std::uint8_t transport = 0;
+    std::uint8_t kind = 0;
+    std::uint8_t can_flags = 0;
+    std::uint8_t endpoint = 0;
+    std::optional<fusion::CalibrationPlan> plan;  ///< calibration events
   };
   static constexpr std::uint16_t kCalibration = 0xFFFF;
-  static constexpr std::uint32_t kCopied = 0xFFFFFFFFU;
 
   ReplaySource() = default;
   bool build(std::string& error);
+  /// The message as an entry to play; false (skips counted in the first
+  /// pass) when it is none.
+  bool entry_of(const mcap::MessageRef& m, Entry& e, bool count_skips);
+  /// The stream from the start again; next_ is its first entry.
+  void restart();
+  /// next_ = the stream's next entry, or none at the end.
+  void fetch();
+  /// The last entry's log time (reads the last chunks); nullopt without entries.
+  std::optional<std::int64_t> last_entry_time();
   void play(const Entry& e, const FrameCallback& on_frame);
   void finish(const FrameCallback& on_frame);
   std::int64_t shift() const { return static_cast<std::int64_t>(lap_index_) * lap_ns_; }
 
+  std::shared_ptr<const mcap::Reader> reader_;  ///< before stream_, which refers to it
+  std::unique_ptr<mcap::MessageStream> stream_;
   ReplayOptions options_;
   RecordedPipeline recorded_;
   std::unique_ptr<Pipeline> pipeline_;
-  std::vector<Entry> entries_;
-  /// Packet bytes: views into the reader's retained chunks (kept alive
-  /// here, so the Reader may go), else copies in bytes_.
-  std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> chunks_;
-  std::vector<std::uint8_t> bytes_;
+  std::optional<Entry> next_;      ///< the next entry to play
+  bool has_entries_ = false;       ///< the recording has at least one
+  bool first_pass_done_ = false;   ///< a pass reached the end (counts are complete)
+  std::int64_t clock_offset_ = 0;  ///< log time - recorded monotonic time
+  std::map<std::uint16_t, std::uint16_t> device_of_channel_;  ///< packet channels
   std::vector<std::string> device_ids_;
-  std::size_t next_ = 0;
   bool finished_ = false;  ///< final advance of the current lap done
   std::size_t lap_index_ = 0;
   std::int64_t start_ns_ = 0;
@@ -175,12 +200,11 @@ class ReplaySource {
   std::int64_t lap_ns_ = 0;
   std::size_t packet_count_ = 0;
   std::size_t calibration_count_ = 0;
-  std::vector<fusion::CalibrationPlan> plans_;  ///< of the calibration events, in order
-  bool pushed_ = false;                         ///< the pipeline saw at least one packet this lap
+  std::size_t skipped_packets_ = 0;
+  bool pushed_ = false;  ///< the pipeline saw at least one packet this lap
   std::atomic<bool> pause_{false};
   Packet scratch_;  ///< reused for every push (no per-packet allocation)
-  std::vector<mcap::ReadError> reader_errors_;
-  std::uint64_t reader_error_count_ = 0;
+  Packet decoded_;  ///< a message's packet fields (its bytes stay in the stream)
   std::uint64_t skipped_ = 0;
   std::string first_skip_;
 };

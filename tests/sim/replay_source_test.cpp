@@ -248,8 +248,8 @@ TEST(ReplaySource, EqualsFeedingThePipelineDirectly) {
   auto src = open(session().bytes, fast_options());
   ASSERT_TRUE(src);
   EXPECT_EQ(src->packets(), session().packets.size());
-  EXPECT_EQ(src->calibration_events(), 1U);
   const auto frames = play_all(*src);
+  EXPECT_EQ(src->calibration_events(), 1U);  // counted as played
   ASSERT_GT(frames.size(), 50U);
   EXPECT_EQ(frames, direct());
   ASSERT_NE(src->pipeline().calibration(), nullptr);
@@ -290,6 +290,33 @@ TEST(ReplaySource, WorkerAssemblyAndChunkRetentionChangeNoBit) {
   EXPECT_EQ(worker, direct());
   EXPECT_EQ(one_thread, direct());
   EXPECT_EQ(re_decompressed, direct());
+}
+
+// The recording tools' reader: no per-message index, opened from the
+// summary, chunks decompressed as the replay reaches them. Same frames,
+// also after a seek and a second pass.
+TEST(ReplaySource, AStreamingReaderChangesNoBit) {
+  mcap::ReaderOptions streaming;
+  streaming.streaming = true;
+  const auto reader =
+      std::make_shared<const mcap::Reader>(mcap::Reader::open(session().bytes, streaming));
+  ASSERT_TRUE(reader->opened_from_summary());
+  std::string error;
+  auto src = ReplaySource::open(reader, fast_options(), error);
+  ASSERT_TRUE(src) << error;
+  EXPECT_EQ(src->packets(), session().packets.size());
+  std::vector<Digest> got;
+  src->run([&](const fusion::Frame& f) { got.push_back(digest(f)); });
+  EXPECT_EQ(got, direct());
+  EXPECT_EQ(src->calibration_events(), 1U);
+  auto reference = open(session().bytes, fast_options());
+  EXPECT_EQ(src->end_ns(), reference->end_ns());
+  EXPECT_EQ(src->lap(), reference->lap());
+  const std::int64_t half = (src->start_ns() + src->end_ns()) / 2;
+  src->seek(half);
+  reference->seek(half);
+  EXPECT_EQ(play_all(*src), play_all(*reference));
+  EXPECT_EQ(reader->error_count(), 0U);
 }
 
 // The worker's ring at its smallest: the producer waits on a full ring at

@@ -1,0 +1,79 @@
+// Pull iteration over a Reader's messages with chunks read on demand: what
+// a streaming reader's for_each_message runs (sim/mcap/mcap_reader.hpp),
+// usable directly by a consumer that takes one message at a time (replay).
+//
+// Order::log_time is a k-way merge: the chunks are taken in order of their
+// first log time (chunk header / chunk index), each decompressed when the
+// merge reaches that time, its messages sorted by log time (stable), and
+// the next message is the earliest head of the chunks loaded, ties broken
+// by file position — the order of a stable sort of the whole file by log
+// time, which the indexed reader gives. A chunk is dropped after its last
+// message, so memory is the chunks that overlap in time (one or two for a
+// recorder's file), whatever the length. Order::file delivers chunk after
+// chunk in file order, messages outside chunks between them.
+//
+// Chunks that fail (decompression, CRC, parse) are skipped whole and the
+// failure added to the reader's errors. Deterministic; the Reader must
+// outlive the stream; not thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "sim/mcap/mcap_reader.hpp"
+
+namespace demtrack::mcap {
+
+class MessageStream {
+ public:
+  /// Every readable message of `reader` in `order`.
+  MessageStream(const Reader& reader, Order order);
+  /// The messages of chunk `chunk` of reader.chunks() only, in record order.
+  MessageStream(const Reader& reader, std::size_t chunk);
+
+  /// The next message, or nullptr at the end. What it points at (data
+  /// included) stays valid until the next call.
+  const MessageRef* next();
+  /// Decompressed chunks held now (for tests of the merge's memory).
+  std::size_t chunks_held() const { return runs_.size(); }
+
+  struct Item {
+    std::uint64_t log_time;
+    std::uint64_t offset;  ///< record offset in the run's records (loose: in the file)
+  };
+
+ private:
+  struct Run {
+    static constexpr std::size_t kLoose = static_cast<std::size_t>(-1);
+    std::size_t chunk = kLoose;  ///< index in reader.chunks(), or kLoose
+    std::uint64_t file_offset = 0;
+    std::shared_ptr<const std::vector<std::uint8_t>> retained;
+    std::vector<std::uint8_t> owned;
+    std::span<const std::uint8_t> records;  ///< retained, owned, or the file (loose)
+    std::vector<Item> items;
+    std::size_t pos = 0;
+    /// File position of item i (ties between runs go to the earlier one).
+    std::uint64_t key(std::size_t i) const {
+      return chunk == kLoose ? items[i].offset : file_offset;
+    }
+  };
+
+  /// Decompresses and parses chunk i into `run`; false (error recorded)
+  /// when it cannot be read, or has no messages.
+  bool load(std::size_t chunk, Run& run, bool sort);
+  const MessageRef* deliver(Run& run);
+  void drop_exhausted();
+
+  const Reader* reader_;
+  Order order_;
+  std::vector<std::size_t> pending_;  ///< chunks in the order they are loaded
+  std::size_t next_pending_ = 0;
+  std::vector<Run> runs_;  ///< loaded, not yet exhausted (loose messages too)
+  std::vector<std::vector<std::uint8_t>> spare_;  ///< dropped chunks' buffers, reused
+  bool loose_loaded_ = false;
+  MessageRef current_;
+};
+
+}  // namespace demtrack::mcap
