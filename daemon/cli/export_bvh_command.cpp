@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <ostream>
 #include <sstream>
@@ -53,7 +54,12 @@ skel::BodyMeasurements recorded_body(const mcap::Reader& r) {
 }  // namespace
 
 int run_export_bvh(const ExportBvhOptions& o, std::ostream& out, std::ostream& err) {
-  const mcap::Reader r = mcap::Reader::open_file(o.input);
+  // Streaming: constant memory at any length. The recording is read twice:
+  // once for the first and last frame times (the BVH header states the
+  // frame count first), once to write the frames as they come.
+  mcap::ReaderOptions ro;
+  ro.streaming = true;
+  const mcap::Reader r = mcap::Reader::open_file(o.input, ro);
   if (!r.readable()) {
     err << o.input << ": " << r.first_error() << "\n";
     return 1;
@@ -68,36 +74,56 @@ int run_export_bvh(const ExportBvhOptions& o, std::ostream& out, std::ostream& e
     return static_cast<double>(n) /
            static_cast<double>(std::max<std::uint64_t>(1, stats.message_count));
   };
-  std::vector<sim::BvhPose> poses;
-  std::uint64_t bad = 0, seen = 0;
+  // Every readable pose on /frames in time order to `take` (false stops),
+  // `seen(messages read)` after each message. Returns the messages read.
+  std::uint64_t bad = 0;
   std::string first_bad;
-  {
-    ProgressBar reading(err, "reading", bar_on);
+  const auto each_pose = [&](const std::function<bool(const sim::BvhPose&)>& take,
+                             const std::function<void(std::uint64_t)>& seen) {
+    std::optional<std::int64_t> last_t;
+    std::uint64_t n = 0;
+    bad = 0;
     r.for_each_message(mcap::Order::log_time, [&](const mcap::MessageRef& m) {
-      reading.update(of_all(++seen), std::to_string(poses.size()) + " frames");
+      seen(++n);
       if (InterruptRequest::requested()) return false;
       if (!m.channel || m.channel->topic != "/frames") return true;
       std::string why;
       auto f = mcap::decode_frame(m.channel->message_encoding, m.data, why);
       std::optional<sim::BvhPose> p;
       if (f) p = sim::bvh_pose(*f, s, why);
-      if (!p || (!poses.empty() && p->t_ns < poses.back().t_ns)) {
+      if (!p || (last_t && p->t_ns < *last_t)) {
         if (bad++ == 0)
           first_bad = "frame at log time " + std::to_string(m.log_time) + ": " +
                       (p ? std::string("out of time order") : why);
         return true;
       }
-      poses.push_back(std::move(*p));
-      return true;
+      last_t = p->t_ns;
+      return take(*p);
     });
-    reading.finish(of_all(seen), std::to_string(poses.size()) + " frames");
+    return n;
+  };
+
+  std::uint64_t poses = 0;
+  std::int64_t first_ns = 0;
+  std::int64_t last_ns = 0;
+  std::uint64_t read = 0;
+  {
+    ProgressBar reading(err, "reading", bar_on);
+    read = each_pose(
+        [&](const sim::BvhPose& p) {
+          if (poses++ == 0) first_ns = p.t_ns;
+          last_ns = p.t_ns;
+          return true;
+        },
+        [&](std::uint64_t n) { reading.update(of_all(n), std::to_string(poses) + " frames"); });
+    reading.finish(of_all(read), std::to_string(poses) + " frames");
   }
   if (InterruptRequest::requested()) {
-    err << "export-bvh: interrupted after reading " << poses.size() << " frames (" << seen << " of "
+    err << "export-bvh: interrupted after reading " << poses << " frames (" << read << " of "
         << stats.message_count << " messages); nothing written\n";
     return kExitInterrupted;
   }
-  if (poses.empty()) {
+  if (poses == 0) {
     err << o.input << ": no readable frames on /frames"
         << (r.ok() ? std::string() : " (" + r.first_error() + ")") << "\n";
     return 1;
@@ -125,9 +151,14 @@ int run_export_bvh(const ExportBvhOptions& o, std::ostream& out, std::ostream& e
         writing.update(static_cast<double>(done) / static_cast<double>(total), detail);
       }
     };
-    ok = sim::write_bvh(file, s, poses, bo, why, progress);
+    sim::BvhWriter bvh(file, s, bo, progress);
+    ok = bvh.begin(first_ns, last_ns, why);
+    if (ok) {
+      each_pose([&](const sim::BvhPose& p) { return ok = bvh.add(p, why); }, [](std::uint64_t) {});
+    }
+    ok = ok && !InterruptRequest::requested() && bvh.finish(why);
   }
-  if (!ok) {
+  if (!ok && !InterruptRequest::requested()) {
     err << o.output << ": " << why << "\n";
     return 1;
   }
@@ -144,9 +175,9 @@ int run_export_bvh(const ExportBvhOptions& o, std::ostream& out, std::ostream& e
         << " BVH frames); the partial file was removed\n";
     return kExitInterrupted;
   }
-  const double span = static_cast<double>(poses.back().t_ns - poses.front().t_ns) * 1e-9;
+  const double span = static_cast<double>(last_ns - first_ns) * 1e-9;
   out << "wrote " << o.output << ": " << written << " frames over " << span << " s at " << o.rate_hz
-      << " Hz (from " << poses.size() << " recorded frames)\n";
+      << " Hz (from " << poses << " recorded frames)\n";
   if (bad > 0) out << "skipped " << bad << " unreadable frame(s); first: " << first_bad << "\n";
   if (!r.ok()) {
     err << o.input << ": damaged recording, exported what was readable: " << r.first_error()

@@ -74,6 +74,11 @@ BvhPose bvh_pose(const Motion& m, const skel::Skeleton& s, double t) {
   return p;
 }
 
+namespace {
+/// Between a and b (a.t_ns <= t_ns < b.t_ns, a.t_ns < b.t_ns).
+BvhPose blend(const BvhPose& a, const BvhPose& b, std::int64_t t_ns);
+}  // namespace
+
 BvhPose interpolate(std::span<const BvhPose> poses, std::int64_t t_ns) {
   if (poses.empty()) return {};
   if (t_ns <= poses.front().t_ns) return poses.front();
@@ -83,6 +88,12 @@ BvhPose interpolate(std::span<const BvhPose> poses, std::int64_t t_ns) {
   const BvhPose& b = *it;
   const BvhPose& a = *(it - 1);
   if (b.t_ns == a.t_ns) return b;
+  return blend(a, b, t_ns);
+}
+
+namespace {
+
+BvhPose blend(const BvhPose& a, const BvhPose& b, std::int64_t t_ns) {
   const double w = static_cast<double>(t_ns - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
   BvhPose p;
   p.t_ns = t_ns;
@@ -92,19 +103,13 @@ BvhPose interpolate(std::span<const BvhPose> poses, std::int64_t t_ns) {
   return p;
 }
 
+}  // namespace
+
 bool write_bvh(std::ostream& out, const skel::Skeleton& s, std::span<const BvhPose> poses,
                const BvhExportOptions& o, std::string& error,
                const std::function<void(std::size_t, std::size_t)>& progress) {
   if (poses.empty()) {
     error = "no frames to export";
-    return false;
-  }
-  if (!(o.rate_hz > 0) || !std::isfinite(o.rate_hz) || o.rate_hz > 1e6) {
-    error = "rate must be a positive number of Hz";
-    return false;
-  }
-  if (!(o.units_per_metre > 0) || !std::isfinite(o.units_per_metre)) {
-    error = "units_per_metre must be positive";
     return false;
   }
   for (std::size_t i = 1; i < poses.size(); ++i) {
@@ -115,10 +120,38 @@ bool write_bvh(std::ostream& out, const skel::Skeleton& s, std::span<const BvhPo
       return false;
     }
   }
-  const bvh::EulerOrder order = o.xyz ? bvh::EulerOrder{0, 1, 2} : bvh::kZXY;
+  BvhWriter w(out, s, o, progress);
+  if (!w.begin(poses.front().t_ns, poses.back().t_ns, error)) return false;
+  for (const BvhPose& p : poses) {
+    if (!w.add(p, error)) return false;
+  }
+  return w.finish(error);
+}
+
+BvhWriter::BvhWriter(std::ostream& out, const skel::Skeleton& s, const BvhExportOptions& o,
+                     std::function<void(std::size_t, std::size_t)> progress)
+    : out_(out), s_(s), o_(o), progress_(std::move(progress)) {}
+
+bool BvhWriter::begin(std::int64_t first_ns, std::int64_t last_ns, std::string& error) {
+  const BvhExportOptions& o = o_;
+  if (!(o.rate_hz > 0) || !std::isfinite(o.rate_hz) || o.rate_hz > 1e6) {
+    error = "rate must be a positive number of Hz";
+    return false;
+  }
+  if (!(o.units_per_metre > 0) || !std::isfinite(o.units_per_metre)) {
+    error = "units_per_metre must be positive";
+    return false;
+  }
+  if (last_ns < first_ns) {
+    error = "the last frame is before the first";
+    return false;
+  }
+  order_ = o.xyz ? bvh::EulerOrder{0, 1, 2} : bvh::kZXY;
   const char* channels = o.xyz ? "Xrotation Yrotation Zrotation" : "Zrotation Xrotation Yrotation";
-  const std::vector<bvh::ExportJoint> joints = bvh::export_hierarchy(s);
-  const int decimals = std::clamp(o.decimals, 0, 17);
+  joints_ = bvh::export_hierarchy(s_);
+  const std::vector<bvh::ExportJoint>& joints = joints_;
+  decimals_ = std::clamp(o.decimals, 0, 17);
+  const int decimals = decimals_;
   std::ostringstream text;
   text << std::fixed << std::setprecision(decimals);
 
@@ -129,7 +162,7 @@ bool write_bvh(std::ostream& out, const skel::Skeleton& s, std::span<const BvhPo
   for (std::size_t i = 0; i < joints.size(); ++i) {
     if (joints[i].parent >= 0) children[static_cast<std::size_t>(joints[i].parent)].push_back(i);
   }
-  std::vector<std::size_t> motion_order;  // the order channels appear in
+  std::vector<std::size_t>& motion_order = motion_order_;  // the order channels appear in
   const std::function<void(std::size_t, int)> emit = [&](std::size_t i, int depth) {
     const bvh::ExportJoint& e = joints[i];
     indent(text, depth);
@@ -165,21 +198,71 @@ bool write_bvh(std::ostream& out, const skel::Skeleton& s, std::span<const BvhPo
     if (joints[i].parent < 0) emit(i, 0);
   }
 
-  const double period_ns = 1e9 / o.rate_hz;
-  const std::int64_t t0 = poses.front().t_ns;
-  const auto span = static_cast<double>(poses.back().t_ns - t0);
-  const std::size_t frames = static_cast<std::size_t>(std::floor(span / period_ns + 1e-9)) + 1;
-  text << "MOTION\nFrames: " << frames << "\n";
+  period_ns_ = 1e9 / o.rate_hz;
+  t0_ = first_ns;
+  const auto span = static_cast<double>(last_ns - t0_);
+  frames_ = static_cast<std::size_t>(std::floor(span / period_ns_ + 1e-9)) + 1;
+  text << "MOTION\nFrames: " << frames_ << "\n";
   text << std::setprecision(9) << "Frame Time: " << 1.0 / o.rate_hz << "\n"
        << std::setprecision(decimals);
-  out << text.str();
-  text.str({});
+  out_ << text.str();
+  previous_.assign(joints.size(), Eigen::Vector3d::Zero());
+  report_every_ = std::max<std::size_t>(1, frames_ / 100);
+  text_ << std::fixed << std::setprecision(decimals);
+  return true;
+}
 
-  std::vector<Eigen::Vector3d> previous(joints.size(), Eigen::Vector3d::Zero());
-  const std::size_t report_every = std::max<std::size_t>(1, frames / 100);
-  for (std::size_t k = 0; k < frames; ++k) {
-    const auto t = t0 + static_cast<std::int64_t>(std::llround(static_cast<double>(k) * period_ns));
-    const BvhPose p = interpolate(poses, t);
+std::int64_t BvhWriter::frame_time(std::size_t k) const {
+  return t0_ + static_cast<std::int64_t>(std::llround(static_cast<double>(k) * period_ns_));
+}
+
+bool BvhWriter::add(const BvhPose& p, std::string& error) {
+  if (have_last_ && p.t_ns < last_.t_ns) {
+    error = "a frame goes back in time (" + std::to_string(p.t_ns) + " ns after " +
+            std::to_string(last_.t_ns) + " ns)";
+    return false;
+  }
+  if (!have_last_) {
+    // The first frame is the first pose itself (what interpolate() gives
+    // at or before the first time).
+    have_last_ = true;
+    last_ = p;
+    if (written_ < frames_) write_frame(p);
+    return true;
+  }
+  // Every frame before this pose's time lies between the last pose and
+  // this one (interpolate(): the pose after it is the first later one).
+  while (written_ < frames_ && frame_time(written_) < p.t_ns) {
+    write_frame(blend(last_, p, frame_time(written_)));
+  }
+  last_ = p;
+  if (!out_) {
+    error = "write failed";
+    return false;
+  }
+  return true;
+}
+
+bool BvhWriter::finish(std::string& error) {
+  // Frames at or after the last pose's time are the last pose.
+  while (have_last_ && written_ < frames_) write_frame(last_);
+  out_.flush();
+  if (!out_) {
+    error = "write failed";
+    return false;
+  }
+  return true;
+}
+
+void BvhWriter::write_frame(const BvhPose& p) {
+  const std::vector<bvh::ExportJoint>& joints = joints_;
+  const std::vector<std::size_t>& motion_order = motion_order_;
+  const BvhExportOptions& o = o_;
+  const bvh::EulerOrder order = order_;
+  std::vector<Eigen::Vector3d>& previous = previous_;
+  std::ostringstream& text = text_;
+  const std::size_t k = written_++;
+  {
     for (std::size_t n = 0; n < motion_order.size(); ++n) {
       const std::size_t i = motion_order[n];
       const bvh::ExportJoint& e = joints[i];
@@ -194,16 +277,10 @@ bool write_bvh(std::ostream& out, const skel::Skeleton& s, std::span<const BvhPo
       text << a[0] * kDeg << " " << a[1] * kDeg << " " << a[2] * kDeg;
       text << (n + 1 == motion_order.size() ? "\n" : " ");
     }
-    out << text.str();
+    out_ << text.str();
     text.str({});
-    if (progress && (k % report_every == 0 || k + 1 == frames)) progress(k + 1, frames);
+    if (progress_ && (k % report_every_ == 0 || k + 1 == frames_)) progress_(k + 1, frames_);
   }
-  out.flush();
-  if (!out) {
-    error = "write failed";
-    return false;
-  }
-  return true;
 }
 
 }  // namespace demtrack::sim

@@ -14,11 +14,13 @@
 #include <optional>
 #include <ostream>
 #include <span>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "fusion/frame.hpp"
 #include "fusion/skeleton.hpp"
+#include "sim/bvh/bvh_skeleton.hpp"
 #include "sim/motion/motion.hpp"
 #include "sim/recording/recording.hpp"
 
@@ -63,5 +65,46 @@ bool write_bvh(std::ostream& out, const skel::Skeleton& s, std::span<const BvhPo
 
 /// The pose at time t_ns by interpolating `poses` (clamped to their range).
 BvhPose interpolate(std::span<const BvhPose> poses, std::int64_t t_ns);
+
+/// write_bvh for poses that arrive one at a time (a recording streamed):
+/// the same text, holding two poses instead of all. begin() takes the
+/// first and last poses' times (they fix the frame count the header
+/// states), add() the poses in increasing time (each writes the frames
+/// due before it), finish() the frames at or after the last pose.
+class BvhWriter {
+ public:
+  BvhWriter(std::ostream& out, const skel::Skeleton& s, const BvhExportOptions& options,
+            std::function<void(std::size_t done, std::size_t total)> progress = {});
+  /// Writes the hierarchy and the MOTION header. False with `error` for a
+  /// bad rate or scale, or last_ns < first_ns.
+  bool begin(std::int64_t first_ns, std::int64_t last_ns, std::string& error);
+  /// False with `error` when `p` goes back in time or the stream failed.
+  bool add(const BvhPose& p, std::string& error);
+  bool finish(std::string& error);
+  std::size_t frames() const { return frames_; }  ///< BVH frames the header states
+  std::size_t written() const { return written_; }
+
+ private:
+  std::int64_t frame_time(std::size_t k) const;
+  void write_frame(const BvhPose& p);
+
+  std::ostream& out_;
+  const skel::Skeleton& s_;
+  BvhExportOptions o_;
+  std::function<void(std::size_t, std::size_t)> progress_;
+  std::vector<bvh::ExportJoint> joints_;
+  std::vector<std::size_t> motion_order_;  ///< the order channels appear in
+  std::vector<Eigen::Vector3d> previous_;  ///< each joint's last Euler angles (continuity)
+  bvh::EulerOrder order_{};
+  int decimals_ = 6;
+  double period_ns_ = 0;
+  std::int64_t t0_ = 0;
+  std::size_t frames_ = 0;
+  std::size_t written_ = 0;
+  std::size_t report_every_ = 1;
+  bool have_last_ = false;
+  BvhPose last_;
+  std::ostringstream text_;
+};
 
 }  // namespace demtrack::sim
