@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <iomanip>
 #include <iostream>
 #include <limits>
@@ -154,7 +155,8 @@ struct Pairing {
 };
 
 // The truth of `t_ns`: equal, else the nearest within kMaxPairGapNs.
-const Decoded* truth_for(const std::vector<Decoded>& truth, std::int64_t t_ns, Pairing& p) {
+template <typename Truths>
+const Decoded* truth_for(const Truths& truth, std::int64_t t_ns, Pairing& p) {
   const auto it = std::lower_bound(truth.begin(), truth.end(), t_ns,
                                    [](const Decoded& d, std::int64_t t) { return d.t_ns < t; });
   const Decoded* best = nullptr;
@@ -174,6 +176,88 @@ const Decoded* truth_for(const std::vector<Decoded>& truth, std::int64_t t_ns, P
   }
   return best;
 }
+
+// What the score's start depends on, read first (a pass of its own: the
+// last calibration in /events sets it, and the frames after it are scored
+// as they come in the second pass).
+struct Outline {
+  std::uint64_t first_ns = 0;  ///< the recording's first message, CLOCK_MONOTONIC
+  std::optional<std::int64_t> calibration_end_ns;
+  std::string calibration_plan;
+};
+
+Outline outline(const mcap::Reader& r, std::int64_t offset) {
+  Outline o;
+  bool any = false;
+  r.for_each_message(mcap::Order::log_time, [&](const mcap::MessageRef& m) {
+    const auto t = static_cast<std::uint64_t>(static_cast<std::int64_t>(m.log_time) - offset);
+    if (!any) o.first_ns = t;
+    any = true;
+    if (!m.channel || m.channel->topic != "/events") return true;
+    std::string why;
+    if (const auto plan = sim::calibration_event_plan(m.channel->message_encoding, m.data, why)) {
+      // The last calibration wins: it replaced what came before.
+      o.calibration_end_ns = static_cast<std::int64_t>(t) +
+                             static_cast<std::int64_t>(std::llround(plan->duration_s() * 1e9));
+      o.calibration_plan = plan->name;
+    }
+    return true;
+  });
+  return o;
+}
+
+// The score of the frames from `start_ns` on, paired with their truth as
+// both arrive (in time order; what read() and the loop in run_accuracy
+// compute from everything held, holding a few frames). A frame is scored
+// once a truth at or after its time has arrived (the pairing cannot change
+// after that), or at the end; truths no later frame can pair with go.
+struct StreamScore {
+  std::int64_t start_ns = 0;
+  fusion::AccuracyScore score;
+  Pairing pairing;
+  std::int64_t last_scored = 0;
+  std::optional<std::int64_t> last_frame_ns, last_truth_ns;
+  bool frames = false, truths = false;
+  bool in_order = true;  ///< false: frames or truths went back in time (scored by the fallback)
+  std::deque<Decoded> truth, waiting;
+
+  void prune(std::int64_t t_ns) {
+    while (truth.size() >= 2 && truth[1].t_ns < t_ns) truth.pop_front();
+  }
+  void drain(bool all) {
+    while (!waiting.empty() && (all || (last_truth_ns && *last_truth_ns >= waiting.front().t_ns))) {
+      const Decoded& f = waiting.front();
+      if (const Decoded* t = truth_for(truth, f.t_ns, pairing)) {
+        if (!f.finite || !t->finite) {
+          ++pairing.non_finite;
+        } else {
+          score.add(f.frame, t->frame);
+          last_scored = f.t_ns;
+        }
+      }
+      prune(f.t_ns);
+      waiting.pop_front();
+    }
+  }
+  void add_truth(Decoded d) {
+    if (last_truth_ns && d.t_ns < *last_truth_ns) in_order = false;
+    last_truth_ns = d.t_ns;
+    truths = true;
+    truth.push_back(std::move(d));
+    drain(false);
+  }
+  void add_frame(Decoded d) {
+    if (last_frame_ns && d.t_ns < *last_frame_ns) in_order = false;
+    last_frame_ns = d.t_ns;
+    frames = true;
+    if (d.t_ns < start_ns) {
+      if (waiting.empty()) prune(d.t_ns);
+      return;
+    }
+    waiting.push_back(std::move(d));
+    drain(false);
+  }
+};
 
 std::string fixed(double v, int digits) {
   if (!std::isfinite(v)) return "-";
@@ -289,61 +373,118 @@ void print_json(std::ostream& out, const std::string& file, const Span& span, co
 }  // namespace
 
 int run_accuracy(const AccuracyOptions& o, std::ostream& out, std::ostream& err) {
-  const mcap::Reader reader = mcap::Reader::open_file(o.input);
+  // Streaming (constant memory): read twice, the calibration's end first.
+  mcap::ReaderOptions ro;
+  ro.streaming = true;
+  const mcap::Reader reader = mcap::Reader::open_file(o.input, ro);
   if (!reader.readable()) {
     err << o.input << ": not a readable MCAP file: " << reader.first_error() << "\n";
     return 1;
   }
-  if (!reader.ok()) {
-    // Scores from part of a session would read as the whole one's.
+  // Scores from part of a session would read as the whole one's. A
+  // streaming reader finds damage inside chunks as it reads them: asked
+  // again after the first pass, which read them all.
+  const auto damaged = [&] {
     err << o.input << ": damaged recording (" << reader.error_count()
         << " problem(s); first: " << reader.first_error()
         << "); `demtrack recover` rebuilds a cut recording\n";
     return 1;
-  }
-  const Recording rec = read(reader);
-  if (rec.truth.empty() || rec.frames.empty()) {
-    err << o.input << ": nothing to score: "
-        << (rec.truth.empty() ? "no readable /ground_truth (not a simulated session?)"
-                              : "no readable /frames")
-        << (rec.first_problem.empty() ? "" : "; " + rec.first_problem) << "\n";
-    return 2;
-  }
+  };
+  if (!reader.ok()) return damaged();
+  // Log times are wall-clock; frames and events carry CLOCK_MONOTONIC.
+  std::string clock_error;
+  const std::int64_t offset =
+      mcap::read_clock(reader, clock_error).value_or(mcap::ClockMapping{}).offset_ns();
+  const Outline ol = outline(reader, offset);
+  if (!reader.ok()) return damaged();
   Span span;
-  const auto first = static_cast<std::int64_t>(rec.first_ns);
+  const auto first = static_cast<std::int64_t>(ol.first_ns);
   if (o.from_s) {
     span.start_ns = first + static_cast<std::int64_t>(std::llround(*o.from_s * 1e9));
     span.why = "--from";
-  } else if (rec.calibration_end_ns) {
-    span.start_ns = *rec.calibration_end_ns;
-    span.why = "end of the '" + rec.calibration_plan + "' calibration in /events";
+  } else if (ol.calibration_end_ns) {
+    span.start_ns = *ol.calibration_end_ns;
+    span.why = "end of the '" + ol.calibration_plan + "' calibration in /events";
   } else {
     span.start_ns = first;
     span.why = "no calibration in /events: the recording's start";
   }
-  fusion::AccuracyScore score;
-  Pairing pairing;
-  std::int64_t last_scored = span.start_ns;
-  for (const Decoded& f : rec.frames) {
-    if (f.t_ns < span.start_ns) continue;
-    if (const Decoded* t = truth_for(rec.truth, f.t_ns, pairing)) {
-      // Counted here rather than by the score: a non-finite number the score
-      // does not use (a linear velocity) still says the frame is broken.
-      if (!f.finite || !t->finite) {
-        ++pairing.non_finite;
-        continue;
+  // Second pass: the frames scored as they come.
+  Recording rec;  // its counts; frames and truth only if the fallback runs
+  StreamScore streamed;
+  streamed.start_ns = span.start_ns;
+  streamed.last_scored = span.start_ns;
+  {
+    FrameDecoder decoder;
+    reader.for_each_message(mcap::Order::log_time, [&](const mcap::MessageRef& m) {
+      if (!m.channel) return true;
+      const std::string& topic = m.channel->topic;
+      if (topic != "/frames" && topic != "/ground_truth") return true;
+      std::string why;
+      Decoded d;
+      const Decode result = decoder.decode(m.channel->message_encoding, m.data, d, why);
+      if (result != Decode::ok) {
+        ++(result == Decode::undecodable ? rec.undecodable : rec.incomplete);
+        if (rec.first_problem.empty()) {
+          rec.first_problem =
+              topic + " at log time " + std::to_string(m.log_time) +
+              " ns: " + (result == Decode::undecodable ? why : "joints do not match the skeleton");
+        }
+        return true;
       }
-      score.add(f.frame, t->frame);
-      last_scored = f.t_ns;
-    }
+      if (topic == "/frames") {
+        streamed.add_frame(std::move(d));
+      } else {
+        streamed.add_truth(std::move(d));
+      }
+      return streamed.in_order;
+    });
+    streamed.drain(true);
   }
+  fusion::AccuracyScore fallback_score;
+  Pairing fallback_pairing;
+  std::int64_t last_scored = streamed.last_scored;
+  std::int64_t last_frame_ns = streamed.last_frame_ns.value_or(0);
+  bool no_truth = !streamed.truths;
+  bool no_frames = !streamed.frames;
+  if (!streamed.in_order) {
+    // Another recorder's frames out of time order: everything held and
+    // sorted, as before streaming.
+    rec = read(reader);
+    no_truth = rec.truth.empty();
+    no_frames = rec.frames.empty();
+    last_scored = span.start_ns;
+    for (const Decoded& f : rec.frames) {
+      if (f.t_ns < span.start_ns) continue;
+      if (const Decoded* t = truth_for(rec.truth, f.t_ns, fallback_pairing)) {
+        // Counted here rather than by the score: a non-finite number the score
+        // does not use (a linear velocity) still says the frame is broken.
+        if (!f.finite || !t->finite) {
+          ++fallback_pairing.non_finite;
+          continue;
+        }
+        fallback_score.add(f.frame, t->frame);
+        last_scored = f.t_ns;
+      }
+    }
+    if (!rec.frames.empty()) last_frame_ns = rec.frames.back().t_ns;
+  }
+  if (no_truth || no_frames) {
+    err << o.input << ": nothing to score: "
+        << (no_truth ? "no readable /ground_truth (not a simulated session?)"
+                     : "no readable /frames")
+        << (rec.first_problem.empty() ? "" : "; " + rec.first_problem) << "\n";
+    return 2;
+  }
+  const fusion::AccuracyScore& score = streamed.in_order ? streamed.score : fallback_score;
+  const Pairing& pairing = streamed.in_order ? streamed.pairing : fallback_pairing;
   const fusion::AccuracyReport report = score.report();
   const double from_s = static_cast<double>(span.start_ns - first) * 1e-9;
   const double to_s = static_cast<double>(last_scored - first) * 1e-9;
   if (report.frames == 0) {
     err << o.input << ": nothing to score: no frame pair from " << fixed(from_s, 3) << " s ("
         << span.why << "); the frames end at "
-        << fixed(static_cast<double>(rec.frames.back().t_ns - first) * 1e-9, 3) << " s\n";
+        << fixed(static_cast<double>(last_frame_ns - first) * 1e-9, 3) << " s\n";
     return 2;
   }
   if (o.json) {

@@ -154,7 +154,10 @@ std::string flag_names(std::uint32_t flags) {
 }
 
 int run_export_csv(const ExportCsvOptions& o, std::ostream& out, std::ostream& err) {
-  const mcap::Reader r = mcap::Reader::open_file(o.input);
+  // Streaming: rows are written as their frames come (constant memory).
+  mcap::ReaderOptions ro;
+  ro.streaming = true;
+  const mcap::Reader r = mcap::Reader::open_file(o.input, ro);
   if (!r.readable()) {
     err << o.input << ": " << r.first_error() << "\n";
     return 1;
