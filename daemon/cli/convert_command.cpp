@@ -18,7 +18,9 @@ namespace demtrack::daemon {
 
 int run_convert(const ConvertCommandOptions& o, std::ostream& out, std::ostream& err) {
   using namespace demtrack::mcap;
-  const Reader in = Reader::open_file(o.input);
+  ReaderOptions ro;
+  ro.streaming = true;  // constant memory: chunks read as they are converted
+  const Reader in = Reader::open_file(o.input, ro);
   if (!in.readable()) {
     err << o.input << ": " << in.first_error() << "\n";
     return 1;

@@ -28,7 +28,11 @@ int run_recover(const RecoverOptions& o, std::ostream& out, std::ostream& err) {
     err << "recover: the output must differ from the input (" << output << ")\n";
     return 1;
   }
-  const Reader in = Reader::open_file(o.input);
+  // Streaming: constant memory (a cut file is scanned keeping per chunk
+  // only its ChunkInfo; chunks are decompressed again as they are copied).
+  ReaderOptions reading;
+  reading.streaming = true;
+  const Reader in = Reader::open_file(o.input, reading);
   if (!in.readable()) {
     err << o.input << ": " << in.first_error() << "\n";
     return 1;

@@ -322,9 +322,26 @@ bool Writer::close_chunk() {
   chunk_records_.clear();
   chunk_index_entries_.clear();
   if (!emit(record_buf_, true)) return false;
-  chunk_indexes_.push_back(std::move(ci));
-  stats_.chunk_count = static_cast<std::uint32_t>(chunk_indexes_.size());
+  // Kept as the summary will hold it: a few hundred bytes a chunk, where
+  // the struct's map costs a kilobyte and more (an hour is 80,000 chunks).
+  records::encode(chunk_index_records_, ci);
+  ++stats_.chunk_count;
   return true;
+}
+
+std::vector<ChunkIndex> Writer::chunk_indexes() const {
+  std::vector<ChunkIndex> out;
+  const std::span<const std::uint8_t> all(chunk_index_records_);
+  for (std::size_t p = 0; p + kRecordPrefixSize <= all.size();) {
+    std::uint64_t len = 0;
+    for (std::size_t i = 0; i < 8; ++i)
+      len |= static_cast<std::uint64_t>(all[p + 1 + i]) << (8 * i);
+    ChunkIndex ci;
+    records::decode(all.subspan(p + kRecordPrefixSize, static_cast<std::size_t>(len)), ci);
+    out.push_back(std::move(ci));
+    p += kRecordPrefixSize + static_cast<std::size_t>(len);
+  }
+  return out;
 }
 
 bool Writer::write_attachment(const Attachment& a) {
@@ -378,9 +395,8 @@ bool Writer::close() {
   group(Opcode::channel, [&] {
     for (const auto& c : channels_) records::encode(b, c);
   });
-  group(Opcode::chunk_index, [&] {
-    for (const auto& c : chunk_indexes_) records::encode(b, c);
-  });
+  group(Opcode::chunk_index,
+        [&] { b.insert(b.end(), chunk_index_records_.begin(), chunk_index_records_.end()); });
   group(Opcode::attachment_index, [&] {
     for (const auto& a : attachment_indexes_) records::encode(b, a);
   });

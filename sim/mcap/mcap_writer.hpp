@@ -201,7 +201,9 @@ class Writer {
   /// Bytes handed to the output so far (the file size when ok()).
   std::uint64_t bytes_written() const { return offset_; }
   const Statistics& statistics() const { return stats_; }
-  const std::vector<ChunkIndex>& chunk_indexes() const { return chunk_indexes_; }
+  /// The chunks closed so far, as the summary will index them (decoded
+  /// from the records kept for it: a copy).
+  std::vector<ChunkIndex> chunk_indexes() const;
   /// Uncompressed record bytes in the open chunk.
   std::uint64_t open_chunk_bytes() const { return chunk_records_.size(); }
 
@@ -225,7 +227,7 @@ class Writer {
 
   std::vector<Schema> schemas_;
   std::vector<Channel> channels_;
-  std::vector<ChunkIndex> chunk_indexes_;
+  std::vector<std::uint8_t> chunk_index_records_;  ///< encoded Chunk Index records
   std::vector<AttachmentIndex> attachment_indexes_;
   std::vector<MetadataIndex> metadata_indexes_;
   Statistics stats_;
