@@ -81,8 +81,12 @@ bool Reader::open_from_summary() {
   read_between_chunks(kMagic.size(), f.summary_start);
   if (error_total_ > 0 || !data_end_found_) return give_up();
   from_summary_ = true;
+  summary_chunks_.shrink_to_fit();
   chunks_ = std::move(summary_chunks_);
   summary_chunks_ = {};
+  // The summary was read once through the mapping (an hour's is 25 MB of
+  // chunk indexes): its pages need not stay resident.
+  release_range(f.summary_start, size - f.summary_start);
   scanned_ = *summary_->statistics;
   valid_end_ = size;
   return true;

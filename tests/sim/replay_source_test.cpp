@@ -73,7 +73,7 @@ const Session& session() {
     auto mem = std::make_unique<mcap::MemoryOutput>();
     mcap::MemoryOutput* raw = mem.get();
     mcap::WriterOptions wo;
-    wo.chunk_size = 16 * 1024;  // many chunks, so a cut keeps most of them
+    wo.chunk_size = std::uint64_t{16} * 1024;  // many chunks, so a cut keeps most of them
     mcap::Recorder rec(std::move(mem), wo);
     std::string error;
     if (!record_pipeline(rec, out.config, out.attached, {}, 0, error))
