@@ -11,50 +11,14 @@
 #include <cstring>
 #include <system_error>
 
+#include "daemon/status/unix_socket.hpp"
+
 namespace demtrack::daemon {
 
 namespace {
 
 constexpr std::size_t kMaxRequest = 256;  // bytes, newline included
 constexpr int kRequestTimeoutMs = 1000;   // a client that sends nothing is dropped
-
-std::string errno_text(int e) { return std::generic_category().message(e); }
-
-bool make_address(const std::string& path, sockaddr_un& addr, std::string& error) {
-  std::memset(&addr, 0, sizeof addr);
-  addr.sun_family = AF_UNIX;
-  if (path.empty() || path.size() >= sizeof addr.sun_path) {
-    error = "control socket path '" + path + "' is empty or longer than " +
-            std::to_string(sizeof addr.sun_path - 1) + " bytes";
-    return false;
-  }
-  std::memcpy(addr.sun_path, path.data(), path.size());
-  return true;
-}
-
-// 0 on success, else errno of connect().
-int try_connect(const sockaddr_un& addr, int& fd) {
-  fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return errno;
-  if (::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
-    const int e = errno;
-    ::close(fd);
-    fd = -1;
-    return e;
-  }
-  return 0;
-}
-
-bool send_all(int fd, std::string_view data) {
-  std::size_t done = 0;
-  while (done < data.size()) {
-    const ssize_t n = ::send(fd, data.data() + done, data.size() - done, MSG_NOSIGNAL);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return false;
-    done += static_cast<std::size_t>(n);
-  }
-  return true;
-}
 
 // Reads until a newline (excluded from the result), EOF or the timeout.
 std::optional<std::string> read_line(int fd, int timeout_ms) {
@@ -87,7 +51,7 @@ std::string control_socket_path(const std::string& status_path) {
 std::unique_ptr<ControlServer> ControlServer::start(const std::string& path, Handler handler,
                                                     std::string& error) {
   sockaddr_un addr{};
-  if (!make_address(path, addr, error)) return nullptr;
+  if (!make_unix_address(path, "control socket", addr, error)) return nullptr;
   struct stat st {};
   if (::lstat(path.c_str(), &st) == 0) {
     if (!S_ISSOCK(st.st_mode)) {
@@ -95,7 +59,7 @@ std::unique_ptr<ControlServer> ControlServer::start(const std::string& path, Han
       return nullptr;
     }
     int fd = -1;
-    const int e = try_connect(addr, fd);
+    const int e = connect_unix(addr, fd);
     if (e == 0) {
       ::close(fd);
       error = "another demtrackd takes control requests at '" + path + "'";
@@ -196,9 +160,9 @@ ControlServer::~ControlServer() { stop(); }
 std::optional<std::string> send_control_request(const std::string& path, std::string_view request,
                                                 std::string& error, int timeout_ms) {
   sockaddr_un addr{};
-  if (!make_address(path, addr, error)) return std::nullopt;
+  if (!make_unix_address(path, "control socket", addr, error)) return std::nullopt;
   int fd = -1;
-  if (const int e = try_connect(addr, fd); e != 0) {
+  if (const int e = connect_unix(addr, fd); e != 0) {
     if (e == EACCES || e == EPERM) {
       error = "no permission for '" + path + "': only the daemon's own user may control it";
     } else {
@@ -213,30 +177,7 @@ std::optional<std::string> send_control_request(const std::string& path, std::st
     ::close(fd);
     return std::nullopt;
   }
-  std::string out;
-  char buf[4096];
-  for (;;) {
-    pollfd p{fd, POLLIN, 0};
-    const int r = ::poll(&p, 1, timeout_ms);
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) {
-      error = "no answer from '" + path + "' within " + std::to_string(timeout_ms) + " ms";
-      ::close(fd);
-      return std::nullopt;
-    }
-    const ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      error = "reading '" + path + "': " + errno_text(errno);
-      ::close(fd);
-      return std::nullopt;
-    }
-    if (n == 0) break;
-    out.append(buf, static_cast<std::size_t>(n));
-  }
-  ::close(fd);
-  if (!out.empty() && out.back() == '\n') out.pop_back();
-  return out;
+  return read_to_end(fd, path, "answer", timeout_ms, error);
 }
 
 }  // namespace demtrack::daemon

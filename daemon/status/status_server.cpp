@@ -12,50 +12,11 @@
 #include <cstring>
 #include <system_error>
 
+#include "daemon/status/unix_socket.hpp"
+
 namespace demtrack::daemon {
 
-namespace {
-
-std::string errno_text(int e) { return std::generic_category().message(e); }
-
-bool make_address(const std::string& path, sockaddr_un& addr, std::string& error) {
-  std::memset(&addr, 0, sizeof addr);
-  addr.sun_family = AF_UNIX;
-  if (path.empty() || path.size() >= sizeof addr.sun_path) {
-    error = "status socket path '" + path + "' is empty or longer than " +
-            std::to_string(sizeof addr.sun_path - 1) + " bytes";
-    return false;
-  }
-  std::memcpy(addr.sun_path, path.data(), path.size());
-  return true;
-}
-
-// 0 on success, else errno of connect().
-int try_connect(const sockaddr_un& addr, int& fd) {
-  fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return errno;
-  if (::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
-    const int e = errno;
-    ::close(fd);
-    fd = -1;
-    return e;
-  }
-  return 0;
-}
-
-// Sends all of `data` with MSG_NOSIGNAL: a client that hung up must not kill the daemon.
-bool send_all(int fd, const std::string& data) {
-  std::size_t done = 0;
-  while (done < data.size()) {
-    const ssize_t n = ::send(fd, data.data() + done, data.size() - done, MSG_NOSIGNAL);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return false;
-    done += static_cast<std::size_t>(n);
-  }
-  return true;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 std::string system_status_socket_path() { return "/run/demtrackd/demtrackd.sock"; }
 
@@ -77,7 +38,7 @@ std::string default_status_socket_path() {
 
 std::unique_ptr<StatusServer> StatusServer::start(const std::string& path, std::string& error) {
   sockaddr_un addr{};
-  if (!make_address(path, addr, error)) return nullptr;
+  if (!make_unix_address(path, "status socket", addr, error)) return nullptr;
 
   struct stat st {};
   if (::lstat(path.c_str(), &st) == 0) {
@@ -87,7 +48,7 @@ std::unique_ptr<StatusServer> StatusServer::start(const std::string& path, std::
       return nullptr;
     }
     int fd = -1;
-    const int e = try_connect(addr, fd);
+    const int e = connect_unix(addr, fd);
     if (e == 0) {
       ::close(fd);
       error = "another demtrackd is already serving status at '" + path + "'";
@@ -185,9 +146,9 @@ StatusServer::~StatusServer() { stop(); }
 bool StatusServer::served(const std::string& path) {
   sockaddr_un addr{};
   std::string error;
-  if (!make_address(path, addr, error)) return false;
+  if (!make_unix_address(path, "status socket", addr, error)) return false;
   int fd = -1;
-  if (try_connect(addr, fd) != 0) return false;
+  if (connect_unix(addr, fd) != 0) return false;
   ::close(fd);
   return true;
 }
@@ -195,9 +156,9 @@ bool StatusServer::served(const std::string& path) {
 std::optional<std::string> fetch_status(const std::string& path, std::string& error,
                                         int timeout_ms) {
   sockaddr_un addr{};
-  if (!make_address(path, addr, error)) return std::nullopt;
+  if (!make_unix_address(path, "status socket", addr, error)) return std::nullopt;
   int fd = -1;
-  if (const int e = try_connect(addr, fd); e != 0) {
+  if (const int e = connect_unix(addr, fd); e != 0) {
     if (e == ENOENT || e == ECONNREFUSED) {
       error = "no daemon is serving status at '" + path + "' (" + errno_text(e) + ")";
     } else if (e == EACCES || e == EPERM) {
@@ -207,30 +168,7 @@ std::optional<std::string> fetch_status(const std::string& path, std::string& er
     }
     return std::nullopt;
   }
-  std::string out;
-  char buf[4096];
-  for (;;) {
-    pollfd p{fd, POLLIN, 0};
-    const int r = ::poll(&p, 1, timeout_ms);
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) {
-      error = "no status from '" + path + "' within " + std::to_string(timeout_ms) + " ms";
-      ::close(fd);
-      return std::nullopt;
-    }
-    const ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      error = "reading '" + path + "': " + errno_text(errno);
-      ::close(fd);
-      return std::nullopt;
-    }
-    if (n == 0) break;
-    out.append(buf, static_cast<std::size_t>(n));
-  }
-  ::close(fd);
-  if (!out.empty() && out.back() == '\n') out.pop_back();
-  return out;
+  return read_to_end(fd, path, "status", timeout_ms, error);
 }
 
 }  // namespace demtrack::daemon
