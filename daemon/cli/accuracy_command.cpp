@@ -101,6 +101,20 @@ struct Recording {
   std::string first_problem;
 };
 
+// A /frames or /ground_truth message into `d`. One that does not decode
+// is counted in `rec` (the first named with its reason) and gives false.
+bool decode_counted(FrameDecoder& decoder, const mcap::MessageRef& m, Decoded& d, Recording& rec) {
+  std::string why;
+  const Decode result = decoder.decode(m.channel->message_encoding, m.data, d, why);
+  if (result == Decode::ok) return true;
+  ++(result == Decode::undecodable ? rec.undecodable : rec.incomplete);
+  if (rec.first_problem.empty()) {
+    rec.first_problem = m.channel->topic + " at log time " + std::to_string(m.log_time) + " ns: " +
+                        (result == Decode::undecodable ? why : "joints do not match the skeleton");
+  }
+  return false;
+}
+
 Recording read(const mcap::Reader& r) {
   Recording rec;
   FrameDecoder decoder;
@@ -129,17 +143,8 @@ Recording read(const mcap::Reader& r) {
     }
     if (topic != "/frames" && topic != "/ground_truth") return true;
     Decoded d;
-    const Decode result = decoder.decode(m.channel->message_encoding, m.data, d, why);
-    if (result == Decode::ok) {
+    if (decode_counted(decoder, m, d, rec))
       (topic == "/frames" ? rec.frames : rec.truth).push_back(std::move(d));
-      return true;
-    }
-    ++(result == Decode::undecodable ? rec.undecodable : rec.incomplete);
-    if (rec.first_problem.empty()) {
-      rec.first_problem =
-          topic + " at log time " + std::to_string(m.log_time) +
-          " ns: " + (result == Decode::undecodable ? why : "joints do not match the skeleton");
-    }
     return true;
   });
   const auto by_time = [](const Decoded& a, const Decoded& b) { return a.t_ns < b.t_ns; };
@@ -420,18 +425,8 @@ int run_accuracy(const AccuracyOptions& o, std::ostream& out, std::ostream& err)
       if (!m.channel) return true;
       const std::string& topic = m.channel->topic;
       if (topic != "/frames" && topic != "/ground_truth") return true;
-      std::string why;
       Decoded d;
-      const Decode result = decoder.decode(m.channel->message_encoding, m.data, d, why);
-      if (result != Decode::ok) {
-        ++(result == Decode::undecodable ? rec.undecodable : rec.incomplete);
-        if (rec.first_problem.empty()) {
-          rec.first_problem =
-              topic + " at log time " + std::to_string(m.log_time) +
-              " ns: " + (result == Decode::undecodable ? why : "joints do not match the skeleton");
-        }
-        return true;
-      }
+      if (!decode_counted(decoder, m, d, rec)) return true;
       if (topic == "/frames") {
         streamed.add_frame(std::move(d));
       } else {

@@ -1,15 +1,11 @@
 #include "daemon/status/control_server.hpp"
 
 #include <poll.h>
-#include <sys/eventfd.h>
 #include <sys/socket.h>
-#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
 #include <cerrno>
-#include <cstring>
-#include <system_error>
 
 #include "daemon/status/unix_socket.hpp"
 
@@ -50,80 +46,19 @@ std::string control_socket_path(const std::string& status_path) {
 
 std::unique_ptr<ControlServer> ControlServer::start(const std::string& path, Handler handler,
                                                     std::string& error) {
-  sockaddr_un addr{};
-  if (!make_unix_address(path, "control socket", addr, error)) return nullptr;
-  struct stat st {};
-  if (::lstat(path.c_str(), &st) == 0) {
-    if (!S_ISSOCK(st.st_mode)) {
-      error = "control socket path '" + path + "' exists and is not a socket";
-      return nullptr;
-    }
-    int fd = -1;
-    const int e = connect_unix(addr, fd);
-    if (e == 0) {
-      ::close(fd);
-      error = "another demtrackd takes control requests at '" + path + "'";
-      return nullptr;
-    }
-    if (e != ECONNREFUSED || ::unlink(path.c_str()) != 0) {
-      error = "cannot replace the stale control socket '" + path + "'";
-      return nullptr;
-    }
-  }
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-  if (fd < 0) {
-    error = "cannot create the control socket: " + errno_text(errno);
-    return nullptr;
-  }
-  // Owner only; the uid check below covers the moment before the chmod.
-  if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
-    error = "cannot bind the control socket '" + path + "': " + errno_text(errno);
-    ::close(fd);
-    return nullptr;
-  }
-  if (::chmod(path.c_str(), 0600) != 0 || ::listen(fd, 8) != 0) {
-    error = "cannot set up the control socket '" + path + "': " + errno_text(errno);
-    ::close(fd);
-    ::unlink(path.c_str());
-    return nullptr;
-  }
-  const int wake = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-  if (wake < 0) {
-    error = "cannot create an eventfd: " + errno_text(errno);
-    ::close(fd);
-    ::unlink(path.c_str());
-    return nullptr;
-  }
-  std::unique_ptr<ControlServer> s(new ControlServer(path, fd, wake, std::move(handler)));
-  s->thread_ = std::thread([raw = s.get()] { raw->serve(); });
+  // Owner only; the uid check in answer() covers the moment before the chmod.
+  const UnixSocketServer::Options options{
+      "control socket", "another demtrackd takes control requests at '" + path + "'", 0600, 8};
+  std::unique_ptr<ControlServer> s(new ControlServer(std::move(handler)));
+  s->socket_ = UnixSocketServer::start(
+      path, options, [raw = s.get()](int client) { raw->answer(client); }, error);
+  if (!s->socket_) return nullptr;
   return s;
 }
 
-ControlServer::ControlServer(std::string path, int listen_fd, int wake_fd, Handler handler)
-    : path_(std::move(path)),
-      listen_fd_(listen_fd),
-      wake_fd_(wake_fd),
-      handler_(std::move(handler)) {}
-
-void ControlServer::serve() {
-  for (;;) {
-    pollfd fds[2] = {{listen_fd_, POLLIN, 0}, {wake_fd_, POLLIN, 0}};
-    if (::poll(fds, 2, -1) < 0) {
-      if (errno == EINTR) continue;
-      return;
-    }
-    if (fds[1].revents != 0) return;
-    if ((fds[0].revents & POLLIN) == 0) continue;
-    const int client = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
-    if (client < 0) continue;
-    answer(client);
-    ::close(client);
-  }
-}
+ControlServer::ControlServer(Handler handler) : handler_(std::move(handler)) {}
 
 void ControlServer::answer(int client) {
-  const timeval timeout{1, 0};  // a client that does not read must not hold the thread
-  ::setsockopt(client, SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
   ucred peer{};
   socklen_t len = sizeof peer;
   if (::getsockopt(client, SOL_SOCKET, SO_PEERCRED, &peer, &len) != 0 ||
@@ -145,14 +80,7 @@ void ControlServer::answer(int client) {
 }
 
 void ControlServer::stop() {
-  if (stopped_) return;
-  stopped_ = true;
-  const std::uint64_t one = 1;
-  [[maybe_unused]] const auto n = ::write(wake_fd_, &one, sizeof one);
-  if (thread_.joinable()) thread_.join();
-  ::close(listen_fd_);
-  ::close(wake_fd_);
-  ::unlink(path_.c_str());
+  if (socket_) socket_->stop();
 }
 
 ControlServer::~ControlServer() { stop(); }

@@ -26,7 +26,8 @@
 #include <optional>
 #include <string>
 #include <string_view>
-#include <thread>
+
+#include "daemon/status/unix_socket_server.hpp"
 
 namespace demtrack::daemon {
 
@@ -51,24 +52,19 @@ class ControlServer {
   ControlServer(const ControlServer&) = delete;
   ControlServer& operator=(const ControlServer&) = delete;
 
-  const std::string& path() const { return path_; }
+  const std::string& path() const { return socket_->path(); }
   std::uint64_t answered() const { return answered_.load(); }
   /// Connections refused: another user, a request too long or never sent.
   std::uint64_t refused() const { return refused_.load(); }
 
  private:
-  ControlServer(std::string path, int listen_fd, int wake_fd, Handler handler);
-  void serve();
+  explicit ControlServer(Handler handler);
   void answer(int client);
 
-  std::string path_;
-  int listen_fd_ = -1;
-  int wake_fd_ = -1;
   Handler handler_;
   std::atomic<std::uint64_t> answered_{0};
   std::atomic<std::uint64_t> refused_{0};
-  std::thread thread_;
-  bool stopped_ = false;
+  std::unique_ptr<UnixSocketServer> socket_;  // last: stopped before the rest goes
 };
 
 /// Client side: sends `request` to the control socket at `path` and

@@ -1,22 +1,15 @@
 #include "daemon/status/status_server.hpp"
 
-#include <poll.h>
-#include <sys/eventfd.h>
-#include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdlib>
-#include <cstring>
-#include <system_error>
 
 #include "daemon/status/unix_socket.hpp"
 
 namespace demtrack::daemon {
-
-namespace {}  // namespace
 
 std::string system_status_socket_path() { return "/run/demtrackd/demtrackd.sock"; }
 
@@ -37,64 +30,14 @@ std::string default_status_socket_path() {
 }
 
 std::unique_ptr<StatusServer> StatusServer::start(const std::string& path, std::string& error) {
-  sockaddr_un addr{};
-  if (!make_unix_address(path, "status socket", addr, error)) return nullptr;
-
-  struct stat st {};
-  if (::lstat(path.c_str(), &st) == 0) {
-    if (!S_ISSOCK(st.st_mode)) {
-      error = "status socket path '" + path +
-              "' exists and is not a socket; remove it or choose another";
-      return nullptr;
-    }
-    int fd = -1;
-    const int e = connect_unix(addr, fd);
-    if (e == 0) {
-      ::close(fd);
-      error = "another demtrackd is already serving status at '" + path + "'";
-      return nullptr;
-    }
-    if (e != ECONNREFUSED) {
-      error = "cannot check the existing status socket '" + path + "': " + errno_text(e);
-      return nullptr;
-    }
-    // Nobody listens: left behind by a daemon that died.
-    if (::unlink(path.c_str()) != 0) {
-      error = "cannot remove the stale status socket '" + path + "': " + errno_text(errno);
-      return nullptr;
-    }
-  }
-
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-  if (fd < 0) {
-    error = "cannot create the status socket: " + errno_text(errno);
-    return nullptr;
-  }
-  if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
-    error = "cannot bind the status socket '" + path + "': " + errno_text(errno);
-    ::close(fd);
-    return nullptr;
-  }
-  if (::chmod(path.c_str(), 0660) != 0 || ::listen(fd, 16) != 0) {
-    error = "cannot set up the status socket '" + path + "': " + errno_text(errno);
-    ::close(fd);
-    ::unlink(path.c_str());
-    return nullptr;
-  }
-  const int wake = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-  if (wake < 0) {
-    error = "cannot create an eventfd: " + errno_text(errno);
-    ::close(fd);
-    ::unlink(path.c_str());
-    return nullptr;
-  }
-  std::unique_ptr<StatusServer> s(new StatusServer(path, fd, wake));
-  s->thread_ = std::thread([raw = s.get()] { raw->serve(); });
+  const UnixSocketServer::Options options{
+      "status socket", "another demtrackd is already serving status at '" + path + "'", 0660, 16};
+  std::unique_ptr<StatusServer> s(new StatusServer());
+  s->socket_ = UnixSocketServer::start(
+      path, options, [raw = s.get()](int client) { raw->answer(client); }, error);
+  if (!s->socket_) return nullptr;
   return s;
 }
-
-StatusServer::StatusServer(std::string path, int listen_fd, int wake_fd)
-    : path_(std::move(path)), listen_fd_(listen_fd), wake_fd_(wake_fd) {}
 
 void StatusServer::publish(std::string json) {
   json += '\n';
@@ -102,43 +45,21 @@ void StatusServer::publish(std::string json) {
   document_.swap(json);
 }
 
-void StatusServer::serve() {
-  for (;;) {
-    pollfd fds[2] = {{listen_fd_, POLLIN, 0}, {wake_fd_, POLLIN, 0}};
-    if (::poll(fds, 2, -1) < 0) {
-      if (errno == EINTR) continue;
-      return;
-    }
-    if (fds[1].revents != 0) return;
-    if ((fds[0].revents & POLLIN) == 0) continue;
-    const int client = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
-    if (client < 0) continue;  // EAGAIN (another wakeup took it), ECONNABORTED, EMFILE
-    // A client that does not read must not hold the daemon's status up.
-    const timeval timeout{1, 0};
-    ::setsockopt(client, SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
-    std::string doc;
-    {
-      std::lock_guard lock(mutex_);
-      doc = document_;
-    }
-    if (send_all(client, doc)) {
-      served_.fetch_add(1);
-    } else {
-      failed_.fetch_add(1);
-    }
-    ::close(client);
+void StatusServer::answer(int client) {
+  std::string doc;
+  {
+    std::lock_guard lock(mutex_);
+    doc = document_;
+  }
+  if (send_all(client, doc)) {
+    served_.fetch_add(1);
+  } else {
+    failed_.fetch_add(1);
   }
 }
 
 void StatusServer::stop() {
-  if (stopped_) return;
-  stopped_ = true;
-  const std::uint64_t one = 1;
-  [[maybe_unused]] const auto n = ::write(wake_fd_, &one, sizeof one);
-  if (thread_.joinable()) thread_.join();
-  ::close(listen_fd_);
-  ::close(wake_fd_);
-  ::unlink(path_.c_str());
+  if (socket_) socket_->stop();
 }
 
 StatusServer::~StatusServer() { stop(); }

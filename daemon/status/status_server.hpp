@@ -14,7 +14,8 @@
 #include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
+
+#include "daemon/status/unix_socket_server.hpp"
 
 namespace demtrack::daemon {
 
@@ -47,7 +48,7 @@ class StatusServer {
   void stop();
   ~StatusServer();
 
-  const std::string& path() const { return path_; }
+  const std::string& path() const { return socket_->path(); }
   /// Connections answered so far.
   std::uint64_t served() const { return served_.load(); }
   /// Connections whose client went away before reading everything.
@@ -57,18 +58,14 @@ class StatusServer {
   StatusServer& operator=(const StatusServer&) = delete;
 
  private:
-  StatusServer(std::string path, int listen_fd, int wake_fd);
-  void serve();
+  StatusServer() = default;
+  void answer(int client);
 
-  std::string path_;
-  int listen_fd_ = -1;
-  int wake_fd_ = -1;  // eventfd: stop() wakes the poll
   std::mutex mutex_;
   std::string document_ = "{}";
   std::atomic<std::uint64_t> served_{0};
   std::atomic<std::uint64_t> failed_{0};
-  std::thread thread_;
-  bool stopped_ = false;
+  std::unique_ptr<UnixSocketServer> socket_;  // last: stopped before the rest goes
 };
 
 /// Client side: connects to `path` and reads the document (without the

@@ -19,6 +19,15 @@
 
 namespace demtrack::mcap::bytes {
 
+/// The little-endian u64 at `at`; the caller has checked that 8 bytes are
+/// there (a record's opcode and length, read before its bounds are known).
+inline std::uint64_t le64(std::span<const std::uint8_t> data, std::uint64_t at) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < 8; ++i)
+    v |= static_cast<std::uint64_t>(data[at + static_cast<std::uint64_t>(i)]) << (8 * i);
+  return v;
+}
+
 /// Appends little-endian values to a byte vector.
 class Out {
  public:

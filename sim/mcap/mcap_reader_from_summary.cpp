@@ -18,12 +18,7 @@ namespace demtrack::mcap {
 
 namespace {
 
-std::uint64_t le64(std::span<const std::uint8_t> data, std::uint64_t at) {
-  std::uint64_t v = 0;
-  for (int i = 0; i < 8; ++i)
-    v |= static_cast<std::uint64_t>(data[at + static_cast<std::uint64_t>(i)]) << (8 * i);
-  return v;
-}
+using bytes::le64;
 
 bool magic_at(std::span<const std::uint8_t> data, std::uint64_t at) {
   return at + kMagic.size() <= data.size() &&
