@@ -47,9 +47,13 @@ struct GloveRateFilterParams {
   double steady_accel_psd = 0.02;
   double agile_accel_psd = 10.0;
   /// Mean time a finger stays steady, and stays agile, s: the models'
-  /// switching probabilities per report.
-  double steady_dwell_s = 1.0;
-  double agile_dwell_s = 0.5;
+  /// switching probabilities per report. A start or stop of a grasp or a
+  /// tap takes a few reports (0.2 s), the holds and sweeps between them
+  /// seconds; a longer agile dwell keeps the agile model's noisy rate in
+  /// the mix after the finger has settled. (Chosen with the densities on
+  /// scripted sessions and the dev clips of two seeds together.)
+  double steady_dwell_s = 3.0;
+  double agile_dwell_s = 0.2;
   /// 1σ of one report's angle error, rad (the glove's noise after its
   /// calibration's gain; ≈ 0.2°).
   double angle_noise = 0.004;

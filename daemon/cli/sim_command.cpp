@@ -229,14 +229,14 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
   pipeline->set_sample_observer(recording.get());
   double end_s = o.duration_s.value_or(10);
   if (clip && !o.duration_s) {
-    // To the end of the clip's first performance: it starts clip_blend_s
-    // before the prelude ends (Session::add's overlap) and lasts the clip
-    // and half its ease-in.
+    // To the end of the clip's first performance: after a prelude the
+    // trainee holds still for clip_blend_s and the clip fades in over that
+    // hold (Session::add's overlap); it lasts the clip and half its ease-in.
     const double piece =
         sim::ClipPlayback(clip, tc.clip_blend_s, Eigen::Vector3d::Zero()).duration();
     const double prelude = tc.calibration ? tc.calibration->duration_s() : 0.0;
-    const double start =
-        tc.calibration ? prelude - std::min({tc.clip_blend_s, prelude, piece}) : 0.0;
+    const double hold = std::max(0.0, tc.clip_blend_s);
+    const double start = tc.calibration ? prelude + hold - std::min(hold, piece) : 0.0;
     end_s = std::max(0.1, start + piece - prelude);
   }
   if (tc.calibration) {

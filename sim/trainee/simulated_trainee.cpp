@@ -235,6 +235,18 @@ struct SimulatedTrainee::Impl {
   void add_clip(bool after_prelude) const {
     const bool first = sessions == 0;
     const double blend = std::max(0.0, config.clip_blend_s);
+    if (first && after_prelude && blend > 0) {
+      // The trainee stands relaxed for the cross-fade's length before
+      // easing into the clip: a fade reaching back into the prelude would
+      // move the hands out of the last calibration pose while the daemon
+      // is still averaging it (the spread pose's window ends 0.24 s before
+      // the prelude does).
+      motion->add(
+          std::make_unique<KeyframeMotion>(
+              "after_calibration",
+              std::vector<KeyframeMotion::Key>{{0.0, neutral_pose()}, {blend, neutral_pose()}}),
+          0.0);
+    }
     auto play = std::make_unique<ClipPlayback>(config.clip, first ? blend : 0.0, clip_offset);
     const double length = play->duration();
     const bool scripted_hands = !config.clip_drives_fingers[0] || !config.clip_drives_fingers[1];

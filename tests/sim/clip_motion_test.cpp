@@ -101,18 +101,21 @@ TEST(TraineeWithClip, NoAccelerationJumpIntoTheClipOrAtItsLoop) {
   std::vector<Packet> out;
   const double prelude = c.calibration->duration_s();
   const double d = clip->duration();
-  const double loop_start = prelude - 1.0 + d + 0.5 - 1.0;  // the second performance
+  // A hold of the cross-fade's length after the prelude, then the clip
+  // fades in over it; the second performance fades in over the first's end.
+  const double loop_start = prelude + d + 0.5 - 1.0;
   trainee.advance(static_cast<std::int64_t>((loop_start + 2.0) * 1e9), out);
   const auto timeline = dynamic_cast<const Session&>(trainee.motion()).timeline();
-  ASSERT_GE(timeline.size(), 3U);
-  EXPECT_NEAR(timeline[1].first, prelude - 1.0, 1e-12);
-  EXPECT_NEAR(timeline[2].first, loop_start, 1e-9);
+  ASSERT_GE(timeline.size(), 4U);
+  EXPECT_NEAR(timeline[1].first, prelude, 1e-12);
+  EXPECT_NEAR(timeline[2].first, prelude, 1e-12);
+  EXPECT_NEAR(timeline[3].first, loop_start, 1e-9);
   for (const BJ j : {BJ::left_forearm, BJ::right_upper_arm, BJ::chest, BJ::spine}) {
     const skel::JointIndex i = skel::joint(j);
     const auto world = [&](double t) {
       return world_poses(trainee.motion(), skeleton(), t)[i].real;
     };
-    EXPECT_LT(test::acceleration_jump_ratio(world, prelude - 1.5, prelude + 0.5), 0.1)
+    EXPECT_LT(test::acceleration_jump_ratio(world, prelude - 0.5, prelude + 1.5), 0.1)
         << skel::joint_name(i) << " into the clip";
     EXPECT_LT(test::acceleration_jump_ratio(world, loop_start - 0.5, loop_start + 1.5), 0.1)
         << skel::joint_name(i) << " at the loop";
@@ -133,6 +136,32 @@ TEST(TraineeWithClip, NoAccelerationJumpIntoTheClipOrAtItsLoop) {
                     .angularDistance(trainee.motion().pose(skeleton(), prelude).local[index]));
   }
   EXPECT_GT(turned, 0.05);
+}
+
+TEST(TraineeWithClip, HoldsTheLastCalibrationPoseThroughItsWindow) {
+  // The daemon averages each hand pose over its window; a clip fading in
+  // before the window ends would move the hands the glove calibration is
+  // fitted from.
+  TraineeConfig c = TraineeConfig::standard_station(4);
+  c.calibration = fusion::CalibrationPlan::standard();
+  const auto clip = swinging_clip();
+  c.clip = clip;
+  c.clip_drives_fingers = clip->drives_fingers();
+  SimulatedTrainee trainee(c);
+  std::vector<Packet> out;
+  trainee.advance(static_cast<std::int64_t>((c.calibration->duration_s() + 2.0) * 1e9), out);
+  const fusion::CalibrationStep& last = c.calibration->steps.back();
+  ASSERT_EQ(last.kind, fusion::CalibrationStepKind::hand_pose);
+  const double start = c.calibration->duration_s() - last.duration_s;
+  const anat::HandAngles want = fusion::reference_hand(last.hand_pose);
+  for (int k = 0; k <= 10; ++k) {
+    const double f = last.settle_fraction + 0.1 * k * (last.end_fraction - last.settle_fraction);
+    const BodyAngles a = trainee.motion().angles(start + f * last.duration_s);
+    for (const anat::HandAngles& h : a.hands) {
+      EXPECT_NEAR(h.fingers[0].spread, want.fingers[0].spread, 1e-9) << "at " << f;
+      EXPECT_NEAR(h.thumb.cmc_abduction, want.thumb.cmc_abduction, 1e-9) << "at " << f;
+    }
+  }
 }
 
 }  // namespace
