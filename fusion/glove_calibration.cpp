@@ -182,6 +182,23 @@ std::optional<std::string> GloveCalibration::fit() {
 
 double GloveCalibration::map(S s, double v) const {
   const auto& k = curves_[idx(s)];
+  if (k.size() == 3) {
+    // Three knots (open, grip, fist): the parabola through them. A bend
+    // sensor's response is smooth, so between the poses it bends like the
+    // parabola, not with a kink at the middle knot (a kink is a jump in
+    // the gain, and so in the finger's rate). Outside, the end slopes; a
+    // parabola that would fold between the end knots is not used.
+    const double x0 = k[0].first, x1 = k[1].first, x2 = k[2].first;
+    const double s01 = (k[1].second - k[0].second) / (x1 - x0);
+    const double s12 = (k[2].second - k[1].second) / (x2 - x1);
+    const double c = (s12 - s01) / (x2 - x0);  // a + b (x − x0) + c (x − x0)(x − x1)
+    const double slope0 = s01 + c * (x0 - x1), slope2 = s01 + c * (2 * x2 - x0 - x1);
+    if (slope0 > 0 && slope2 > 0) {
+      if (v <= x0) return k[0].second + slope0 * (v - x0);
+      if (v >= x2) return k[2].second + slope2 * (v - x2);
+      return k[0].second + s01 * (v - x0) + c * (v - x0) * (v - x1);
+    }
+  }
   // Piecewise linear, end slopes extrapolated.
   std::size_t i = 1;
   while (i + 1 < k.size() && v > k[i].first) ++i;

@@ -1,9 +1,11 @@
 // From a data glove's normalized sensor values to hand joint angles.
 //
 // Per sensor a monotone response curve through points captured in known
-// hand poses (open hand, a cylinder grip, fist, and spread): piecewise
-// linear between them, extrapolated with the end slopes — so a bend
-// sensor's non-linear response is followed, not just its min/max. Then a
+// hand poses (open hand, a cylinder grip, fist, and spread): through the
+// three flexion poses the parabola (a bend sensor's response is smooth: no
+// kink, so no jump in the gain at the grip pose), else piecewise linear,
+// extrapolated with the end slopes — so a bend sensor's non-linear
+// response is followed, not just its min/max. Then a
 // cross-coupling correction between neighbouring flex and abduction
 // sensors (the coefficients come from poses that move one and not the
 // other), DIP from PIP where the glove has no DIP sensor (DIP ≈ ⅔ PIP, the

@@ -1,0 +1,80 @@
+// The glove calibration's response curve between the captured poses: a
+// bend sensor's smooth response is followed by the parabola through the
+// open, grip and fist knots (no kink, so no jump in the gain and in the
+// finger's rate at the grip pose), and a parabola that would fold falls
+// back to the piecewise-linear curve.
+#include <gtest/gtest.h>
+
+#include "fusion/glove_calibration.hpp"
+
+namespace demtrack::fusion {
+namespace {
+
+GloveSample reading(double index_near) {
+  GloveSample s;
+  s.device_id = "glove";
+  s.set(GloveSensor::index_near, 0, index_near);
+  return s;
+}
+
+double index_mcp(const GloveCalibration& c, double v) {
+  return c.angles(reading(v)).fingers[0].mcp_flexion;
+}
+
+// Calibrated from index_near values at the open, grip and fist poses.
+GloveCalibration calibrated(double open, double grip, double fist) {
+  GloveCalibration c;
+  c.capture(HandCalibrationPose::open, reading(open));
+  c.capture(HandCalibrationPose::grip, reading(grip));
+  c.capture(HandCalibrationPose::fist, reading(fist));
+  EXPECT_FALSE(c.fit().has_value());
+  return c;
+}
+
+double reference_mcp(HandCalibrationPose p) { return reference_hand(p).fingers[0].mcp_flexion; }
+
+TEST(GloveCalibration, ThePosesMapOntoTheirReferenceAngles) {
+  const GloveCalibration c = calibrated(0.1, 0.5, 0.7);
+  EXPECT_NEAR(index_mcp(c, 0.1), reference_mcp(HandCalibrationPose::open), 1e-12);
+  EXPECT_NEAR(index_mcp(c, 0.5), reference_mcp(HandCalibrationPose::grip), 1e-12);
+  EXPECT_NEAR(index_mcp(c, 0.7), reference_mcp(HandCalibrationPose::fist), 1e-12);
+}
+
+TEST(GloveCalibration, TheGainHasNoJumpAtTheGripPose) {
+  // Open → grip is 1 rad over 0.4, grip → fist 0.35 rad over 0.2: chords
+  // of 2.5 and 1.75 rad per unit. A kinked curve's gain jumps by 0.75 at
+  // the grip value; the parabola's changes smoothly.
+  const GloveCalibration c = calibrated(0.1, 0.5, 0.7);
+  const double e = 1e-4;
+  const double below = (index_mcp(c, 0.5) - index_mcp(c, 0.5 - e)) / e;
+  const double above = (index_mcp(c, 0.5 + e) - index_mcp(c, 0.5)) / e;
+  EXPECT_NEAR(below, above, 0.01);
+  // Between the knots it bends like the parabola through them.
+  const double x0 = 0.1, x1 = 0.5, x2 = 0.7;
+  const double s01 = 1.0 / 0.4, s12 = 0.35 / 0.2, k = (s12 - s01) / (x2 - x0);
+  for (const double v : {0.2, 0.3, 0.45, 0.6, 0.65}) {
+    EXPECT_NEAR(index_mcp(c, v), s01 * (v - x0) + k * (v - x0) * (v - x1), 1e-12) << v;
+  }
+  // Past the ends: on along the parabola's end slopes.
+  const double slope2 = s01 + k * (2 * x2 - x0 - x1);
+  EXPECT_NEAR(index_mcp(c, 0.8), 1.35 + 0.1 * slope2, 1e-12);
+  const double slope0 = s01 + k * (x0 - x1);
+  EXPECT_NEAR(index_mcp(c, 0.0), -0.1 * slope0, 1e-12);
+}
+
+TEST(GloveCalibration, AParabolaThatWouldFoldIsNotUsed) {
+  // Grip just past open, fist far on: the parabola through them turns
+  // back before the fist value. The curve stays the increasing chords.
+  const GloveCalibration c = calibrated(0.1, 0.2, 0.7);
+  EXPECT_NEAR(index_mcp(c, 0.15), 0.5, 1e-12);
+  EXPECT_NEAR(index_mcp(c, 0.45), 1.0 + 0.35 * 0.5, 1e-12);
+  double last = index_mcp(c, 0.0);
+  for (int i = 1; i <= 100; ++i) {
+    const double now = index_mcp(c, 0.01 * i);
+    EXPECT_GT(now, last) << 0.01 * i;
+    last = now;
+  }
+}
+
+}  // namespace
+}  // namespace demtrack::fusion
