@@ -124,8 +124,10 @@ int run_replay_command(const ReplayCommandOptions& o, std::ostream& out, std::os
            " frames" + (o.loop ? ", pass " + std::to_string(pass + 1) : std::string());
   };
   const auto on_frame = [&](const fusion::Frame& f) {
-    auto shared = std::make_shared<const fusion::Frame>(f);
-    for (auto& r : runners) r->offer(shared);
+    if (!runners.empty()) {  // one copy for all outputs; none without outputs
+      auto shared = std::make_shared<const fusion::Frame>(f);
+      for (auto& r : runners) r->offer(shared);
+    }
     if (view) {
       view->offer_frame(f);
       publish_view_status(f.t_ns);

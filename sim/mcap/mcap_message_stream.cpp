@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <string>
+#include <thread>
 #include <utility>
 
+#include "sim/mcap/mcap_chunk_read_ahead.hpp"
 #include "sim/mcap/mcap_records.hpp"
 
 namespace demtrack::mcap {
@@ -16,9 +18,22 @@ bool earlier(const MessageStream::Item& a, const MessageStream::Item& b) {
   return a.log_time < b.log_time;
 }
 
+// Finished chunks the read-ahead may hold: enough to ride out the
+// helper's scheduling on a busy machine, a few hundred KiB for a
+// recorder's chunks.
+constexpr std::size_t kReadAheadChunks = 8;
+
 }  // namespace
 
+void MessageStream::index_channels() {
+  const auto& channels = reader_->channels_;
+  if (channels.empty()) return;
+  channel_of_.assign(static_cast<std::size_t>(channels.rbegin()->first) + 1, nullptr);
+  for (const auto& [id, ch] : channels) channel_of_[id] = &ch;
+}
+
 MessageStream::MessageStream(const Reader& reader, Order order) : reader_(&reader), order_(order) {
+  index_channels();
   const auto& chunks = reader.chunks_;
   for (std::size_t i = 0; i < chunks.size(); ++i)
     if (chunks[i].valid) pending_.push_back(i);
@@ -41,11 +56,31 @@ MessageStream::MessageStream(const Reader& reader, Order order) : reader_(&reade
   if (order == Order::log_time && !std::is_sorted(loose.items.begin(), loose.items.end(), earlier))
     std::stable_sort(loose.items.begin(), loose.items.end(), earlier);
   if (!loose.items.empty()) runs_.push_back(std::move(loose));
+  // A scan checked the CRC of every chunk it kept; from the summary, no one has.
+  check_crc_ = reader.options_.validate_crcs && !reader.data_scanned_;
+  const unsigned threads =
+      std::min(reader.options_.threads, std::max(1U, std::thread::hardware_concurrency()));
+  if (threads >= 2 && pending_.size() >= 2) {
+    std::vector<std::size_t> to_read;
+    for (const std::size_t i : pending_)
+      if (!reader.retained_chunk(i)) to_read.push_back(i);
+    if (to_read.size() >= 2)
+      read_ahead_ = std::make_unique<ChunkReadAhead>(reader, std::move(to_read), kReadAheadChunks,
+                                                     check_crc_);
+  }
+}
+
+MessageStream::~MessageStream() = default;
+
+std::size_t MessageStream::chunks_read_ahead() const {
+  return read_ahead_ ? read_ahead_->done_by_helper() : 0;
 }
 
 MessageStream::MessageStream(const Reader& reader, std::size_t chunk)
     : reader_(&reader), order_(Order::file) {
+  index_channels();
   if (chunk < reader.chunks_.size() && reader.chunks_[chunk].valid) pending_.push_back(chunk);
+  check_crc_ = reader.options_.validate_crcs && !reader.data_scanned_;
 }
 
 bool MessageStream::load(std::size_t i, Run& run, bool sort) {
@@ -67,9 +102,9 @@ bool MessageStream::load(std::size_t i, Run& run, bool sort) {
       spare_.pop_back();
     }
     std::string why;
-    // A scan checked the CRC of every chunk it kept; from the summary, no one has.
-    const bool check_crc = r.options_.validate_crcs && !r.data_scanned_;
-    if (!r.decompress_chunk(i, run.owned, why, check_crc))
+    const bool read = read_ahead_ ? read_ahead_->take(run.owned, why)
+                                  : r.decompress_chunk(i, run.owned, why, check_crc_);
+    if (!read)
       return fail(why.starts_with("chunk CRC") ? ReadErrorKind::bad_crc : ReadErrorKind::bad_chunk,
                   "chunk: " + why);
     run.records = run.owned;
@@ -95,7 +130,7 @@ bool MessageStream::load(std::size_t i, Run& run, bool sort) {
                            m))
         return fail(ReadErrorKind::bad_chunk,
                     "message at records offset " + std::to_string(p) + " shorter than its header");
-      if (r.channels_.count(m.channel_id) == 0) {
+      if (m.channel_id >= channel_of_.size() || channel_of_[m.channel_id] == nullptr) {
         if (r.chunk_errors_reported_.insert(i).second)
           r.error(ReadErrorKind::unknown_channel, c.offset,
                   "message on undefined channel " + std::to_string(m.channel_id) + " at offset " +
@@ -152,7 +187,7 @@ const MessageRef* MessageStream::deliver(Run& run) {
   current_.log_time = mv.log_time;
   current_.publish_time = mv.publish_time;
   current_.data = mv.data;
-  current_.channel = &reader_->channels_.at(mv.channel_id);
+  current_.channel = channel_of_[mv.channel_id];  // load() kept only defined channels
   current_.in_chunk = run.chunk != Run::kLoose;
   current_.record_offset = current_.in_chunk ? run.file_offset : item.offset;
   current_.chunk = current_.in_chunk ? run.chunk : 0;
@@ -199,6 +234,28 @@ const MessageRef* MessageStream::next() {
     if (!best) return nullptr;
     return deliver(*best);
   }
+}
+
+std::optional<std::uint64_t> last_log_time(const Reader& r,
+                                           const std::function<bool(const MessageRef&)>& wanted) {
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < r.chunks().size(); ++i)
+    if (r.chunks()[i].valid) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return r.chunks()[a].header.message_end_time > r.chunks()[b].header.message_end_time;
+  });
+  std::optional<std::uint64_t> last;
+  const auto consider = [&](const MessageRef& m) {
+    if ((!last || m.log_time > *last) && wanted(m)) last = m.log_time;
+    return true;
+  };
+  for (const std::size_t i : order) {
+    if (last && r.chunks()[i].header.message_end_time < *last) break;
+    r.for_each_message_in_chunk(i, consider);
+  }
+  // Messages outside chunks (other writers' files): all looked at.
+  if (r.messages_outside_chunks() > 0) r.for_each_message(Order::file, consider);
+  return last;
 }
 
 }  // namespace demtrack::mcap

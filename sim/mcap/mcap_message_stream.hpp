@@ -15,16 +15,25 @@
 // Chunks that fail (decompression, CRC, parse) are skipped whole and the
 // failure added to the reader's errors. Deterministic; the Reader must
 // outlive the stream; not thread-safe.
+//
+// With ReaderOptions::threads ≥ 2 (capped by the machine's hardware
+// threads), the chunks the merge will load are read, decompressed and
+// CRC-checked ahead on a helper thread (sim/mcap/mcap_chunk_read_ahead.hpp),
+// a few at a time; the messages and errors are the same either way.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
 #include "sim/mcap/mcap_reader.hpp"
 
 namespace demtrack::mcap {
+
+class ChunkReadAhead;
 
 class MessageStream {
  public:
@@ -36,8 +45,14 @@ class MessageStream {
   /// The next message, or nullptr at the end. What it points at (data
   /// included) stays valid until the next call.
   const MessageRef* next();
+  ~MessageStream();
+  MessageStream(const MessageStream&) = delete;
+  MessageStream& operator=(const MessageStream&) = delete;
+
   /// Decompressed chunks held now (for tests of the merge's memory).
   std::size_t chunks_held() const { return runs_.size(); }
+  /// Chunks read ahead on the helper thread so far (0 without one; for tests).
+  std::size_t chunks_read_ahead() const;
 
   struct Item {
     std::uint64_t log_time;
@@ -74,6 +89,20 @@ class MessageStream {
   std::vector<std::vector<std::uint8_t>> spare_;  ///< dropped chunks' buffers, reused
   bool loose_loaded_ = false;
   MessageRef current_;
+  /// reader.channels() by id (null: undefined), looked up once per message.
+  std::vector<const Channel*> channel_of_;
+  void index_channels();
+  bool check_crc_ = false;  ///< chunks' CRCs checked when loaded (no scan checked them)
+  /// The chunks of pending_ not retained by the reader, read ahead (or null).
+  std::unique_ptr<ChunkReadAhead> read_ahead_;
 };
+
+/// The latest log time among the messages `wanted` accepts, or nullopt
+/// when it accepts none: the chunks are read latest-ending first, until no
+/// chunk left can hold a later message (one or two chunks for a recorder's
+/// file), and messages outside chunks are all looked at. `wanted` is asked
+/// only about messages later than the latest accepted so far.
+std::optional<std::uint64_t> last_log_time(const Reader& reader,
+                                           const std::function<bool(const MessageRef&)>& wanted);
 
 }  // namespace demtrack::mcap

@@ -544,6 +544,12 @@ std::shared_ptr<const std::vector<std::uint8_t>> Reader::retained_chunk(std::siz
 
 bool Reader::decompress_chunk(std::size_t i, std::vector<std::uint8_t>& out, std::string& err,
                               bool check_crc) const {
+  return decompress_chunk(i, chunk_read_, out, err, check_crc);
+}
+
+bool Reader::decompress_chunk(std::size_t i, std::vector<std::uint8_t>& stored_scratch,
+                              std::vector<std::uint8_t>& out, std::string& err,
+                              bool check_crc) const {
   if (i >= chunks_.size()) {
     err = "no such chunk";
     return false;
@@ -551,12 +557,12 @@ bool Reader::decompress_chunk(std::size_t i, std::vector<std::uint8_t>& out, std
   const ChunkInfo& c = chunks_[i];
   View content;
   if (fd_ >= 0) {
-    chunk_read_.resize(static_cast<std::size_t>(c.length - kRecordPrefixSize));
-    if (!read_at(fd_, chunk_read_.data(), chunk_read_.size(), c.offset + kRecordPrefixSize)) {
+    stored_scratch.resize(static_cast<std::size_t>(c.length - kRecordPrefixSize));
+    if (!read_at(fd_, stored_scratch.data(), stored_scratch.size(), c.offset + kRecordPrefixSize)) {
       err = "cannot read the chunk: " + errno_text(errno);
       return false;
     }
-    content = chunk_read_;
+    content = stored_scratch;
   } else {
     content = data_.subspan(static_cast<std::size_t>(c.offset + kRecordPrefixSize),
                             static_cast<std::size_t>(c.length - kRecordPrefixSize));

@@ -278,6 +278,7 @@ class Reader {
 
  private:
   friend class MessageStream;
+  friend class ChunkReadAhead;
   struct Located {  // 24 bytes: one per message of the file
     std::uint64_t log_time;
     std::uint64_t offset;  ///< message record offset in the chunk's records, or in the file
@@ -319,6 +320,11 @@ class Reader {
   /// already checked).
   bool decompress_chunk(std::size_t i, std::vector<std::uint8_t>& out, std::string& error,
                         bool check_crc) const;
+  /// The same with the caller's buffer for the stored bytes: touches
+  /// nothing mutable of the reader (release_range's madvise aside), so
+  /// another thread may call it during an iteration (ChunkReadAhead).
+  bool decompress_chunk(std::size_t i, std::vector<std::uint8_t>& stored_scratch,
+                        std::vector<std::uint8_t>& out, std::string& error, bool check_crc) const;
 
   /// What data_ points into when the reader owns it (a mapping or a copy).
   std::shared_ptr<const void> owned_;

@@ -210,27 +210,9 @@ void ReplaySource::fetch() {
 }
 
 std::optional<std::int64_t> ReplaySource::last_entry_time() {
-  // The chunks by their last log time, latest first: the last entry is in
-  // the first one holding any (or a later chunk overlapping it in time).
-  const mcap::Reader& r = *reader_;
-  std::vector<std::size_t> order;
-  for (std::size_t i = 0; i < r.chunks().size(); ++i)
-    if (r.chunks()[i].valid) order.push_back(i);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return r.chunks()[a].header.message_end_time > r.chunks()[b].header.message_end_time;
-  });
-  std::optional<std::uint64_t> last;  // log time
   Entry e;
-  const auto consider = [&](const mcap::MessageRef& m) {
-    if ((!last || m.log_time > *last) && entry_of(m, e, false)) last = m.log_time;
-    return true;
-  };
-  for (const std::size_t i : order) {
-    if (last && r.chunks()[i].header.message_end_time < *last) break;
-    r.for_each_message_in_chunk(i, consider);
-  }
-  // Messages outside chunks (other writers' files): all looked at.
-  if (r.messages_outside_chunks() > 0) r.for_each_message(mcap::Order::file, consider);
+  const auto last = mcap::last_log_time(
+      *reader_, [&](const mcap::MessageRef& m) { return entry_of(m, e, false); });
   if (!last) return std::nullopt;
   return static_cast<std::int64_t>(*last) - clock_offset_;
 }
