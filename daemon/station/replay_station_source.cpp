@@ -8,6 +8,7 @@
 #include <map>
 
 #include "drivers/transport.hpp"
+#include "sim/mcap/mcap_message_stream.hpp"
 #include "sim/mcap/mcap_reader.hpp"
 #include "sim/recording/recording.hpp"
 
@@ -52,7 +53,12 @@ std::unique_ptr<ReplayStationSource> ReplayStationSource::open(const ReplayConfi
     error = "replay.speed must be > 0 for a replay source (1 = real time)";
     return nullptr;
   }
-  const mcap::Reader reader = mcap::Reader::open_file(replay.file);
+  // Streaming: opened from the summary, chunks read as the replay reaches
+  // them (constant memory at any length).
+  mcap::ReaderOptions ro;
+  ro.streaming = true;
+  s->reader_ = std::make_shared<const mcap::Reader>(mcap::Reader::open_file(replay.file, ro));
+  const mcap::Reader& reader = *s->reader_;
   if (!reader.readable()) {
     error = "replay.file " + replay.file + ": " + unreadable_recording_reason(reader);
     return nullptr;
@@ -64,7 +70,6 @@ std::unique_ptr<ReplayStationSource> ReplayStationSource::open(const ReplayConfi
   }
   s->recorded_ = std::move(*recorded);
 
-  std::map<std::uint16_t, std::uint16_t> device_of_channel;
   std::map<std::string, std::uint16_t> device_index;
   for (const auto& [id, ch] : reader.channels()) {
     if (ch.message_encoding != kPacketEncoding) continue;
@@ -74,7 +79,10 @@ std::unique_ptr<ReplayStationSource> ReplayStationSource::open(const ReplayConfi
       it = device_index.emplace(dev, static_cast<std::uint16_t>(s->device_ids_.size())).first;
       s->device_ids_.push_back(dev);
     }
-    device_of_channel[id] = it->second;
+    s->device_of_channel_[id] = it->second;
+    if (const auto n = reader.scanned_statistics().channel_message_counts.find(id);
+        n != reader.scanned_statistics().channel_message_counts.end())
+      s->packet_count_ += static_cast<std::size_t>(n->second);
   }
   s->slot_of_device_.assign(s->device_ids_.size(), "");
   for (const auto& [slot, id] : s->recorded_.attached) {
@@ -88,43 +96,64 @@ std::unique_ptr<ReplayStationSource> ReplayStationSource::open(const ReplayConfi
     error = "replay.file " + replay.file + ": " + error;
     return nullptr;
   }
-  const std::int64_t offset = clock->offset_ns();
-  std::int64_t t0 = 0;
-  bool first = true;
-  reader.for_each_message(mcap::Order::log_time, [&](const mcap::MessageRef& m) {
-    if (m.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 2))
-      return true;
-    const auto t = static_cast<std::int64_t>(m.log_time) - offset;
-    if (t < 0 || t > std::numeric_limits<std::int64_t>::max() / 4) return true;
-    Entry e{};
-    if (const auto dev = device_of_channel.find(m.channel_id); dev != device_of_channel.end()) {
-      std::string why;
-      auto p = mcap::decode_packet(m.data, std::string(), why);
-      if (!p) return true;  // `demtrack info` names damaged messages
-      e.device = dev->second;
-      e.packet = std::move(*p);
-      ++s->packet_count_;
-    } else if (m.channel && m.channel->topic == "/events") {
-      std::string why;
-      e.calibration = sim::calibration_event_plan(m.channel->message_encoding, m.data, why);
-      if (!e.calibration) return true;
-    } else {
-      return true;
-    }
-    if (first) t0 = t;
-    first = false;
-    e.t_ns = t - t0;
-    s->entries_.push_back(std::move(e));
-    return true;
+  s->clock_offset_ = clock->offset_ns();
+  // The first entry is t₀; the last one (read from the last chunks) ends the span.
+  s->restart();
+  Entry scratch;
+  const auto last = mcap::last_log_time(reader, [&](const mcap::MessageRef& m) {
+    return s->entry_of(m, scratch) && scratch.packet_like;
   });
-  if (s->packet_count_ == 0) {
+  if (s->packet_count_ == 0 || !s->next_entry_ || !last) {
     error = "replay.file " + replay.file + ": no device packets to replay";
     return nullptr;
   }
-  s->span_ns_ = s->entries_.back().t_ns;
+  s->t0_ = s->next_entry_->t_ns;
+  s->next_entry_->t_ns = 0;
+  s->span_ns_ = static_cast<std::int64_t>(*last) - s->clock_offset_ - s->t0_;
   const std::int64_t period = std::max<std::int64_t>(1, s->recorded_.config.output_period_ns);
   s->lap_ns_ = (s->span_ns_ / period + 1) * period + period;
   return s;
+}
+
+bool ReplayStationSource::entry_of(const mcap::MessageRef& m, Entry& e) const {
+  if (m.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 2))
+    return false;
+  const auto t = static_cast<std::int64_t>(m.log_time) - clock_offset_;
+  if (t < 0 || t > std::numeric_limits<std::int64_t>::max() / 4) return false;
+  e = Entry{};
+  e.t_ns = t;
+  if (const auto dev = device_of_channel_.find(m.channel_id); dev != device_of_channel_.end()) {
+    std::string why;
+    auto p = mcap::decode_packet(m.data, std::string(), why);
+    if (!p) return false;  // `demtrack info` names damaged messages
+    e.device = dev->second;
+    e.packet = std::move(*p);
+    e.packet_like = true;
+    return true;
+  }
+  if (m.channel && m.channel->topic == "/events") {
+    std::string why;
+    e.calibration = sim::calibration_event_plan(m.channel->message_encoding, m.data, why);
+    e.packet_like = e.calibration.has_value();
+    return e.calibration.has_value();
+  }
+  return false;
+}
+
+void ReplayStationSource::restart() {
+  stream_ = std::make_unique<mcap::MessageStream>(*reader_, mcap::Order::log_time);
+  fetch();
+}
+
+void ReplayStationSource::fetch() {
+  Entry e;
+  while (const mcap::MessageRef* m = stream_->next()) {
+    if (!entry_of(*m, e)) continue;
+    e.t_ns -= t0_;
+    next_entry_ = std::move(e);
+    return;
+  }
+  next_entry_.reset();
 }
 
 ReplayStationSource::~ReplayStationSource() { stop(); }
@@ -167,7 +196,7 @@ void ReplayStationSource::deliver_until(std::int64_t t_ns, SourceOutput& out) {
       const std::int64_t next_lap = station_time(lap_ + 1, 0);
       if (next_lap > t_ns) return;
       ++lap_;
-      next_ = 0;
+      restart();  // the file from the start again
       lap_ended_ = false;
       spdlog::info("replay: lap {} of {}", lap_ + 1, file_);
       for (std::size_t d = 0; d < device_ids_.size(); ++d) {
@@ -183,8 +212,8 @@ void ReplayStationSource::deliver_until(std::int64_t t_ns, SourceOutput& out) {
         out.event(std::move(e));
       }
     }
-    while (next_ < entries_.size()) {
-      const Entry& en = entries_[next_];
+    while (next_entry_) {
+      Entry& en = *next_entry_;
       const std::int64_t due = station_time(lap_, en.t_ns);
       if (due > t_ns) return;
       if (en.calibration) {
@@ -193,15 +222,15 @@ void ReplayStationSource::deliver_until(std::int64_t t_ns, SourceOutput& out) {
         e.state = "calibrating";
         e.reason = "recorded calibration (" + en.calibration->name + " plan)";
         e.t_ns = due;
-        e.calibration = *en.calibration;
+        e.calibration = std::move(*en.calibration);
         out.event(std::move(e));
       } else {
-        Packet p = en.packet;
+        Packet p = std::move(en.packet);
         p.device_id = device_ids_[en.device];
         p.t_ns = due;
         out.packet(std::move(p));
       }
-      ++next_;
+      fetch();
     }
     end_lap(station_time(lap_, span_ns_), out);
   }
@@ -228,8 +257,8 @@ void ReplayStationSource::run(SourceOutput& out) {
     deliver_until(now, out);
     // Until the next entry is due (or the next lap starts), in short naps.
     std::int64_t next = now + kMaxSleepNs;
-    if (!lap_ended_ && next_ < entries_.size()) {
-      next = std::min(next, station_time(lap_, entries_[next_].t_ns));
+    if (!lap_ended_ && next_entry_) {
+      next = std::min(next, station_time(lap_, next_entry_->t_ns));
     } else if (lap_ended_ && loop_) {
       next = std::min(next, station_time(lap_ + 1, 0));
     }

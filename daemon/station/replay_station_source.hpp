@@ -19,12 +19,16 @@
 // start fresh); without loop the devices stay gone and the daemon keeps
 // producing frames under the degraded-tracking policy.
 //
-// Memory: the recording's packets are read into memory at open (about
-// 70 bytes per packet beside its payload).
+// Memory: constant. The recording is opened streaming (from its summary
+// and chunk indexes) and read one message at a time as the replay reaches
+// it (mcap::MessageStream); opening reads the first and the last chunks
+// (t₀ and the span), each lap reads the file again. packets() is the
+// packet channels' message count from the recording's statistics.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -38,7 +42,9 @@
 
 namespace demtrack::mcap {
 class Reader;
-}
+class MessageStream;
+struct MessageRef;
+}  // namespace demtrack::mcap
 
 namespace demtrack::daemon {
 
@@ -53,7 +59,7 @@ class ReplayStationSource final : public StationSource {
   /// wrong with it) when it cannot be read as a recording or holds no
   /// pipeline configuration or no packets.
   static std::unique_ptr<ReplayStationSource> open(const ReplayConfig& replay, std::string& error);
-  ~ReplayStationSource() override;
+  ~ReplayStationSource() override;  ///< stop()
   ReplayStationSource(const ReplayStationSource&) = delete;
   ReplayStationSource& operator=(const ReplayStationSource&) = delete;
 
@@ -81,6 +87,7 @@ class ReplayStationSource final : public StationSource {
     std::uint16_t device = 0;
     Packet packet;  ///< device_id empty (device_ids_[device]); calibration: unused
     std::optional<fusion::CalibrationPlan> calibration;
+    bool packet_like = false;  ///< a packet or a calibration event (what a lap plays)
   };
 
   ReplayStationSource() = default;
@@ -90,14 +97,26 @@ class ReplayStationSource final : public StationSource {
   void deliver_until(std::int64_t t_ns, SourceOutput& out);
   void end_lap(std::int64_t t_ns, SourceOutput& out);
   void run(SourceOutput& out);
+  /// The message as an entry (t_ns: log time − clock offset, t₀ not yet
+  /// taken off); false when it is not one to play.
+  bool entry_of(const mcap::MessageRef& m, Entry& e) const;
+  /// A new pass over the file from its start; next_entry_ is its first entry.
+  void restart();
+  /// next_entry_ = the stream's next entry (t_ns − t₀), or none at the end.
+  void fetch();
 
   std::string file_;
   double speed_ = 1.0;
   bool loop_ = false;
   sim::RecordedPipeline recorded_;
   std::vector<std::string> device_ids_;
-  std::vector<std::string> slot_of_device_;  ///< by device index ("" = not attached)
-  std::vector<Entry> entries_;
+  std::vector<std::string> slot_of_device_;     ///< by device index ("" = not attached)
+  std::shared_ptr<const mcap::Reader> reader_;  ///< before stream_, which refers to it
+  std::unique_ptr<mcap::MessageStream> stream_;
+  std::map<std::uint16_t, std::uint16_t> device_of_channel_;  ///< packet channels → device index
+  std::int64_t clock_offset_ = 0;                             ///< log time − monotonic time
+  std::int64_t t0_ = 0;                                       ///< first entry's monotonic time
+  std::optional<Entry> next_entry_;                           ///< the next entry to play
   std::size_t packet_count_ = 0;
   std::int64_t span_ns_ = 0;
   std::int64_t lap_ns_ = 0;
@@ -105,7 +124,6 @@ class ReplayStationSource final : public StationSource {
   // Playback state (the source thread's, or the virtual clock's caller's).
   std::int64_t start_ns_ = 0;
   std::size_t lap_ = 0;
-  std::size_t next_ = 0;
   bool lap_ended_ = false;  ///< devices detached, waiting for the next lap
   std::atomic<bool> stopping_{false};
   std::thread thread_;
