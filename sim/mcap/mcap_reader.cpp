@@ -139,6 +139,9 @@ namespace {
 // many bytes, this far behind it (the summary at the end is read later).
 constexpr std::uint64_t kReleaseStep = 8ULL << 20;
 constexpr std::uint64_t kReleaseLag = 4ULL << 20;
+// A streaming reader's summary pages are released behind its parse in
+// steps of this many bytes.
+constexpr std::uint64_t kSummaryReleaseStep = 1ULL << 20;
 }  // namespace
 
 Reader Reader::open(std::span<const std::uint8_t> data, ReaderOptions options) {
@@ -899,8 +902,25 @@ void Reader::read_summary() {
     }
   }
   s.summary_start = f.summary_start;
+  if (options_.streaming) {
+    // The CRC paged the summary in (an hour's is 25 MB of chunk indexes):
+    // released now and behind the parse below, so it never is resident
+    // whole. And one ChunkInfo per chunk index, counted first, allocated
+    // once: a growing vector would hold up to three times that while it
+    // reallocates.
+    release_range(f.summary_start, summary_end - f.summary_start);
+    std::size_t chunk_indexes = 0;
+    for (std::uint64_t p = f.summary_start; summary_end - p >= kRecordPrefixSize;) {
+      const std::uint64_t len = bytes::le64(data_, p + 1);
+      if (len > summary_end - p - kRecordPrefixSize) break;  // the parse reports it
+      if (data_[p] == static_cast<std::uint8_t>(Opcode::chunk_index)) ++chunk_indexes;
+      p += kRecordPrefixSize + len;
+    }
+    summary_chunks_.reserve(chunk_indexes);
+  }
   // Records of the summary, then of the summary offset section.
   std::uint64_t pos = f.summary_start;
+  std::uint64_t released_to = f.summary_start;
   std::uint8_t last_op = 0;
   std::vector<std::uint8_t> seen_groups;
   auto parse_section = [&](std::uint64_t end, bool offsets) -> bool {
@@ -985,6 +1005,10 @@ void Reader::read_summary() {
               opname(op) + " record malformed or not allowed in the " +
                   (offsets ? "summary offset section" : "summary"));
       pos += kRecordPrefixSize + len;
+      if (options_.streaming && pos - released_to >= kSummaryReleaseStep) {
+        release_range(released_to, pos - released_to);
+        released_to = pos;
+      }
     }
     return true;
   };

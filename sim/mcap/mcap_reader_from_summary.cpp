@@ -51,7 +51,7 @@ bool Reader::open_from_summary() {
     warning_counts_ = {};
     warning_total_ = 0;
     summary_.reset();
-    summary_chunks_.clear();
+    summary_chunks_ = {};
     schemas_.clear();
     channels_.clear();
     attachments_.clear();
@@ -76,8 +76,7 @@ bool Reader::open_from_summary() {
   read_between_chunks(kMagic.size(), f.summary_start);
   if (error_total_ > 0 || !data_end_found_) return give_up();
   from_summary_ = true;
-  summary_chunks_.shrink_to_fit();
-  chunks_ = std::move(summary_chunks_);
+  chunks_ = std::move(summary_chunks_);  // reserved to its size: no copy to shrink it
   summary_chunks_ = {};
   // The summary was read once through the mapping (an hour's is 25 MB of
   // chunk indexes): its pages need not stay resident.
