@@ -100,9 +100,8 @@ std::unique_ptr<ReplayStationSource> ReplayStationSource::open(const ReplayConfi
   // The first entry is t₀; the last one (read from the last chunks) ends the span.
   s->restart();
   Entry scratch;
-  const auto last = mcap::last_log_time(reader, [&](const mcap::MessageRef& m) {
-    return s->entry_of(m, scratch) && scratch.packet_like;
-  });
+  const auto last = mcap::last_log_time(
+      reader, [&](const mcap::MessageRef& m) { return s->entry_of(m, scratch); });
   if (s->packet_count_ == 0 || !s->next_entry_ || !last) {
     error = "replay.file " + replay.file + ": no device packets to replay";
     return nullptr;
@@ -128,13 +127,11 @@ bool ReplayStationSource::entry_of(const mcap::MessageRef& m, Entry& e) const {
     if (!p) return false;  // `demtrack info` names damaged messages
     e.device = dev->second;
     e.packet = std::move(*p);
-    e.packet_like = true;
     return true;
   }
   if (m.channel && m.channel->topic == "/events") {
     std::string why;
     e.calibration = sim::calibration_event_plan(m.channel->message_encoding, m.data, why);
-    e.packet_like = e.calibration.has_value();
     return e.calibration.has_value();
   }
   return false;

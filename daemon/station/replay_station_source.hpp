@@ -87,7 +87,6 @@ class ReplayStationSource final : public StationSource {
     std::uint16_t device = 0;
     Packet packet;  ///< device_id empty (device_ids_[device]); calibration: unused
     std::optional<fusion::CalibrationPlan> calibration;
-    bool packet_like = false;  ///< a packet or a calibration event (what a lap plays)
   };
 
   ReplayStationSource() = default;
