@@ -124,8 +124,10 @@ struct ReaderOptions {
   std::uint64_t retain_chunk_bytes = 16ULL << 20;
   /// Threads that decompress and CRC-check chunks while the scan parses
   /// (this one included; 1 = this thread only). The scan's results do not
-  /// depend on it (sim/mcap/mcap_chunk_prefetch.hpp). Capped by the machine's
-  /// hardware threads.
+  /// depend on it (sim/mcap/mcap_chunk_prefetch.hpp). With 2 or more, a
+  /// MessageStream also reads its chunks ahead on a helper thread
+  /// (sim/mcap/mcap_chunk_read_ahead.hpp; the same messages). Capped by the
+  /// machine's hardware threads.
   unsigned threads = 2;
   /// Constant memory (see above): no per-message index; opened from the
   /// summary when it indexes the chunks.
