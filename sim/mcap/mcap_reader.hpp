@@ -124,8 +124,10 @@ struct ReaderOptions {
   std::uint64_t retain_chunk_bytes = 16ULL << 20;
   /// Threads that decompress and CRC-check chunks while the scan parses
   /// (this one included; 1 = this thread only). The scan's results do not
-  /// depend on it (sim/mcap/mcap_chunk_prefetch.hpp). Capped by the machine's
-  /// hardware threads.
+  /// depend on it (sim/mcap/mcap_chunk_prefetch.hpp). With 2 or more, a
+  /// MessageStream also reads its chunks ahead on a helper thread
+  /// (sim/mcap/mcap_chunk_read_ahead.hpp; the same messages). Capped by the
+  /// machine's hardware threads.
   unsigned threads = 2;
   /// Constant memory (see above): no per-message index; opened from the
   /// summary when it indexes the chunks.
@@ -278,6 +280,7 @@ class Reader {
 
  private:
   friend class MessageStream;
+  friend class ChunkReadAhead;
   struct Located {  // 24 bytes: one per message of the file
     std::uint64_t log_time;
     std::uint64_t offset;  ///< message record offset in the chunk's records, or in the file
@@ -319,6 +322,11 @@ class Reader {
   /// already checked).
   bool decompress_chunk(std::size_t i, std::vector<std::uint8_t>& out, std::string& error,
                         bool check_crc) const;
+  /// The same with the caller's buffer for the stored bytes: touches
+  /// nothing mutable of the reader (release_range's madvise aside), so
+  /// another thread may call it during an iteration (ChunkReadAhead).
+  bool decompress_chunk(std::size_t i, std::vector<std::uint8_t>& stored_scratch,
+                        std::vector<std::uint8_t>& out, std::string& error, bool check_crc) const;
 
   /// What data_ points into when the reader owns it (a mapping or a copy).
   std::shared_ptr<const void> owned_;
