@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <cstdio>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -76,19 +76,20 @@ TEST_F(RecordCommand, RecordsTheSimulatedStationAndReplaysIt) {
   ASSERT_EQ(run_record_command(o, out, err), kExitOk) << err.str();
 
   // The summary line: messages, bytes, duration.
-  // (sscanf, not <regex>: GCC 12's -O1 ASan build warns inside std::regex.)
+  // (A stream, not <regex>: GCC 12's -O1 ASan build warns inside std::regex.)
   const std::string text = out.str();
   const std::string prefix = "demtrack record: " + o.output + ": ";
   const auto at = text.rfind(prefix);
   ASSERT_NE(at, std::string::npos) << text;
   unsigned long long messages = 0, bytes = 0;
   double seconds = 0;
-  char unit[4] = {};
-  ASSERT_EQ(std::sscanf(text.c_str() + at + prefix.size(), "%llu messages, %llu bytes, %lf %3s",
-                        &messages, &bytes, &seconds, unit),
-            4)
-      << text;
-  EXPECT_STREQ(unit, "s");
+  std::string messages_word, bytes_word, unit;
+  std::istringstream summary(text.substr(at + prefix.size()));
+  summary >> messages >> messages_word >> bytes >> bytes_word >> seconds >> unit;
+  ASSERT_FALSE(summary.fail()) << text;
+  EXPECT_EQ(messages_word, "messages,");
+  EXPECT_EQ(bytes_word, "bytes,");
+  EXPECT_EQ(unit, "s");
   EXPECT_EQ(text.back(), '\n');
   // Wall time from the station's start: never short of the duration asked
   // for (printed to 0.1 s); how far over it goes is the machine's load
@@ -129,9 +130,12 @@ TEST_F(RecordCommand, RecordsTheSimulatedStationAndReplaysIt) {
     const bool glove = d.kind == sim::SimDeviceKind::glove_5dt_14;
     EXPECT_GT(per_topic["/devices/" + d.slot + (glove ? "/glove" : "/imu")], 50U) << d.slot;
   }
-  // 100 Hz for ~1.5 s (the last ~5 ms stay behind the silent latency).
+  // 100 Hz for ~1.5 s (the last ~5 ms stay behind the silent latency);
+  // never more than 100 Hz over the time the station really ran (a loaded
+  // machine stops it late, and the frames of that extra time are right).
   EXPECT_GT(per_topic["/frames"], 75U);
-  EXPECT_LT(per_topic["/frames"], 180U);
+  EXPECT_LE(per_topic["/frames"], static_cast<std::uint64_t>(std::ceil((seconds + 0.05) * 100)) + 5)
+      << seconds << " s";
   EXPECT_GT(per_topic["/tf"], 10U);
   EXPECT_EQ(per_topic["/ground_truth"], per_topic["/frames"]);
   EXPECT_GE(per_topic["/events"], 2U);  // calibration started, stopped
