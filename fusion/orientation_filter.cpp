@@ -77,10 +77,20 @@ void OrientationFilter::step(double dt, const Eigen::Vector3d& gyro, const Eigen
   }
   ++counters_.used;
   bias_.predict(dt);
+  const Eigen::Vector3d rate_before_gap = last_gyro_.value_or(gyro);
+  last_gyro_ = gyro;
   if (usable_delta_q(delta_q)) {
     // The increment covers the last nominal period; a longer step lost
-    // samples before it, whose rotation only the rate can stand in for.
-    if (dt > 1.5 * ts_) integrate_gyro(gyro, dt - ts_);
+    // samples before it, whose rotation only the rates around the gap can
+    // stand in for: the rate at the gap's middle, interpolated between the
+    // sample before it and the increment's mean rate (half a period after
+    // the gap), instead of the newest rate alone, which over one lost
+    // sample of a 1440 °/s swing turned a simulated forearm 15° off.
+    if (dt > 1.5 * ts_) {
+      const double lost = dt - ts_;
+      const double w = 0.5 * lost / (lost + 0.5 * ts_);
+      integrate_gyro(rate_before_gap + w * (mean_rate(*delta_q) - rate_before_gap), lost);
+    }
     integrate_delta_q(*delta_q);
   } else {
     integrate_gyro(gyro, dt);
@@ -129,6 +139,14 @@ void OrientationFilter::step(double dt, const Eigen::Vector3d& gyro, const Eigen
       correct_heading(*mag, (gyro - bias_.bias()).norm(), dt);
     }
   }
+}
+
+Eigen::Vector3d OrientationFilter::mean_rate(const Eigen::Quaterniond& delta_q) const {
+  Eigen::Quaterniond q = delta_q.normalized();
+  if (q.w() < 0) q.coeffs() = -q.coeffs();  // the shorter way round
+  const double s = q.vec().norm();
+  if (s < 1e-12) return 2.0 * q.vec() / ts_;
+  return q.vec() / s * (2.0 * std::atan2(s, q.w()) / ts_);
 }
 
 void OrientationFilter::integrate_gyro(const Eigen::Vector3d& gyro, double dt) {

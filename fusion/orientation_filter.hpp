@@ -105,8 +105,9 @@ class OrientationFilter {
   /// rotation's changes of axis within the period (coning): at 100 Hz and
   /// the rates of a fast arm movement that error is degrees per second. The
   /// rate `gyro` still drives bias estimation and rest detection. A step
-  /// longer than 1.5 periods (a lost sample) integrates the gyro over the
-  /// excess first.
+  /// longer than 1.5 periods (a lost sample) first integrates the excess
+  /// at the rate of the gap's middle, interpolated between the rate before
+  /// the gap and the increment's mean rate.
   void update(std::int64_t t_ns, const Eigen::Vector3d& gyro, const Eigen::Vector3d& acc,
               const Eigen::Vector3d* mag = nullptr, const Eigen::Quaterniond* delta_q = nullptr);
 
@@ -159,6 +160,9 @@ class OrientationFilter {
   void step(double dt_s, const Eigen::Vector3d& gyro, const Eigen::Vector3d& acc,
             const Eigen::Vector3d* mag, const Eigen::Quaterniond* delta_q);
   void integrate_gyro(const Eigen::Vector3d& gyro, double dt_s);
+  // The body rate (rad/s, bias included) an increment over one nominal
+  // period stands for.
+  Eigen::Vector3d mean_rate(const Eigen::Quaterniond& delta_q) const;
   // Applies the device's increment over one nominal period, bias removed.
   void integrate_delta_q(const Eigen::Quaterniond& delta_q);
   bool usable_delta_q(const Eigen::Quaterniond* delta_q);
@@ -188,6 +192,7 @@ class OrientationFilter {
   bool mag_used_ = false;
 
   std::optional<std::int64_t> last_t_ns_;
+  std::optional<Eigen::Vector3d> last_gyro_;  // rad/s, the previous sample's, for a gap
   OrientationFilterCounters counters_;
 };
 
