@@ -5,6 +5,8 @@
 #include <numbers>
 #include <optional>
 
+#include "fusion/dem_core.hpp"
+
 namespace demtrack::fusion {
 
 namespace {
@@ -142,27 +144,12 @@ void OrientationFilter::step(double dt, const Eigen::Vector3d& gyro, const Eigen
 }
 
 Eigen::Vector3d OrientationFilter::mean_rate(const Eigen::Quaterniond& delta_q) const {
-  Eigen::Quaterniond q = delta_q.normalized();
-  if (q.w() < 0) q.coeffs() = -q.coeffs();  // the shorter way round
-  const double s = q.vec().norm();
-  if (s < 1e-12) return 2.0 * q.vec() / ts_;
-  return q.vec() / s * (2.0 * std::atan2(s, q.w()) / ts_);
+  return dem::log_rot(delta_q.normalized()) / ts_;
 }
 
 void OrientationFilter::integrate_gyro(const Eigen::Vector3d& gyro, double dt) {
-  const Eigen::Vector3d w = gyro - bias_.bias();
-  const double angle = w.norm() * dt;
-  Eigen::Quaterniond dq;
-  if (angle > 1e-12) {
-    const Eigen::Vector3d axis = w / w.norm();
-    dq.w() = std::cos(0.5 * angle);
-    dq.vec() = axis * std::sin(0.5 * angle);
-  } else {
-    dq.w() = 1.0;
-    dq.vec() = 0.5 * dt * w;
-  }
   // Body-frame increment: right-multiplied onto sensor -> I.
-  q_gyr_ = (q_gyr_ * dq).normalized();
+  q_gyr_ = (q_gyr_ * dem::exp_rot((gyro - bias_.bias()) * dt)).normalized();
 }
 
 bool OrientationFilter::usable_delta_q(const Eigen::Quaterniond* delta_q) {
@@ -180,13 +167,7 @@ bool OrientationFilter::usable_delta_q(const Eigen::Quaterniond* delta_q) {
 void OrientationFilter::integrate_delta_q(const Eigen::Quaterniond& delta_q) {
   // Δq includes the bias's rotation b·T; remove it on the right (the bias
   // is small against the increment's own non-commutativity).
-  const Eigen::Vector3d b = bias_.bias() * ts_;
-  const double angle = b.norm();
-  Eigen::Quaterniond unbias = Eigen::Quaterniond::Identity();
-  if (angle > 1e-15) {
-    unbias.w() = std::cos(0.5 * angle);
-    unbias.vec() = -b / angle * std::sin(0.5 * angle);
-  }
+  const Eigen::Quaterniond unbias = dem::exp_rot(-bias_.bias() * ts_);
   q_gyr_ = (q_gyr_ * delta_q.normalized() * unbias).normalized();
 }
 

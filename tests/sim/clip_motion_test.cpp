@@ -54,6 +54,17 @@ std::shared_ptr<const BvhMotion> swinging_clip() {
   return m;
 }
 
+// The standard station's trainee, on the standard calibration plan, then
+// performing the swinging clip.
+TraineeConfig swinging_clip_session(std::uint64_t seed) {
+  TraineeConfig c = TraineeConfig::standard_station(seed);
+  c.calibration = fusion::CalibrationPlan::standard();
+  const auto clip = swinging_clip();
+  c.clip = clip;
+  c.clip_drives_fingers = clip->drives_fingers();
+  return c;
+}
+
 TEST(ClipPlayback, EasesInFromTheFirstPose) {
   const auto clip = swinging_clip();
   const ClipPlayback p(clip, 1.0, Eigen::Vector3d(1, 2, 0));
@@ -92,15 +103,11 @@ TEST(WithHands, TheHandsOfTheOtherMotion) {
 }
 
 TEST(TraineeWithClip, NoAccelerationJumpIntoTheClipOrAtItsLoop) {
-  TraineeConfig c = TraineeConfig::standard_station(3);
-  c.calibration = fusion::CalibrationPlan::standard();
-  const auto clip = swinging_clip();
-  c.clip = clip;
-  c.clip_drives_fingers = clip->drives_fingers();
+  const TraineeConfig c = swinging_clip_session(3);
   SimulatedTrainee trainee(c);
   std::vector<Packet> out;
   const double prelude = c.calibration->duration_s();
-  const double d = clip->duration();
+  const double d = c.clip->duration();
   // A hold of the cross-fade's length after the prelude, then the clip
   // fades in over it; the second performance fades in over the first's end.
   const double loop_start = prelude + d + 0.5 - 1.0;
@@ -142,11 +149,7 @@ TEST(TraineeWithClip, HoldsTheLastCalibrationPoseThroughItsWindow) {
   // The daemon averages each hand pose over its window; a clip fading in
   // before the window ends would move the hands the glove calibration is
   // fitted from.
-  TraineeConfig c = TraineeConfig::standard_station(4);
-  c.calibration = fusion::CalibrationPlan::standard();
-  const auto clip = swinging_clip();
-  c.clip = clip;
-  c.clip_drives_fingers = clip->drives_fingers();
+  const TraineeConfig c = swinging_clip_session(4);
   SimulatedTrainee trainee(c);
   std::vector<Packet> out;
   trainee.advance(static_cast<std::int64_t>((c.calibration->duration_s() + 2.0) * 1e9), out);
