@@ -77,10 +77,10 @@ void ImuTrack::push(const ImuSample& s) {
     const Eigen::Vector3d* mag = corrected ? &*corrected : nullptr;
     const Eigen::Quaterniond* delta_q = s.delta_q ? &*s.delta_q : nullptr;
     filter_.update(t, *s.gyro, *s.accel, mag, delta_q);
-    // With the vertical the filter now sees (its inclination does not
-    // depend on the magnetometer), for the fit's gravity alignment.
-    if (mag_fit_ && corrected)
-      mag_fit_->add(*s.mag, filter_.orientation().conjugate() * Eigen::Vector3d::UnitZ());
+    // With the orientation the filter now has from gyroscope and
+    // accelerometer alone, for the fit's world-frame trim and its gravity
+    // alignment.
+    if (mag_fit_ && corrected) mag_fit_->add(*s.mag, filter_.orientation_6d());
     st.orientation = filter_.orientation();
     st.omega = *s.gyro - filter_.gyro_bias();
   }

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "fusion/fixed_seed_draw.hpp"
+
 namespace demtrack::fusion {
 namespace {
 
@@ -114,7 +116,7 @@ std::optional<Ellipsoid> fit_ellipsoid(const std::vector<Eigen::Vector3d>& m,
   const double k = 1.0 + o.dot(q * o);
   if (!(k > 0) || !o.allFinite()) return std::nullopt;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> shape(q / k);
-  const Eigen::Vector3d lambda = shape.eigenvalues();
+  const Eigen::Vector3d& lambda = shape.eigenvalues();
   if (!(lambda.minCoeff() > 0)) return std::nullopt;  // not an ellipsoid
   Ellipsoid e;
   e.offset = o + centre;
@@ -154,21 +156,6 @@ std::optional<Ellipsoid> fit_ellipsoid(const std::vector<Eigen::Vector3d>& m,
 
 constexpr const char* kNotSpanned = "the orientations do not span the sphere";
 
-// splitmix64: a fixed sequence, so a fit is the same on every run.
-class Draw {
- public:
-  std::size_t below(std::size_t n) {
-    state_ += 0x9E3779B97F4A7C15ULL;
-    std::uint64_t z = state_;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return static_cast<std::size_t>((z ^ (z >> 31)) % n);
-  }
-
- private:
-  std::uint64_t state_ = 0x5EED;
-};
-
 // Least median of squares: of the spheres through four readings, the one
 // whose median radial residual over (a stride of) all readings is least.
 // Returns the readings within 2.5 robust σ of it (at least min_outlier),
@@ -180,7 +167,7 @@ std::optional<std::vector<bool>> robust_inliers(const std::vector<Eigen::Vector3
   const std::size_t stride = std::max<std::size_t>(1, n / 400);  // bounds the scoring cost
   std::vector<double> r;
   r.reserve(n / stride + 1);
-  Draw draw;
+  FixedSeedDraw draw;
   double best = INFINITY;
   Eigen::Vector3d best_b = Eigen::Vector3d::Zero();
   double best_radius = 0;
@@ -228,14 +215,16 @@ std::optional<std::vector<bool>> robust_inliers(const std::vector<Eigen::Vector3
 // Sphere (then ellipsoid) fit starting from the readings with keep[i] set:
 // a first pass, a trim of what it does not explain, a second pass and the
 // acceptance tests. `keep` ends as the readings of the second pass.
+// Readings with allowed[i] unset stay out.
 std::optional<MagSphere> fit_from(const std::vector<Eigen::Vector3d>& m, std::vector<bool>& keep,
-                                  const Eigen::Vector3d& centre, const MagSphereOptions& o,
-                                  const char*& why) {
+                                  const std::vector<bool>& allowed, const Eigen::Vector3d& centre,
+                                  const MagSphereOptions& o, const char*& why) {
+  for (std::size_t i = 0; i < m.size(); ++i) keep[i] = keep[i] && allowed[i];
   const auto first = solve(m, keep, centre);
   if (!first) return why = "the readings do not determine a sphere", std::nullopt;
   const double limit = std::max(o.outlier_factor * first->rms, o.min_outlier);
   for (std::size_t i = 0; i < m.size(); ++i)
-    keep[i] = std::abs((m[i] - first->offset).norm() - first->radius) <= limit;
+    keep[i] = allowed[i] && std::abs((m[i] - first->offset).norm() - first->radius) <= limit;
   const auto second = solve(m, keep, centre);
   if (!second || second->used < std::max<std::size_t>(o.min_samples, 5))
     return why = "too few readings on the sphere", std::nullopt;
@@ -286,9 +275,15 @@ void MagSphereFit::add(const Eigen::Vector3d& m, const Eigen::Vector3d& up) {
   add(m);
 }
 
+void MagSphereFit::add(const Eigen::Vector3d& m, const Eigen::Quaterniond& q) {
+  if (q.coeffs().allFinite() && q_.size() == samples_.size() && m.allFinite()) q_.push_back(q);
+  add(m, q.conjugate() * Eigen::Vector3d::UnitZ());
+}
+
 void MagSphereFit::clear() {
   samples_.clear();
   up_.clear();
+  q_.clear();
   rejected_ = 0;
 }
 
@@ -305,12 +300,18 @@ std::optional<MagSphere> MagSphereFit::fit(const MagSphereOptions& o, std::strin
   // Least squares from all readings; when the answer is that they do not
   // lie on one sphere, again from the robust start.
   const char* why = nullptr;
+  std::vector<bool> allowed(samples_.size(), true);
+  if (o.world_trim && q_.size() == samples_.size()) {
+    if (auto world = trim_to_world_field(samples_, q_, o.world)) {
+      allowed = std::move(world->keep);
+    }
+  }
   std::vector<bool> keep(samples_.size(), true);
-  auto s = fit_from(samples_, keep, centre, o, why);
+  auto s = fit_from(samples_, keep, allowed, centre, o, why);
   if (!s && o.robust_trials > 0 && why != kNotSpanned) {
     if (auto robust = robust_inliers(samples_, centre, o.robust_trials, o.min_outlier)) {
       keep = std::move(*robust);
-      s = fit_from(samples_, keep, centre, o, why);
+      s = fit_from(samples_, keep, allowed, centre, o, why);
       if (s) s->robust = true;
     }
   }

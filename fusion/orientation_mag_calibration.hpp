@@ -36,12 +36,14 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "fusion/orientation_mag_alignment.hpp"
+#include "fusion/orientation_mag_world_trim.hpp"
 
 namespace demtrack::fusion {
 
@@ -87,6 +89,12 @@ struct MagSphereOptions {
   /// 0.03–1.8°.
   bool align_to_gravity = true;
   MagAlignmentOptions alignment;
+  /// With the 6D orientation given per reading: fit only the readings
+  /// that agree with one field in the world frame
+  /// (orientation_mag_world_trim.hpp), so that a transient field during
+  /// the calibration neither pulls the centre nor rejects the fit.
+  bool world_trim = true;
+  MagWorldTrimOptions world;
 };
 
 struct MagSphere {
@@ -116,6 +124,10 @@ class MagSphereFit {
   /// without one leave the fit without it.
   void add(const Eigen::Vector3d& m);
   void add(const Eigen::Vector3d& m, const Eigen::Vector3d& up);
+  /// `q`: the 6D orientation at this reading (sensor → a world frame with
+  /// z up and any heading, from gyroscope and accelerometer only), which
+  /// gives the vertical and the world-frame trim.
+  void add(const Eigen::Vector3d& m, const Eigen::Quaterniond& q);
   std::size_t samples() const { return samples_.size(); }
   std::size_t rejected() const { return rejected_; }
   void clear();
@@ -126,7 +138,8 @@ class MagSphereFit {
 
  private:
   std::vector<Eigen::Vector3d> samples_;
-  std::vector<Eigen::Vector3d> up_;  // parallel to samples_ while every reading had one
+  std::vector<Eigen::Vector3d> up_;    // parallel to samples_ while every reading had one
+  std::vector<Eigen::Quaterniond> q_;  // likewise
   std::size_t rejected_ = 0;
 };
 

@@ -1,0 +1,26 @@
+// Pseudo-random indices from a fixed seed (splitmix64), for robust fits
+// that try random subsets of readings and must give the same result on
+// every run.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace demtrack::fusion {
+
+class FixedSeedDraw {
+ public:
+  /// An index in [0, n); n > 0.
+  std::size_t below(std::size_t n) {
+    state_ += 0x9E3779B97F4A7C15ULL;
+    std::uint64_t z = state_;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return static_cast<std::size_t>((z ^ (z >> 31)) % n);
+  }
+
+ private:
+  std::uint64_t state_ = 0x5EED;
+};
+
+}  // namespace demtrack::fusion

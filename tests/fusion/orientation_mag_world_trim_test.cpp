@@ -1,0 +1,117 @@
+// The world-frame trim of a hard-iron calibration: readings turned into
+// the world by their 6D orientation must be one field; a tool brought
+// near for seconds is not, whatever the orientations, and is left out
+// before the sphere is fitted.
+#include "fusion/orientation_mag_world_trim.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <string>
+
+#include "fusion/orientation_mag_calibration.hpp"
+
+namespace demtrack::fusion {
+namespace {
+
+const Eigen::Vector3d kEarthField(0.0, 20.0, -40.0);  // µT, ENU
+const Eigen::Vector3d kHardIron(3.0, -2.0, 1.5);      // µT, sensor frame
+
+struct Session {
+  std::vector<Eigen::Vector3d> m;     // readings, sensor frame
+  std::vector<Eigen::Quaterniond> q;  // 6D orientation, sensor → 6D world
+  std::vector<double> disturbance;    // |transient field| at each reading, µT
+};
+
+// A sensor turned smoothly through many orientations for 10 s at 100 Hz.
+// Its 6D world is ENU turned by 40° about the vertical, and turns on by
+// 1.5° over the session (gyro bias); a tool with a field along the earth
+// field's direction (off the sphere, not along it) is brought near and
+// taken away over readings 300–600, sin²-shaped, `peak` µT at most.
+Session turning_sensor(double peak, std::uint32_t seed = 5) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 0.25);
+  Session s;
+  const int count = 1000;
+  for (int i = 0; i < count; ++i) {
+    const double t = 0.01 * i;
+    const Eigen::Quaterniond truth =
+        Eigen::AngleAxisd(1.3 * t, Eigen::Vector3d::UnitZ()) *
+        Eigen::AngleAxisd(1.1 * std::sin(0.9 * t), Eigen::Vector3d::UnitX()) *
+        Eigen::AngleAxisd(1.4 * std::sin(0.55 * t + 1.0), Eigen::Vector3d::UnitY());
+    const double x = (i - 300) / 300.0;
+    const double bump = x > 0 && x < 1 ? std::pow(std::sin(std::numbers::pi * x), 2) : 0.0;
+    const Eigen::Vector3d tool = peak * bump * kEarthField.normalized();
+    s.m.push_back(truth.conjugate() * (kEarthField + tool) + kHardIron +
+                  Eigen::Vector3d(n(rng), n(rng), n(rng)));
+    const double heading = 0.7 + 0.026 * t / 10.0;
+    s.q.push_back(Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()) * truth);
+    s.disturbance.push_back(tool.norm());
+  }
+  return s;
+}
+
+TEST(MagWorldTrim, FindsTheHardIronAndLeavesOutTheTransientField) {
+  const Session s = turning_sensor(12.0);
+  const auto trim = trim_to_world_field(s.m, s.q);
+  ASSERT_TRUE(trim);
+  EXPECT_LE((trim->offset - kHardIron).norm(), 0.3);
+  EXPECT_NEAR(trim->field.norm(), kEarthField.norm(), 0.3);
+  std::size_t disturbed_kept = 0, clean_dropped = 0, clean = 0;
+  for (std::size_t i = 0; i < s.m.size(); ++i) {
+    if (s.disturbance[i] > 3.0 && trim->keep[i]) ++disturbed_kept;
+    if (s.disturbance[i] == 0.0) {
+      ++clean;
+      if (!trim->keep[i]) ++clean_dropped;
+    }
+  }
+  EXPECT_EQ(disturbed_kept, 0U);
+  EXPECT_LE(clean_dropped, clean / 50);  // noise alone keeps 98 % or more
+  // Deterministic.
+  const auto again = trim_to_world_field(s.m, s.q);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->offset, trim->offset);
+  EXPECT_EQ(again->keep, trim->keep);
+}
+
+// An Xsens reports the field normalized to the earth's (|B| ≈ 1): the
+// sphere fit's own radial trim (its floor in reading units) then leaves
+// nothing out, and only the world trim separates the transient.
+TEST(MagWorldTrim, NormalizedReadingsAreFittedOnlyWithTheWorldTrim) {
+  const Session s = turning_sensor(12.0);
+  const double unit = kEarthField.norm();
+  MagSphereFit fit;
+  for (std::size_t i = 0; i < s.m.size(); ++i) fit.add(s.m[i] / unit, s.q[i]);
+  MagSphereOptions sphere;
+  sphere.ellipsoid = false;
+  std::string error;
+  const auto trimmed = fit.fit(sphere, &error);
+  ASSERT_TRUE(trimmed) << error;
+  EXPECT_LE((trimmed->offset * unit - kHardIron).norm(), 0.2);
+  EXPECT_LE(trimmed->used, 800U);  // the transient's readings are out
+  sphere.world_trim = false;
+  EXPECT_FALSE(fit.fit(sphere, &error));
+  EXPECT_EQ(error, "the readings do not lie on a sphere");
+}
+
+TEST(MagWorldTrim, WithoutADisturbanceNearlyEverythingIsKept) {
+  const Session s = turning_sensor(0.0, 9);
+  const auto trim = trim_to_world_field(s.m, s.q);
+  ASSERT_TRUE(trim);
+  EXPECT_GE(trim->kept, 980U);
+  EXPECT_LE((trim->offset - kHardIron).norm(), 0.1);
+}
+
+TEST(MagWorldTrim, OrientationsThatDoNotTurnOrMismatchedInputsGiveNothing) {
+  std::vector<Eigen::Vector3d> m(200, kEarthField + kHardIron);
+  std::vector<Eigen::Quaterniond> q(200, Eigen::Quaterniond::Identity());
+  EXPECT_FALSE(trim_to_world_field(m, q));
+  q.pop_back();
+  EXPECT_FALSE(trim_to_world_field(m, q));
+}
+
+}  // namespace
+}  // namespace demtrack::fusion
