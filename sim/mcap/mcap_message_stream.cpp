@@ -34,9 +34,29 @@ void MessageStream::index_channels() {
 
 MessageStream::MessageStream(const Reader& reader, Order order) : reader_(&reader), order_(order) {
   index_channels();
+  start(order);
+}
+
+MessageStream::MessageStream(const Reader& reader, Order order,
+                             std::span<const std::uint16_t> channels)
+    : reader_(&reader), order_(order) {
+  index_channels();
+  wanted_mask_ = 0;
+  for (const std::uint16_t id : channels) {
+    if (id >= wanted_.size()) wanted_.resize(static_cast<std::size_t>(id) + 1, false);
+    wanted_[id] = true;
+    wanted_mask_ |= ChunkInfo::channel_bit(id);
+  }
+  // No channel at all: an empty filter would mean "every channel".
+  if (wanted_.empty()) wanted_.push_back(false);
+  start(order);
+}
+
+void MessageStream::start(Order order) {
+  const Reader& reader = *reader_;
   const auto& chunks = reader.chunks_;
   for (std::size_t i = 0; i < chunks.size(); ++i)
-    if (chunks[i].valid) pending_.push_back(i);
+    if (chunks[i].valid && (chunks[i].channel_mask & wanted_mask_) != 0) pending_.push_back(i);
   if (order == Order::log_time) {
     std::stable_sort(pending_.begin(), pending_.end(), [&](std::size_t a, std::size_t b) {
       const auto ta = chunks[a].header.message_start_time;
@@ -52,7 +72,8 @@ MessageStream::MessageStream(const Reader& reader, Order order) : reader_(&reade
   Run loose;
   loose.records = reader.data_;
   for (const Reader::Located& m : reader.messages_)
-    if (m.chunk == Reader::kNoChunk) loose.items.push_back({m.log_time, m.offset});
+    if (m.chunk == Reader::kNoChunk && wanted(m.channel_id))
+      loose.items.push_back({m.log_time, m.offset});
   if (order == Order::log_time && !std::is_sorted(loose.items.begin(), loose.items.end(), earlier))
     std::stable_sort(loose.items.begin(), loose.items.end(), earlier);
   if (!loose.items.empty()) runs_.push_back(std::move(loose));
@@ -136,7 +157,7 @@ bool MessageStream::load(std::size_t i, Run& run, bool sort) {
                   "message on undefined channel " + std::to_string(m.channel_id) + " at offset " +
                       std::to_string(p) + " in the chunk");
       } else {
-        run.items.push_back({m.log_time, p});
+        if (wanted(m.channel_id)) run.items.push_back({m.log_time, p});
         min_t = std::min(min_t, m.log_time);
         max_t = std::max(max_t, m.log_time);
       }
@@ -148,7 +169,7 @@ bool MessageStream::load(std::size_t i, Run& run, bool sort) {
     }
     p += kRecordPrefixSize + len;
   }
-  if (!r.data_scanned_ && !run.items.empty() &&
+  if (!r.data_scanned_ && min_t <= max_t &&
       (c.header.message_start_time != min_t || c.header.message_end_time != max_t) &&
       r.chunk_errors_reported_.insert(i).second) {
     r.error(ReadErrorKind::bad_index, c.offset,

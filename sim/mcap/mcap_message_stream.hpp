@@ -12,6 +12,12 @@
 // recorder's file), whatever the length. Order::file delivers chunk after
 // chunk in file order, messages outside chunks between them.
 //
+// A channel filter (the third constructor) delivers the messages of some
+// channels only, in the same order as the unfiltered stream gives them:
+// chunks whose message indexes name none of the channels
+// (ChunkInfo::channel_mask) are neither read nor decompressed, the rest
+// are read as above. Damage in a chunk skipped so is not found.
+//
 // Chunks that fail (decompression, CRC, parse) are skipped whole and the
 // failure added to the reader's errors. Deterministic; the Reader must
 // outlive the stream; not thread-safe.
@@ -39,6 +45,8 @@ class MessageStream {
  public:
   /// Every readable message of `reader` in `order`.
   MessageStream(const Reader& reader, Order order);
+  /// The messages on `channels` (channel ids) only, in `order`.
+  MessageStream(const Reader& reader, Order order, std::span<const std::uint16_t> channels);
   /// The messages of chunk `chunk` of reader.chunks() only, in record order.
   MessageStream(const Reader& reader, std::size_t chunk);
 
@@ -53,6 +61,8 @@ class MessageStream {
   std::size_t chunks_held() const { return runs_.size(); }
   /// Chunks read ahead on the helper thread so far (0 without one; for tests).
   std::size_t chunks_read_ahead() const;
+  /// Chunks this stream will load in all (a channel filter leaves some out).
+  std::size_t chunks_to_load() const { return pending_.size(); }
 
   struct Item {
     std::uint64_t log_time;
@@ -92,6 +102,15 @@ class MessageStream {
   /// reader.channels() by id (null: undefined), looked up once per message.
   std::vector<const Channel*> channel_of_;
   void index_channels();
+  /// The constructors' common part (after the filter, if any, is set).
+  void start(Order order);
+  /// Channel filter: wanted_[id] for the ids delivered (empty: all), and
+  /// their ChunkInfo::channel_bit()s.
+  std::vector<bool> wanted_;
+  std::uint64_t wanted_mask_ = ChunkInfo::kAnyChannel;
+  bool wanted(std::uint16_t id) const {
+    return wanted_.empty() || (id < wanted_.size() && wanted_[id]);
+  }
   bool check_crc_ = false;  ///< chunks' CRCs checked when loaded (no scan checked them)
   /// The chunks of pending_ not retained by the reader, read ahead (or null).
   std::unique_ptr<ChunkReadAhead> read_ahead_;

@@ -78,6 +78,14 @@ std::uint64_t message_index_digest(const std::map<std::uint16_t, std::uint64_t>&
   return h;
 }
 
+// The bits of the channels a chunk's message indexes name (ChunkInfo::channel_mask).
+std::uint64_t channel_mask_of(const std::map<std::uint16_t, std::uint64_t>& offsets) {
+  if (offsets.empty()) return ChunkInfo::kAnyChannel;
+  std::uint64_t mask = 0;
+  for (const auto& entry : offsets) mask |= ChunkInfo::channel_bit(entry.first);
+  return mask;
+}
+
 // A summary's Chunk Index as a streaming reader keeps it.
 ChunkInfo chunk_info_of(const ChunkIndex& x) {
   ChunkInfo c;
@@ -91,6 +99,7 @@ ChunkInfo chunk_info_of(const ChunkIndex& x) {
   c.valid = true;  // until reading it says otherwise
   c.message_index_length = x.message_index_length;
   c.message_index_digest = message_index_digest(x.message_index_offsets);
+  c.channel_mask = channel_mask_of(x.message_index_offsets);
   return c;
 }
 
@@ -791,6 +800,7 @@ void Reader::finish_chunk_indexes() {
   ChunkInfo& c = chunks_[*last_chunk_];
   const std::size_t idx = *last_chunk_;
   last_chunk_.reset();
+  c.channel_mask = channel_mask_of(c.message_index_offsets);
   if (options_.streaming) {
     // Only a digest of the offsets is kept (a map per chunk is most of a
     // long recording's reader).
@@ -800,6 +810,7 @@ void Reader::finish_chunk_indexes() {
     if (!c.valid || offsets.empty()) return;
     for (const Located& m : chunk_scratch_) {
       if (offsets.count(m.channel_id) == 0) {
+        c.channel_mask = ChunkInfo::kAnyChannel;  // the index cannot say what it holds
         error(ReadErrorKind::bad_index, c.offset,
               "chunk has messages on channel " + std::to_string(m.channel_id) +
                   " but no message index for it");
@@ -812,6 +823,7 @@ void Reader::finish_chunk_indexes() {
   const auto [b, e] = chunk_messages_[idx];
   for (std::size_t i = b; i < e; ++i) {
     if (c.message_index_offsets.count(messages_[i].channel_id) == 0) {
+      c.channel_mask = ChunkInfo::kAnyChannel;  // the index cannot say what it holds
       error(ReadErrorKind::bad_index, c.offset,
             "chunk has messages on channel " + std::to_string(messages_[i].channel_id) +
                 " but no message index for it");

@@ -149,6 +149,17 @@ struct ChunkInfo {
   /// Streaming: message_index_offsets is left empty; this digest of it
   /// (FNV-1a over the (channel, offset) pairs in channel order) is kept.
   std::uint64_t message_index_digest = 0;
+  /// The channels its message indexes name, as bits (channel_bit()), so a
+  /// reader of some channels skips the chunks holding none of them
+  /// (MessageStream's channel filter); kAnyChannel when the chunk has no
+  /// message index (allowed: only its records tell) or its indexes were
+  /// found to leave out a channel it holds.
+  std::uint64_t channel_mask = kAnyChannel;
+  static constexpr std::uint64_t kAnyChannel = ~std::uint64_t{0};
+  /// Channel ids 0..62 have a bit each; all higher ids share bit 63.
+  static constexpr std::uint64_t channel_bit(std::uint16_t id) {
+    return std::uint64_t{1} << (id < 63 ? id : 63);
+  }
 };
 
 /// One message handed to the iteration callback. `data` stays valid only

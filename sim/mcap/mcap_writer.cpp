@@ -218,8 +218,13 @@ std::uint16_t Writer::add_schema(std::string_view name, std::string_view encodin
 }
 
 std::uint16_t Writer::add_channel(std::uint16_t schema_id, std::string_view topic,
-                                  std::string_view message_encoding, const StringMap& metadata) {
+                                  std::string_view message_encoding, const StringMap& metadata,
+                                  std::uint8_t chunk_group) {
   if (failed_ || closed_) return 0;
+  if (chunk_group >= kMaxChunkGroups)
+    return reject("add_channel: chunk group " + std::to_string(chunk_group) + " is not below " +
+                  std::to_string(kMaxChunkGroups)),
+           0;
   if (schema_id > schemas_.size())
     return reject("add_channel: unknown schema id " + std::to_string(schema_id)), 0;
   if (channels_.size() >= std::numeric_limits<std::uint16_t>::max())
@@ -234,6 +239,8 @@ std::uint16_t Writer::add_channel(std::uint16_t schema_id, std::string_view topi
   records::encode(record_buf_, c);
   if (!emit(record_buf_, true)) return 0;
   channels_.push_back(std::move(c));
+  group_of_channel_.push_back(chunk_group);
+  if (open_chunks_.size() <= chunk_group) open_chunks_.resize(chunk_group + 1U);
   stats_.channel_count = static_cast<std::uint32_t>(channels_.size());
   return channels_.back().id;
 }
@@ -244,15 +251,16 @@ bool Writer::write_message(std::uint16_t channel_id, std::uint32_t sequence, std
   if (failed_ || closed_) return false;
   if (channel_id == 0 || channel_id > channels_.size())
     return reject("write_message: unknown channel id " + std::to_string(channel_id));
-  if (chunk_records_.empty()) {
-    chunk_opened_ns_ = now_ns;
-    chunk_start_time_ = log_time;
-    chunk_end_time_ = log_time;
+  OpenChunk& chunk = open_chunks_[group_of_channel_[channel_id - 1U]];
+  if (chunk.records.empty()) {
+    chunk.opened_ns = now_ns;
+    chunk.start_time = log_time;
+    chunk.end_time = log_time;
   }
-  chunk_index_entries_[channel_id].push_back({log_time, chunk_records_.size()});
-  records::encode_message(chunk_records_, channel_id, sequence, log_time, publish_time, data);
-  chunk_start_time_ = std::min(chunk_start_time_, log_time);
-  chunk_end_time_ = std::max(chunk_end_time_, log_time);
+  chunk.index_entries[channel_id].push_back({log_time, chunk.records.size()});
+  records::encode_message(chunk.records, channel_id, sequence, log_time, publish_time, data);
+  chunk.start_time = std::min(chunk.start_time, log_time);
+  chunk.end_time = std::max(chunk.end_time, log_time);
 
   if (stats_.message_count == 0) {
     stats_.message_start_time = log_time;
@@ -263,37 +271,55 @@ bool Writer::write_message(std::uint16_t channel_id, std::uint32_t sequence, std
   ++stats_.message_count;
   ++stats_.channel_message_counts[channel_id];
 
-  if (chunk_records_.size() >= options_.chunk_size) return close_chunk();
+  if (chunk.records.size() >= options_.chunk_size && !close_chunk(chunk)) return false;
   return poll(now_ns);
+}
+
+bool Writer::close_chunk_if_old(OpenChunk& chunk, std::int64_t now_ns) {
+  if (chunk.records.empty()) return true;
+  // Difference in unsigned arithmetic: no overflow for any pair of times;
+  // a clock that went backwards counts as "not yet".
+  if (now_ns >= chunk.opened_ns &&
+      static_cast<std::uint64_t>(now_ns) - static_cast<std::uint64_t>(chunk.opened_ns) >=
+          static_cast<std::uint64_t>(std::max<std::int64_t>(0, options_.max_chunk_age_ns)))
+    return close_chunk(chunk);
+  return true;
 }
 
 bool Writer::poll(std::int64_t now_ns) {
   if (failed_ || closed_) return false;
-  if (chunk_records_.empty()) return true;
-  // Difference in unsigned arithmetic: no overflow for any pair of times;
-  // a clock that went backwards counts as "not yet".
-  if (now_ns >= chunk_opened_ns_ &&
-      static_cast<std::uint64_t>(now_ns) - static_cast<std::uint64_t>(chunk_opened_ns_) >=
-          static_cast<std::uint64_t>(std::max<std::int64_t>(0, options_.max_chunk_age_ns)))
-    return close_chunk();
+  for (OpenChunk& chunk : open_chunks_)
+    if (!close_chunk_if_old(chunk, now_ns)) return false;
+  return true;
+}
+
+bool Writer::close_all_chunks() {
+  for (OpenChunk& chunk : open_chunks_)
+    if (!close_chunk(chunk)) return false;
   return true;
 }
 
 bool Writer::flush() {
   if (failed_ || closed_) return false;
-  return close_chunk();
+  return close_all_chunks();
 }
 
-bool Writer::close_chunk() {
-  if (chunk_records_.empty()) return true;
+std::uint64_t Writer::open_chunk_bytes() const {
+  std::uint64_t n = 0;
+  for (const OpenChunk& chunk : open_chunks_) n += chunk.records.size();
+  return n;
+}
+
+bool Writer::close_chunk(OpenChunk& chunk) {
+  if (chunk.records.empty()) return true;
   ChunkHeader h;
-  h.message_start_time = chunk_start_time_;
-  h.message_end_time = chunk_end_time_;
-  h.uncompressed_size = chunk_records_.size();
-  h.uncompressed_crc = crc32(0, chunk_records_.data(), chunk_records_.size());
+  h.message_start_time = chunk.start_time;
+  h.message_end_time = chunk.end_time;
+  h.uncompressed_size = chunk.records.size();
+  h.uncompressed_crc = crc32(0, chunk.records.data(), chunk.records.size());
   h.compression = std::string(to_string(options_.compression));
   std::string err;
-  if (!compressor_.compress(chunk_records_, compressed_, err)) {
+  if (!compressor_.compress(chunk.records, compressed_, err)) {
     failed_ = true;
     error_ = {0, offset_, "MCAP chunk compression failed: " + err + "; recording stopped"};
     return false;
@@ -309,7 +335,7 @@ bool Writer::close_chunk() {
   ci.compressed_size = compressed_.size();
   ci.uncompressed_size = h.uncompressed_size;
   const std::size_t index_start = record_buf_.size();
-  for (auto& [channel, entries] : chunk_index_entries_) {
+  for (auto& [channel, entries] : chunk.index_entries) {
     // Readers binary-search the entries by time; file order breaks ties.
     std::stable_sort(entries.begin(), entries.end(),
                      [](const MessageIndexEntry& a, const MessageIndexEntry& b) {
@@ -319,8 +345,8 @@ bool Writer::close_chunk() {
     records::encode(record_buf_, MessageIndex{channel, std::move(entries)});
   }
   ci.message_index_length = record_buf_.size() - index_start;
-  chunk_records_.clear();
-  chunk_index_entries_.clear();
+  chunk.records.clear();
+  chunk.index_entries.clear();
   if (!emit(record_buf_, true)) return false;
   // Kept as the summary will hold it: a few hundred bytes a chunk, where
   // the struct's map costs a kilobyte and more (an hour is 80,000 chunks).
@@ -373,7 +399,7 @@ bool Writer::close() {
     closed_ = true;
     return false;
   }
-  if (!close_chunk()) {
+  if (!close_all_chunks()) {
     closed_ = true;
     return false;
   }

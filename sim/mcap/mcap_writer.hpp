@@ -8,8 +8,17 @@
 //   Schema* Channel* ChunkIndex* AttachmentIndex* MetadataIndex* Statistics   (summary)
 //   SummaryOffset*  Footer(summary CRC)  magic
 //
-// Crash safety and flush policy. Messages collect in an in-memory chunk.
-// A chunk is closed when its uncompressed records reach
+// Chunk groups. Each channel belongs to a chunk group (add_channel; 0 by
+// default), and each group collects its messages in a chunk of its own,
+// so a chunk holds the channels of one group only: a reader that wants
+// some channels (replay: the raw packets) finds the chunks holding them
+// in the chunk indexes' message_index_offsets and never decompresses the
+// others. The groups' chunks overlap in log time, as MCAP allows;
+// readers merge them by log time. With one group (every channel in 0)
+// the file is what a single open chunk gives.
+//
+// Crash safety and flush policy. Messages collect in an in-memory chunk
+// per group. A chunk is closed when its uncompressed records reach
 // `WriterOptions::chunk_size` or when it has been open for
 // `max_chunk_age_ns` of caller time (the caller passes CLOCK_MONOTONIC
 // `now_ns` to write_message() and poll(), so the bound is testable). A
@@ -167,9 +176,13 @@ class Writer {
                            std::span<const std::uint8_t> data);
   std::uint16_t add_schema(std::string_view name, std::string_view encoding, std::string_view text);
   /// Registers a channel on `schema_id` (0 = none); returns its id
-  /// (1, 2, ...) or 0 on error (unknown schema, writer failed).
+  /// (1, 2, ...) or 0 on error (unknown schema, writer failed, a
+  /// `chunk_group` of kMaxChunkGroups or more). Its messages go to the
+  /// open chunk of `chunk_group` (see "Chunk groups" above).
   std::uint16_t add_channel(std::uint16_t schema_id, std::string_view topic,
-                            std::string_view message_encoding, const StringMap& metadata = {});
+                            std::string_view message_encoding, const StringMap& metadata = {},
+                            std::uint8_t chunk_group = 0);
+  static constexpr std::uint8_t kMaxChunkGroups = 8;
 
   /// Appends one message to the open chunk. `log_time`/`publish_time` in
   /// ns; `now_ns` is the caller's CLOCK_MONOTONIC now for the chunk time
@@ -177,9 +190,10 @@ class Writer {
   bool write_message(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time,
                      std::uint64_t publish_time, std::span<const std::uint8_t> data,
                      std::int64_t now_ns);
-  /// Closes the open chunk if it is older than max_chunk_age_ns at `now_ns`.
+  /// Closes each open chunk older than max_chunk_age_ns at `now_ns`
+  /// (in group order).
   bool poll(std::int64_t now_ns);
-  /// Closes the open chunk now (if it holds anything).
+  /// Closes the open chunks now (those holding anything, in group order).
   bool flush();
 
   /// Writes an attachment record (with CRC) outside any chunk, now.
@@ -204,13 +218,24 @@ class Writer {
   /// The chunks closed so far, as the summary will index them (decoded
   /// from the records kept for it: a copy).
   std::vector<ChunkIndex> chunk_indexes() const;
-  /// Uncompressed record bytes in the open chunk.
-  std::uint64_t open_chunk_bytes() const { return chunk_records_.size(); }
+  /// Uncompressed record bytes in the open chunks (all groups).
+  std::uint64_t open_chunk_bytes() const;
 
  private:
+  /// The chunk a group is filling.
+  struct OpenChunk {
+    std::vector<std::uint8_t> records;
+    std::map<std::uint16_t, std::vector<MessageIndexEntry>> index_entries;
+    std::uint64_t start_time = 0;
+    std::uint64_t end_time = 0;
+    std::int64_t opened_ns = 0;
+  };
+
   bool emit(const std::vector<std::uint8_t>& bytes, bool sync_after);
   bool reject(std::string message);
-  bool close_chunk();
+  bool close_chunk(OpenChunk& chunk);
+  bool close_chunk_if_old(OpenChunk& chunk, std::int64_t now_ns);
+  bool close_all_chunks();
 
   void start();
 
@@ -232,12 +257,10 @@ class Writer {
   std::vector<MetadataIndex> metadata_indexes_;
   Statistics stats_;
 
-  // The open chunk.
-  std::vector<std::uint8_t> chunk_records_;
-  std::map<std::uint16_t, std::vector<MessageIndexEntry>> chunk_index_entries_;
-  std::uint64_t chunk_start_time_ = 0;
-  std::uint64_t chunk_end_time_ = 0;
-  std::int64_t chunk_opened_ns_ = 0;
+  // The open chunks, by group (as many as the highest group used), and
+  // each channel's group (by id - 1).
+  std::vector<OpenChunk> open_chunks_;
+  std::vector<std::uint8_t> group_of_channel_;
   // Scratch buffers reused across chunks.
   std::vector<std::uint8_t> compressed_;
   std::vector<std::uint8_t> record_buf_;

@@ -455,7 +455,7 @@ bool Recorder::add_device(const DeviceInfo& d) {
                  {"codec", d.codec}};
   if (!d.profile.empty()) meta["profile"] = d.profile;
   dc.packets = writer_.add_channel(packet_schema_, "/devices/" + d.device_id + "/packets",
-                                   "demtrack.packet.v1", meta);
+                                   "demtrack.packet.v1", meta, kReplayedChunkGroup);
   return dc.packets != 0;
 }
 
@@ -486,7 +486,7 @@ bool Recorder::record_imu(const ImuSample& s, std::int64_t now_ns) {
   if (d.imu == 0) {
     d.imu = writer_.add_channel(protobuf_schema_id(imu_schema_, "demtrack.msg.ImuSample"),
                                 "/devices/" + s.device_id + "/imu", kProtobufEncoding,
-                                {{"device_id", s.device_id}});
+                                {{"device_id", s.device_id}}, kDerivedChunkGroup);
   }
   const auto bytes = encode_imu_sample(s);
   return write(d.imu, d.imu_seq, s.host_ns, bytes, now_ns);
@@ -501,7 +501,7 @@ bool Recorder::record_glove(const GloveSample& s, std::int64_t now_ns) {
   if (d.glove == 0) {
     d.glove = writer_.add_channel(protobuf_schema_id(glove_schema_, "demtrack.msg.GloveSample"),
                                   "/devices/" + s.device_id + "/glove", kProtobufEncoding,
-                                  {{"device_id", s.device_id}});
+                                  {{"device_id", s.device_id}}, kDerivedChunkGroup);
   }
   const auto bytes = encode_glove_sample(s);
   return write(d.glove, d.glove_seq, s.host_ns, bytes, now_ns);
@@ -527,7 +527,7 @@ bool Recorder::record_frame(const FrameRecord& f, std::int64_t now_ns) {
     return reject("frame at " + std::to_string(f.t_ns) + " ns has a non-finite value");
   if (frames_ == 0) {
     frames_ = writer_.add_channel(protobuf_schema_id(frame_schema_, "demtrack.msg.Frame"),
-                                  "/frames", kProtobufEncoding);
+                                  "/frames", kProtobufEncoding, {}, kDerivedChunkGroup);
   }
   const auto bytes = encode_frame(f);
   return write(frames_, frames_seq_, f.t_ns, bytes, now_ns);
@@ -539,7 +539,8 @@ bool Recorder::record_ground_truth(const FrameRecord& f, std::int64_t now_ns) {
     return reject("ground truth at " + std::to_string(f.t_ns) + " ns has a non-finite value");
   if (truth_ == 0) {
     truth_ = writer_.add_channel(protobuf_schema_id(frame_schema_, "demtrack.msg.Frame"),
-                                 "/ground_truth", kProtobufEncoding, {{"source", "simulation"}});
+                                 "/ground_truth", kProtobufEncoding, {{"source", "simulation"}},
+                                 kDerivedChunkGroup);
   }
   const auto bytes = encode_frame(f);
   return write(truth_, truth_seq_, f.t_ns, bytes, now_ns);
@@ -560,7 +561,7 @@ bool Recorder::record_transforms(std::int64_t t_ns, std::span<const Transform> t
                   " ns: negative time or non-finite value");
   if (tf_ == 0) {
     tf_ = writer_.add_channel(protobuf_schema_id(tf_schema_, "foxglove.FrameTransforms"), "/tf",
-                              kProtobufEncoding);
+                              kProtobufEncoding, {}, kDerivedChunkGroup);
   }
   return write(tf_, tf_seq_, t_ns, *bytes, now_ns);
 }
@@ -572,7 +573,7 @@ bool Recorder::record_bones(std::int64_t t_ns, std::span<const Bone> bones, std:
     return reject("bones at " + std::to_string(t_ns) + " ns: negative time or non-finite value");
   if (bones_ == 0) {
     bones_ = writer_.add_channel(protobuf_schema_id(scene_schema_, "foxglove.SceneUpdate"),
-                                 "/agent/bones", kProtobufEncoding);
+                                 "/agent/bones", kProtobufEncoding, {}, kDerivedChunkGroup);
   }
   return write(bones_, bones_seq_, t_ns, *bytes, now_ns);
 }
@@ -586,7 +587,7 @@ bool Recorder::record_root_pose(std::int64_t t_ns, const Transform& pose, std::i
                   " ns: negative time or non-finite value");
   if (root_ == 0) {
     root_ = writer_.add_channel(protobuf_schema_id(pose_schema_, "foxglove.PoseInFrame"),
-                                "/agent/root_pose", kProtobufEncoding);
+                                "/agent/root_pose", kProtobufEncoding, {}, kDerivedChunkGroup);
   }
   return write(root_, root_seq_, t_ns, *bytes, now_ns);
 }
@@ -596,7 +597,7 @@ bool Recorder::record_event(std::int64_t t_ns, EventKind kind, std::string_view 
   if (!recording()) return ++dropped_, false;
   if (events_ == 0) {
     events_ = writer_.add_channel(protobuf_schema_id(event_schema_, "demtrack.msg.Event"),
-                                  "/events", kProtobufEncoding);
+                                  "/events", kProtobufEncoding, {}, kReplayedChunkGroup);
   }
   const auto bytes = encode_event({t_ns, kind, std::string(source), std::string(message)});
   return write(events_, events_seq_, t_ns, bytes, now_ns);

@@ -233,6 +233,13 @@ struct DeviceInfo {
   std::string profile;  ///< device profile name, "" if none
 };
 
+/// The chunk groups a recording's channels are written in (Writer, "Chunk
+/// groups"): what replay plays, the raw packets and /events, apart from
+/// everything derived from them (samples, frames, ground truth, /tf, the
+/// Agent's bones and root pose), so a replay decompresses only the first.
+inline constexpr std::uint8_t kReplayedChunkGroup = 0;
+inline constexpr std::uint8_t kDerivedChunkGroup = 1;
+
 class Recorder {
  public:
   /// Starts a recording on `out` (see Writer for the options). Log times

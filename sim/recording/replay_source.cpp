@@ -111,11 +111,15 @@ std::unique_ptr<ReplaySource> ReplaySource::open(std::shared_ptr<const mcap::Rea
       s->device_ids_.push_back(dev);
     }
     s->device_of_channel_[id] = it->second;
+    s->played_channels_.push_back(id);
     if (const auto n = r.scanned_statistics().channel_message_counts.find(id);
         n != r.scanned_statistics().channel_message_counts.end())
       s->packet_count_ += static_cast<std::size_t>(n->second);
   }
 
+  if (s->options_.calibration_events)
+    for (const auto& [id, ch] : r.channels())
+      if (ch.topic == "/events") s->played_channels_.push_back(id);
   s->restart();
   if (s->next_) {
     s->has_entries_ = true;
@@ -193,7 +197,10 @@ void ReplaySource::restart() {
     skipped_packets_ = 0;
     first_skip_.clear();
   }
-  stream_ = std::make_unique<mcap::MessageStream>(*reader_, mcap::Order::log_time);
+  // Only the channels entry_of() plays: chunks of the others (a current
+  // recording's derived channels) are not even read.
+  stream_ =
+      std::make_unique<mcap::MessageStream>(*reader_, mcap::Order::log_time, played_channels_);
   fetch();
 }
 

@@ -34,7 +34,9 @@
 //
 // Memory: constant. The source keeps the reader and pulls one message at
 // a time from it (mcap::MessageStream: chunks decompressed when the merge
-// by log time reaches them, dropped after their last message); nothing is
+// by log time reaches them, dropped after their last message; only the
+// chunks holding the played channels, which a current recording keeps
+// apart from the derived ones, sim/recording/recording.hpp); nothing is
 // kept per packet. Opening reads the first and the last chunks (the
 // recording's first and last packet times); with a streaming reader
 // (mcap::ReaderOptions::streaming) nothing else, so a replay starts at
@@ -192,6 +194,7 @@ class ReplaySource {
   bool first_pass_done_ = false;   ///< a pass reached the end (counts are complete)
   std::int64_t clock_offset_ = 0;  ///< log time - recorded monotonic time
   std::map<std::uint16_t, std::uint16_t> device_of_channel_;  ///< packet channels
+  std::vector<std::uint16_t> played_channels_;  ///< packet and calibration event channels
   std::vector<std::string> device_ids_;
   bool finished_ = false;  ///< final advance of the current lap done
   std::size_t lap_index_ = 0;

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <functional>
 
@@ -317,6 +318,70 @@ TEST(ReplaySource, AStreamingReaderChangesNoBit) {
   reference->seek(half);
   EXPECT_EQ(play_all(*src), play_all(*reference));
   EXPECT_EQ(reader->error_count(), 0U);
+}
+
+// A current recording keeps the derived channels (here frames and /tf, as
+// a live station records them) in chunks of their own: a replay plays the
+// very frames of a packets-only file and never reads those chunks.
+TEST(ReplaySource, DerivedChannelsInTheirOwnChunksAreNotReadAndChangeNoBit) {
+  const Session& s = session();
+  auto mem = std::make_unique<mcap::MemoryOutput>();
+  mcap::MemoryOutput* raw = mem.get();
+  mcap::WriterOptions wo;
+  wo.chunk_size = std::uint64_t{16} * 1024;
+  std::vector<std::uint8_t> bytes;
+  {
+    mcap::Recorder rec(std::move(mem), wo);
+    std::string error;
+    ASSERT_TRUE(record_pipeline(rec, s.config, s.attached, {}, 0, error)) << error;
+    bool calibrated = false;
+    std::int64_t next_frame = 0;
+    for (const Packet& p : s.packets) {
+      if (!calibrated && p.t_ns > kCalibrationAt) {
+        rec.record_event(kCalibrationAt, mcap::EventKind::state, kCalibrationEventSource,
+                         *calibration_event_message(fusion::CalibrationPlan::standard()), p.t_ns);
+        calibrated = true;
+      }
+      rec.record_packet(p, p.t_ns);
+      if (p.t_ns >= next_frame) {
+        // A frame a little behind the packets, as the station writes them.
+        const std::int64_t t = std::max<std::int64_t>(0, p.t_ns - 3'000'000);
+        rec.record_frame({t, {{"wrist", {0.1, 0, 0, 0, 0, 0}, {}, 1}}}, p.t_ns);
+        const mcap::Transform tf[] = {
+            {"world", "wrist", Eigen::Vector3d(0, 0, 1), Eigen::Quaterniond::Identity()}};
+        rec.record_transforms(t, tf, p.t_ns);
+        next_frame = p.t_ns + kPeriod;
+      }
+    }
+    ASSERT_TRUE(rec.close());
+    bytes = raw->bytes();  // the recorder owns the output
+  }
+  mcap::ReaderOptions streaming;
+  streaming.streaming = true;
+  const auto reader = std::make_shared<const mcap::Reader>(mcap::Reader::open(bytes, streaming));
+  ASSERT_TRUE(reader->opened_from_summary());
+  std::vector<std::uint16_t> played;
+  std::size_t derived_chunks = 0;
+  for (const auto& [id, ch] : reader->channels()) {
+    if (ch.topic == "/frames" || ch.topic == "/tf") continue;
+    played.push_back(id);
+  }
+  for (const mcap::ChunkInfo& c : reader->chunks()) {
+    std::uint64_t played_bits = 0;
+    for (const std::uint16_t id : played) played_bits |= mcap::ChunkInfo::channel_bit(id);
+    derived_chunks += (c.channel_mask & played_bits) == 0 ? 1 : 0;
+  }
+  EXPECT_GT(derived_chunks, 0U);  // chunks holding frames and /tf only
+  const mcap::MessageStream packets_only(*reader, mcap::Order::log_time, played);
+  EXPECT_EQ(packets_only.chunks_to_load() + derived_chunks, reader->chunks().size());
+  std::string error;
+  auto src = ReplaySource::open(reader, fast_options(), error);
+  ASSERT_TRUE(src) << error;
+  std::vector<Digest> got;
+  src->run([&](const fusion::Frame& f) { got.push_back(digest(f)); });
+  EXPECT_EQ(got, direct());
+  EXPECT_EQ(src->calibration_events(), 1U);
+  EXPECT_EQ(reader->error_count(), 0U) << reader->first_error();
 }
 
 // The worker's ring at its smallest: the producer waits on a full ring at
