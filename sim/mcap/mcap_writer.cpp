@@ -409,7 +409,7 @@ bool Writer::close() {
   // The summary is built in one buffer; reserved at about its size, so
   // the chunk indexes (an hour's are tens of MB) are not copied again by
   // the buffer's growth, whose doubling would hold twice them at once.
-  std::size_t estimate = chunk_index_records_.size() + 64 * 1024;
+  std::size_t estimate = chunk_index_records_.size() + std::size_t{64} * 1024;
   for (const auto& sc : schemas_) estimate += sc.data.size() + sc.name.size() + 64;
   for (const auto& c : channels_) estimate += c.topic.size() + 256;
   estimate += (attachment_indexes_.size() + metadata_indexes_.size()) * 256;
