@@ -98,18 +98,24 @@ void Fuser::push(const GloveSample& s) {
     refilter(g);
     return;
   }
-  g.history.push_back(g.filter.update(s.host_ns, g.calibration.angles(s)));
+  filter_sample(g, s);
+}
+
+void Fuser::filter_sample(GloveTrack& g, const GloveSample& s) const {
+  if (config_.glove_sensor_noise > 0) {
+    const auto noise = g.calibration.angle_noise(s, config_.glove_sensor_noise);
+    g.history.push_back(g.filter.update(s.host_ns, g.calibration.angles(s), &noise));
+  } else {
+    g.history.push_back(g.filter.update(s.host_ns, g.calibration.angles(s)));
+  }
   while (g.history.size() > kGloveStatesKept) g.history.pop_front();
 }
 
-void Fuser::refilter(GloveTrack& g) {
+void Fuser::refilter(GloveTrack& g) const {
   g.filtered_with = g.calibration;
   g.filter.reset();
   g.history.clear();
-  for (const GloveSample& s : g.samples) {
-    g.history.push_back(g.filter.update(s.host_ns, g.calibration.angles(s)));
-    while (g.history.size() > kGloveStatesKept) g.history.pop_front();
-  }
+  for (const GloveSample& s : g.samples) filter_sample(g, s);
 }
 
 std::optional<GloveSample> Fuser::latest_glove(skel::Side side) const {

@@ -81,6 +81,11 @@ struct FuserConfig {
   std::int64_t glove_max_prediction_ns = 50'000'000;
   /// The gloves' angle and rate filter (glove_rate_filter.hpp).
   GloveRateFilterParams glove_filter;
+  /// 1σ noise of a glove's normalized reading (fraction of full scale),
+  /// carried through the calibration's local gain into each angle's noise
+  /// for the rate filter (GloveCalibration::angle_noise); 0: the filter's
+  /// fixed angle_noise alone.
+  double glove_sensor_noise = 0.002;
 };
 
 /// The result of a static-pose calibration, per IMU binding.
@@ -157,7 +162,9 @@ class Fuser {
     std::deque<GloveState> history;   // filtered, host ns
     bool bound = false;
   };
-  static void refilter(GloveTrack& g);
+  void refilter(GloveTrack& g) const;
+  /// One raw sample through g's calibration and rate filter into its history.
+  void filter_sample(GloveTrack& g, const GloveSample& s) const;
   std::optional<std::size_t> imu_binding(const std::string& device, std::uint8_t sensor) const;
   std::optional<GloveState> glove_at(const GloveTrack& g, std::int64_t t_ns,
                                      PoseSource* source) const;

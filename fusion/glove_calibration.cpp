@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 namespace demtrack::fusion {
@@ -254,6 +255,35 @@ anat::HandAngles GloveCalibration::angles(const GloveSample& s) const {
   if (const auto abd = value(S::thumb_index)) h.thumb.cmc_abduction = *abd;
   if (const auto palm = value(S::thumb_palm)) h.thumb.cmc_flexion = *palm;
   return h;
+}
+
+std::array<double, sizeof(anat::HandAngles) / sizeof(double)> GloveCalibration::angle_noise(
+    const GloveSample& s, double sensor_noise) const {
+  constexpr std::size_t kAngles = sizeof(anat::HandAngles) / sizeof(double);
+  static_assert(sizeof(anat::HandAngles) == kAngles * sizeof(double), "HandAngles: doubles only");
+  const auto values = [](const anat::HandAngles& h) {
+    std::array<double, kAngles> v{};
+    std::memcpy(v.data(), &h, sizeof h);
+    return v;
+  };
+  // Each sensor's part by a central difference over a step small against
+  // the curves' knot spacing.
+  constexpr double kStep = 1e-4;
+  std::array<double, kAngles> variance{};
+  for (std::size_t i = 0; i < kGloveSensorCount; ++i) {
+    if (!s.present.test(i) || !std::isfinite(s.normalized[i])) continue;
+    GloveSample up = s, down = s;
+    up.normalized[i] += kStep;
+    down.normalized[i] -= kStep;
+    const auto a = values(angles(up)), b = values(angles(down));
+    for (std::size_t k = 0; k < kAngles; ++k) {
+      const double gain = (a[k] - b[k]) / (2 * kStep);
+      variance[k] += gain * gain * sensor_noise * sensor_noise;
+    }
+  }
+  std::array<double, kAngles> sigma{};
+  for (std::size_t k = 0; k < kAngles; ++k) sigma[k] = std::sqrt(variance[k]);
+  return sigma;
 }
 
 std::string GloveCalibration::serialize() const {

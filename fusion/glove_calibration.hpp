@@ -53,6 +53,15 @@ class GloveCalibration {
   /// corresponding angles at the open-hand reference (or coupled values).
   anat::HandAngles angles(const GloveSample& s) const;
 
+  /// Per joint angle (in HandAngles' order, rad) the 1σ error that a
+  /// normalized noise of `sensor_noise` (1σ, each present sensor alike and
+  /// independent) makes in angles(s): the noise through the curves' local
+  /// gain and the coupling. Where a curve is steep (two poses' readings
+  /// close together, e.g. near the converter's limit) a count of noise is
+  /// a degree, and the rate filter must trust that angle less.
+  std::array<double, sizeof(anat::HandAngles) / sizeof(double)> angle_noise(
+      const GloveSample& s, double sensor_noise) const;
+
   /// The curve of one sensor: (normalized value, angle rad) knots.
   const std::vector<std::pair<double, double>>& curve(GloveSensor s) const {
     return curves_[static_cast<std::size_t>(s)];

@@ -1,5 +1,6 @@
 #include "fusion/glove_rate_filter.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -87,13 +88,13 @@ void GloveRateFilter::restart(std::int64_t t_ns, const anat::HandAngles& measure
   }
 }
 
-const GloveState& GloveRateFilter::update(std::int64_t t_ns, const anat::HandAngles& measured) {
+const GloveState& GloveRateFilter::update(std::int64_t t_ns, const anat::HandAngles& measured,
+                                          const std::array<double, kHandAngleCount>* noise) {
   const std::int64_t gap = t_ns - state_.t_ns;
   if (!started_ || gap <= 0 || gap > params_.max_gap_ns) {
     restart(t_ns, measured);
     return state_;
   }
-  const double r = params_.angle_noise * params_.angle_noise;
   const double dt = static_cast<double>(gap) * 1e-9;
   const std::array<double, 2> q{params_.steady_accel_psd, params_.agile_accel_psd};
   // π[i][j]: from model i to model j over dt (exponential dwell times).
@@ -103,6 +104,8 @@ const GloveState& GloveRateFilter::update(std::int64_t t_ns, const anat::HandAng
   Values angle{}, rate{};
   const Values z = values(measured);
   for (std::size_t i = 0; i < kAngles; ++i) {
+    const double sigma = std::max(params_.angle_noise, noise ? (*noise)[i] : 0.0);
+    const double r = sigma * sigma;
     AngleModels& m = models_[i];
     // Mixing: each model starts from the others' estimates weighted by
     // the probability that the finger came from them.

@@ -55,8 +55,10 @@ struct GloveRateFilterParams {
   double steady_dwell_s = 3.0;
   double agile_dwell_s = 0.2;
   /// 1σ of one report's angle error, rad (the glove's noise after its
-  /// calibration's gain; ≈ 0.2°).
-  double angle_noise = 0.004;
+  /// calibration's gain; ≈ 0.2°); with update()'s per-angle noise, its
+  /// floor. (0.003 with the fuser's per-angle noise: chosen on scripted
+  /// sessions and the dev clips of three seeds together.)
+  double angle_noise = 0.003;
   /// 1σ of the rate assumed at the first report or after a gap, rad/s.
   double initial_rate = 2.0;
   /// Reports further apart than this (ns) restart the filter: the hand
@@ -98,8 +100,12 @@ class GloveRateFilter {
   explicit GloveRateFilter(GloveRateFilterParams params = {});
 
   /// One report's measured angles at t_ns (after the last one's); returns
-  /// the filtered state at t_ns.
-  const GloveState& update(std::int64_t t_ns, const anat::HandAngles& measured);
+  /// the filtered state at t_ns. `noise`, when given: per angle (in
+  /// HandAngles' order) the 1σ of this report's angle error, rad — the
+  /// sensor's noise through the calibration's local gain, large where the
+  /// response curve is steep; params' angle_noise is its floor.
+  const GloveState& update(std::int64_t t_ns, const anat::HandAngles& measured,
+                           const std::array<double, kHandAngleCount>* noise = nullptr);
   /// Forgets everything: the next report starts afresh.
   void reset() { started_ = false; }
 

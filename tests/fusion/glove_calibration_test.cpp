@@ -76,5 +76,25 @@ TEST(GloveCalibration, AParabolaThatWouldFoldIsNotUsed) {
   }
 }
 
+TEST(GloveCalibration, AnglesNoiseIsTheSensorsThroughTheLocalGain) {
+  // Open 0.1, grip 0.5, fist 0.55 (the parabola would fold: the chords):
+  // 1 rad over 0.4 from open to grip, 0.35 rad over 0.05 from grip to fist,
+  // so a count of noise moves the angle 2.8× as far near the fist.
+  const GloveCalibration c = calibrated(0.1, 0.5, 0.55);
+  constexpr double kNoise = 0.002;
+  constexpr std::size_t kIndexMcp = 4;  // after the thumb's four angles
+  for (const double v : {0.2, 0.3, 0.52, 0.54}) {
+    const double gain = (index_mcp(c, v + 1e-6) - index_mcp(c, v - 1e-6)) / 2e-6;
+    EXPECT_NEAR(c.angle_noise(reading(v), kNoise)[kIndexMcp], kNoise * gain, 1e-6) << v;
+  }
+  EXPECT_NEAR(c.angle_noise(reading(0.54), kNoise)[kIndexMcp], kNoise * 0.35 / 0.05, 1e-6);
+  EXPECT_NEAR(c.angle_noise(reading(0.2), kNoise)[kIndexMcp], kNoise * 1.0 / 0.4, 1e-6);
+  // PIP follows MCP on a glove without the far sensor: the same noise;
+  // the little finger's angles come from no sensor here: none.
+  EXPECT_NEAR(c.angle_noise(reading(0.3), kNoise)[kIndexMcp + 1],
+              c.angle_noise(reading(0.3), kNoise)[kIndexMcp], 1e-9);
+  EXPECT_EQ(c.angle_noise(reading(0.3), kNoise)[16], 0.0);
+}
+
 }  // namespace
 }  // namespace demtrack::fusion

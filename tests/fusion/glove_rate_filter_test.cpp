@@ -151,5 +151,29 @@ TEST(GloveRateFilter, AStillFingerIsQuietAndAStartIsFollowed) {
   EXPECT_LT(quiet, noisy / 3) << "still finger: " << quiet << " vs " << noisy << " rad/s";
 }
 
+TEST(GloveRateFilter, ANoisierAngleIsTrustedLess) {
+  // Two still fingers with the same noise on their readings; the filter
+  // is told the second's angle is 5× noisier (a steep stretch of its
+  // calibration curve): its rate must be quieter than the first's, which
+  // is filtered with the fixed angle noise.
+  GloveRateFilter filter;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  std::array<double, kHandAngleCount> sigma{};
+  constexpr std::size_t kMiddleMcp = 8;  // the thumb's four angles, the index's, then this
+  sigma[kMiddleMcp] = 0.02;
+  double trusted = 0, distrusted = 0;
+  for (int k = 0; k < 300; ++k) {
+    anat::HandAngles z = ramp(0.4, 0, 0);
+    z.fingers[0].mcp_flexion += noise(rng);
+    z.fingers[1].mcp_flexion += noise(rng);
+    const GloveState& s = filter.update(k * kPeriod, z, &sigma);
+    if (k < 75) continue;
+    trusted += std::pow(s.rate.fingers[0].mcp_flexion, 2);
+    distrusted += std::pow(s.rate.fingers[1].mcp_flexion, 2);
+  }
+  EXPECT_LT(std::sqrt(distrusted), std::sqrt(trusted) / 2);
+}
+
 }  // namespace
 }  // namespace demtrack::fusion
