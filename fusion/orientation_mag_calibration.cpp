@@ -301,10 +301,10 @@ std::optional<MagSphere> MagSphereFit::fit(const MagSphereOptions& o, std::strin
   // lie on one sphere, again from the robust start.
   const char* why = nullptr;
   std::vector<bool> allowed(samples_.size(), true);
+  std::optional<MagWorldTrim> world;
   if (o.world_trim && q_.size() == samples_.size()) {
-    if (auto world = trim_to_world_field(samples_, q_, o.world)) {
-      allowed = std::move(world->keep);
-    }
+    world = trim_to_world_field(samples_, q_, o.world);
+    if (world) allowed = world->keep;
   }
   std::vector<bool> keep(samples_.size(), true);
   auto s = fit_from(samples_, keep, allowed, centre, o, why);
@@ -314,6 +314,21 @@ std::optional<MagSphere> MagSphereFit::fit(const MagSphereOptions& o, std::strin
       s = fit_from(samples_, keep, allowed, centre, o, why);
       if (s) s->robust = true;
     }
+  }
+  // Readings left out thin the orientations the sphere and the ellipsoid
+  // see; the world-frame fit also uses each reading's direction (see
+  // MagSphereOptions::world_trim).
+  if (world && world->kept < samples_.size() && world->kept >= o.min_samples &&
+      world->median_residual <= o.max_rms_fraction * world->field.norm()) {
+    if (!s) {
+      s.emplace();
+      s->radius = world->field.norm();
+      s->used = world->kept;
+      keep = world->keep;
+    }
+    s->offset = world->offset;
+    s->correction = world->correction;
+    s->world = true;
   }
   if (!s) return fail(why);
   if (o.align_to_gravity) {

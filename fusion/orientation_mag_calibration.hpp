@@ -92,7 +92,15 @@ struct MagSphereOptions {
   /// With the 6D orientation given per reading: fit only the readings
   /// that agree with one field in the world frame
   /// (orientation_mag_world_trim.hpp), so that a transient field during
-  /// the calibration neither pulls the centre nor rejects the fit.
+  /// the calibration neither pulls the centre nor rejects the fit. When
+  /// that left readings out, the world-frame fit's own offset and
+  /// correction are the result (if its median residual is within
+  /// max_rms_fraction of the field): it uses each reading's direction as
+  /// well as its length, so the orientations taken away thin it less than
+  /// they thin the sphere or the ellipsoid. On the disturbed IMUs of a
+  /// simulated trainee (scripted seed 303) its offsets were 0.2–0.6 µT
+  /// from the truth, the ellipsoid's 0.3–1.1 µT; run-mocap's arm mean over
+  /// seeds 1–3 went from 1.07° to 0.91°.
   bool world_trim = true;
   MagWorldTrimOptions world;
 };
@@ -104,8 +112,11 @@ struct MagSphere {
   /// readings determine one (see MagSphereOptions); times the gravity
   /// alignment's rotation when there is one (then not symmetric).
   Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
-  bool ellipsoid = false;   ///< the correction came from an ellipsoid fit
-  bool robust = false;      ///< from the robust restart (see the file comment)
+  bool ellipsoid = false;  ///< the correction came from an ellipsoid fit
+  bool robust = false;     ///< from the robust restart (see the file comment)
+  /// Offset and correction from the world-frame fit, which had left out
+  /// readings (see MagSphereOptions::world_trim).
+  bool world = false;
   double radius = 0;        ///< |B| as measured
   double rms_residual = 0;  ///< of |m − b| − r over the kept readings
   double offset_sigma = 0;  ///< standard error of b in its worst direction

@@ -150,11 +150,12 @@ std::optional<Model> least_squares(const Readings& d, const std::vector<bool>& k
 // The readings within the limit of `x`: o.median_factor median residuals,
 // at least o.min_fraction of the field.
 std::size_t inliers(const Readings& d, const Model& x, const MagWorldTrimOptions& o,
-                    std::vector<bool>& keep, double& limit) {
+                    std::vector<bool>& keep, double& limit, double& median_residual) {
   std::vector<double> r(d.size());
   for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.residual(x, i);
   std::vector<double> sorted = r;
-  limit = std::max(o.median_factor * median(sorted), o.min_fraction * x.field.norm());
+  median_residual = median(sorted);
+  limit = std::max(o.median_factor * median_residual, o.min_fraction * x.field.norm());
   std::size_t kept = 0;
   for (std::size_t i = 0; i < d.size(); ++i) {
     keep[i] = r[i] <= limit;
@@ -177,16 +178,17 @@ std::optional<MagWorldTrim> trim_to_world_field(const std::vector<Eigen::Vector3
   // Two refinements: least squares over what the current solution
   // explains, then the limit again from the better solution.
   for (int pass = 0; pass < 2; ++pass) {
-    out.kept = inliers(d, *x, o, out.keep, out.limit);
+    out.kept = inliers(d, *x, o, out.keep, out.limit, out.median_residual);
     auto refined = least_squares(d, out.keep);
     if (!refined) return std::nullopt;
     x = refined;
   }
-  out.kept = inliers(d, *x, o, out.keep, out.limit);
+  out.kept = inliers(d, *x, o, out.keep, out.limit, out.median_residual);
   const Eigen::FullPivLU<Eigen::Matrix3d> w(x->w);
   if (!w.isInvertible()) return std::nullopt;
   out.offset = w.solve(x->c);
   out.field = x->field;
+  out.correction = x->w;
   return out;
 }
 

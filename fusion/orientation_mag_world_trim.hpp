@@ -49,8 +49,10 @@ struct MagWorldTrim {
   std::vector<bool> keep;                            ///< per reading: agrees with one world field
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< hard iron b, sensor frame
   Eigen::Vector3d field = Eigen::Vector3d::Zero();   ///< B₀, 6D world frame
+  Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();  ///< soft-iron W
   std::size_t kept = 0;
-  double limit = 0;  ///< the world residual above which a reading is left out
+  double limit = 0;            ///< the world residual above which a reading is left out
+  double median_residual = 0;  ///< of the final solution, over all readings
 };
 
 /// nullopt when no three readings determine the model (orientations that

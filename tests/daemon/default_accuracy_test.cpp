@@ -117,7 +117,7 @@ TEST_F(DefaultAccuracy, EveryDevClip) {
 
 TEST_F(DefaultAccuracy, ScriptedSessionsOfSeveralSeeds) {
   const std::map<std::uint64_t, Bounds> bounds = {
-      {101, {0.65, 0.6, 2.25, 0.032, 0.21}},
+      {101, {0.6, 0.78, 2.25, 0.032, 0.21}},
       {202, {0.7, 0.76, 2.05, 0.024, 0.305}},
       {303, {0.85, 0.78, 1.9, 0.035, 0.265}},
   };

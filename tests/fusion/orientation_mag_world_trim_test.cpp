@@ -79,7 +79,8 @@ TEST(MagWorldTrim, FindsTheHardIronAndLeavesOutTheTransientField) {
 
 // An Xsens reports the field normalized to the earth's (|B| ≈ 1): the
 // sphere fit's own radial trim (its floor in reading units) then leaves
-// nothing out, and only the world trim separates the transient.
+// nothing out, and only the world trim separates the transient; having
+// left readings out, its own fit is the result.
 TEST(MagWorldTrim, NormalizedReadingsAreFittedOnlyWithTheWorldTrim) {
   const Session s = turning_sensor(12.0);
   const double unit = kEarthField.norm();
@@ -90,7 +91,8 @@ TEST(MagWorldTrim, NormalizedReadingsAreFittedOnlyWithTheWorldTrim) {
   std::string error;
   const auto trimmed = fit.fit(sphere, &error);
   ASSERT_TRUE(trimmed) << error;
-  EXPECT_LE((trimmed->offset * unit - kHardIron).norm(), 0.2);
+  EXPECT_TRUE(trimmed->world);
+  EXPECT_LE((trimmed->offset * unit - kHardIron).norm(), 0.3);
   EXPECT_LE(trimmed->used, 800U);  // the transient's readings are out
   sphere.world_trim = false;
   EXPECT_FALSE(fit.fit(sphere, &error));

@@ -402,8 +402,11 @@ TEST(FusionAccuracy, ArmJointsWithinTheMeasuredBound) {
 // heading to the segment above. How much that gives depends on how far
 // the forearm IMU's heading is off its upper arm's after the calibration:
 // measured over three rigs (2024, 101, 202; motion seed 77), forearm RMSE
-// with and without the correction: 0.74/0.87 against 0.62/0.91, 0.46/0.82
-// against 0.45/1.57, 0.61/0.89 against 0.61/1.50 (left/right, deg).
+// with and without the correction: 0.67/0.81 against 0.57/0.86, 0.47/0.69
+// against 0.72/1.11, 0.62/0.57 against 0.64/0.71 (left/right, deg), a
+// mean of 0.64 against 0.77. (Before the magnetometer calibration's
+// world-frame trim the headings were further apart after calibration and
+// the correction gained more: 0.73 against 0.94.)
 TEST(FusionAccuracy, TwoAxisJointsCorrectTheForearmsHeading) {
   double on_sum = 0, off_sum = 0;
   for (const std::uint64_t rig : {kRigSeed, std::uint64_t{101}, std::uint64_t{202}}) {
@@ -425,7 +428,7 @@ TEST(FusionAccuracy, TwoAxisJointsCorrectTheForearmsHeading) {
     for (const char* name : {"left_upper_arm", "right_upper_arm"})
       EXPECT_EQ(on.arm.rmse_deg(name), off.arm.rmse_deg(name)) << rig << " " << name;
   }
-  EXPECT_LT(on_sum / 6, off_sum / 6 - 0.15) << "mean forearm RMSE over the rigs (deg)";
+  EXPECT_LT(on_sum / 6, off_sum / 6 - 0.08) << "mean forearm RMSE over the rigs (deg)";
 }
 
 // Where the arm errors come from (printed, for the report): per IMU the
