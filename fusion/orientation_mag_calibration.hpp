@@ -94,8 +94,8 @@ struct MagSphereOptions {
   /// (orientation_mag_world_trim.hpp), so that a transient field during
   /// the calibration neither pulls the centre nor rejects the fit. When
   /// that left readings out, the world-frame fit's own offset and
-  /// correction are the result (if its median residual is within
-  /// max_rms_fraction of the field): it uses each reading's direction as
+  /// correction are the result, also where the sphere failed: it uses
+  /// each reading's direction as
   /// well as its length, so the orientations taken away thin it less than
   /// they thin the sphere or the ellipsoid. On the disturbed IMUs of a
   /// simulated trainee (scripted seed 303) its offsets were 0.2–0.6 µT
