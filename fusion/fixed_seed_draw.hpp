@@ -3,6 +3,8 @@
 // every run.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 
@@ -17,6 +19,20 @@ class FixedSeedDraw {
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
     return static_cast<std::size_t>((z ^ (z >> 31)) % n);
+  }
+
+  /// K different indices in [0, n), in the order drawn; n >= K (fewer
+  /// indices than K cannot be distinct: the draw would not end).
+  template <std::size_t K>
+  std::array<std::size_t, K> distinct(std::size_t n) {
+    std::array<std::size_t, K> idx{};
+    for (std::size_t k = 0; k < K; ++k) {
+      const auto drawn = idx.begin() + static_cast<std::ptrdiff_t>(k);
+      do {
+        idx[k] = below(n);
+      } while (std::find(idx.begin(), drawn, idx[k]) != drawn);
+    }
+    return idx;
   }
 
  private:

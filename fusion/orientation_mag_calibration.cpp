@@ -172,13 +172,7 @@ std::optional<std::vector<bool>> robust_inliers(const std::vector<Eigen::Vector3
   Eigen::Vector3d best_b = Eigen::Vector3d::Zero();
   double best_radius = 0;
   for (std::size_t t = 0; t < trials; ++t) {
-    std::array<std::size_t, 4> idx{};
-    for (std::size_t k = 0; k < 4; ++k) {
-      const auto used = idx.begin() + static_cast<std::ptrdiff_t>(k);
-      do {
-        idx[k] = draw.below(n);
-      } while (std::find(idx.begin(), used, idx[k]) != used);
-    }
+    const auto idx = draw.distinct<4>(n);
     Eigen::Matrix4d a;
     Eigen::Vector4d rhs;
     for (int k = 0; k < 4; ++k) {
@@ -319,16 +313,27 @@ std::optional<MagSphere> MagSphereFit::fit(const MagSphereOptions& o, std::strin
   // see; the world-frame fit also uses each reading's direction (see
   // MagSphereOptions::world_trim). Also where the sphere failed: on
   // run-mocap seed 3 those fits took the arm mean from 1.41° to 0.99°.
+  // It is judged by the sphere's own tests, on its own residual and
+  // standard error; refused, the sphere's result (if any) stands.
   if (world && world->kept < samples_.size() && world->kept >= o.min_samples) {
-    if (!s) {
-      s.emplace();
-      s->radius = world->field.norm();
+    const double field = world->field.norm();
+    if (!(world->offset_sigma <= o.max_offset_sigma)) {
+      if (!s) why = "the orientations do not determine the world-frame fit";
+    } else if (!(world->rms_residual <= o.max_rms_fraction * field)) {
+      if (!s) why = "the readings do not agree with one field in the world frame";
+    } else {
+      if (!s) s.emplace();
+      s->offset = world->offset;
+      s->correction = world->correction;
+      s->radius = field;
+      s->rms_residual = world->rms_residual;
+      s->offset_sigma = world->offset_sigma;
       s->used = world->kept;
+      s->ellipsoid = false;
+      s->robust = false;
+      s->world = true;
       keep = world->keep;
     }
-    s->offset = world->offset;
-    s->correction = world->correction;
-    s->world = true;
   }
   if (!s) return fail(why);
   if (o.align_to_gravity) {

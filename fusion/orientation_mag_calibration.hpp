@@ -100,7 +100,9 @@ struct MagSphereOptions {
   /// they thin the sphere or the ellipsoid. On the disturbed IMUs of a
   /// simulated trainee (scripted seed 303) its offsets were 0.2–0.6 µT
   /// from the truth, the ellipsoid's 0.3–1.1 µT; run-mocap's arm mean over
-  /// seeds 1–3 went from 1.07° to 0.91°.
+  /// seeds 1–3 went from 1.07° to 0.91°. That result must pass the
+  /// sphere's tests too (max_offset_sigma, max_rms_fraction), on the
+  /// world fit's own standard error and residual.
   bool world_trim = true;
   MagWorldTrimOptions world;
 };
@@ -115,10 +117,13 @@ struct MagSphere {
   bool ellipsoid = false;  ///< the correction came from an ellipsoid fit
   bool robust = false;     ///< from the robust restart (see the file comment)
   /// Offset and correction from the world-frame fit, which had left out
-  /// readings (see MagSphereOptions::world_trim).
+  /// readings (see MagSphereOptions::world_trim); the figures below are
+  /// then that fit's.
   bool world = false;
-  double radius = 0;        ///< |B| as measured
-  double rms_residual = 0;  ///< of |m − b| − r over the kept readings
+  double radius = 0;  ///< |B| as measured
+  /// Over the kept readings: of |m − b| − r (sphere), |W (m − b)| − r
+  /// (ellipsoid), or the world residual per axis (world).
+  double rms_residual = 0;
   double offset_sigma = 0;  ///< standard error of b in its worst direction
   std::size_t used = 0;     ///< readings kept in the final pass
   /// The rotation part found from gravity (already in `correction`), or

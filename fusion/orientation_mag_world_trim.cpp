@@ -1,6 +1,7 @@
 #include "fusion/orientation_mag_world_trim.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <algorithm>
@@ -99,13 +100,7 @@ std::optional<Model> robust_start(const Readings& d, const MagWorldTrimOptions& 
   double best = INFINITY;
   std::optional<Model> out;
   for (std::size_t t = 0; t < o.trials; ++t) {
-    std::array<std::size_t, kMinimal> idx{};
-    for (std::size_t k = 0; k < kMinimal; ++k) {
-      const auto used = idx.begin() + static_cast<std::ptrdiff_t>(k);
-      do {
-        idx[k] = draw.below(n);
-      } while (std::find(idx.begin(), used, idx[k]) != used);
-    }
+    const auto idx = draw.distinct<kMinimal>(n);
     MinimalRows a;
     Eigen::Matrix<double, 3 * kMinimal, 1> y;
     for (std::size_t k = 0; k < kMinimal; ++k) {
@@ -126,6 +121,17 @@ std::optional<Model> robust_start(const Readings& d, const MagWorldTrimOptions& 
     }
   }
   return out;
+}
+
+// The normal matrix Σ A_iᵀ A_i of the kept readings.
+MatrixXx normal_matrix(const Readings& d, const std::vector<bool>& keep) {
+  MatrixXx n = MatrixXx::Zero();
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    if (!keep[i]) continue;
+    const Rows a = d.a(i);
+    n += a.transpose() * a;
+  }
+  return n;
 }
 
 std::optional<Model> least_squares(const Readings& d, const std::vector<bool>& keep) {
@@ -150,18 +156,46 @@ std::optional<Model> least_squares(const Readings& d, const std::vector<bool>& k
 // The readings within the limit of `x`: o.median_factor median residuals,
 // at least o.min_fraction of the field.
 std::size_t inliers(const Readings& d, const Model& x, const MagWorldTrimOptions& o,
-                    std::vector<bool>& keep, double& limit, double& median_residual) {
+                    std::vector<bool>& keep, double& limit) {
   std::vector<double> r(d.size());
   for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.residual(x, i);
   std::vector<double> sorted = r;
-  median_residual = median(sorted);
-  limit = std::max(o.median_factor * median_residual, o.min_fraction * x.field.norm());
+  limit = std::max(o.median_factor * median(sorted), o.min_fraction * x.field.norm());
   std::size_t kept = 0;
   for (std::size_t i = 0; i < d.size(); ++i) {
     keep[i] = r[i] <= limit;
     kept += keep[i] ? 1 : 0;
   }
   return kept;
+}
+
+// The per-axis RMS residual of the kept readings and the offset's
+// worst-direction standard error: cov(x) = σ² N⁻¹ with σ² the residual
+// variance per row; b = W⁻¹ c, so db = W⁻¹ (dc − dW b).
+void diagnostics(const Readings& d, const Model& x, std::size_t kept, const Eigen::Vector3d& b,
+                 MagWorldTrim& out) {
+  double sum = 0;
+  for (std::size_t i = 0; i < d.size(); ++i)
+    if (out.keep[i]) sum += std::pow(d.residual(x, i), 2);
+  const double rows = 3.0 * static_cast<double>(kept);
+  out.rms_residual = std::sqrt(sum / rows);
+  out.offset_sigma = INFINITY;
+  if (rows <= kUnknowns) return;
+  const Eigen::LDLT<MatrixXx> ldlt(normal_matrix(d, out.keep));
+  if (ldlt.info() != Eigen::Success) return;
+  const MatrixXx cov = (sum / (rows - kUnknowns)) * ldlt.solve(MatrixXx::Identity());
+  const Eigen::Matrix3d w_inv = x.w.inverse();
+  Eigen::Matrix<double, 3, kUnknowns> j = Eigen::Matrix<double, 3, kUnknowns>::Zero();
+  for (std::size_t k = 0; k < kFreeEntries.size(); ++k) {
+    Eigen::Matrix3d dw = Eigen::Matrix3d::Zero();
+    dw(kFreeEntries[k].first, kFreeEntries[k].second) = 1;
+    if (k == 0 || k == 4) dw(2, 2) = -1;  // E₂₂ = −E₀₀ − E₁₁
+    j.col(static_cast<Eigen::Index>(k)) = -w_inv * (dw * b);
+  }
+  j.middleCols<3>(8) = w_inv;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(j * cov * j.transpose());
+  const double sigma = std::sqrt(std::max(0.0, eig.eigenvalues().maxCoeff()));
+  if (std::isfinite(sigma)) out.offset_sigma = sigma;
 }
 
 }  // namespace
@@ -178,17 +212,18 @@ std::optional<MagWorldTrim> trim_to_world_field(const std::vector<Eigen::Vector3
   // Two refinements: least squares over what the current solution
   // explains, then the limit again from the better solution.
   for (int pass = 0; pass < 2; ++pass) {
-    out.kept = inliers(d, *x, o, out.keep, out.limit, out.median_residual);
+    out.kept = inliers(d, *x, o, out.keep, out.limit);
     auto refined = least_squares(d, out.keep);
     if (!refined) return std::nullopt;
     x = refined;
   }
-  out.kept = inliers(d, *x, o, out.keep, out.limit, out.median_residual);
+  out.kept = inliers(d, *x, o, out.keep, out.limit);
   const Eigen::FullPivLU<Eigen::Matrix3d> w(x->w);
   if (!w.isInvertible()) return std::nullopt;
   out.offset = w.solve(x->c);
   out.field = x->field;
   out.correction = x->w;
+  diagnostics(d, *x, out.kept, out.offset, out);
   return out;
 }
 

@@ -34,7 +34,7 @@
 namespace demtrack::fusion {
 
 struct MagWorldTrimOptions {
-  std::size_t trials = 200;  ///< three-reading solutions tried (fixed-seed draws)
+  std::size_t trials = 200;  ///< six-reading solutions tried (fixed-seed draws)
   /// A reading is kept when its world residual is within this many
   /// median residuals of the solution (the length of 3-D Gaussian noise
   /// passes 2.5 medians, 3.85 σ, in 2 readings of 1000) ...
@@ -51,11 +51,17 @@ struct MagWorldTrim {
   Eigen::Vector3d field = Eigen::Vector3d::Zero();   ///< B₀, 6D world frame
   Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();  ///< soft-iron W
   std::size_t kept = 0;
-  double limit = 0;            ///< the world residual above which a reading is left out
-  double median_residual = 0;  ///< of the final solution, over all readings
+  double limit = 0;  ///< the world residual above which a reading is left out
+  /// RMS world residual of the kept readings per axis (|r|²/3 averaged):
+  /// comparable with a sphere fit's radial residual, the sensor noise σ.
+  double rms_residual = 0;
+  /// Standard error of `offset` in its worst direction, from the least
+  /// squares' normal matrix (the offset's dependence on the soft-iron
+  /// entries included): large where the orientations leave it free.
+  double offset_sigma = 0;
 };
 
-/// nullopt when no three readings determine the model (orientations that
+/// nullopt when no six readings determine the model (orientations that
 /// do not turn) or the inputs differ in length.
 std::optional<MagWorldTrim> trim_to_world_field(const std::vector<Eigen::Vector3d>& m,
                                                 const std::vector<Eigen::Quaterniond>& q,

@@ -19,6 +19,7 @@ namespace {
 
 const Eigen::Vector3d kEarthField(0.0, 20.0, -40.0);  // µT, ENU
 const Eigen::Vector3d kHardIron(3.0, -2.0, 1.5);      // µT, sensor frame
+constexpr double kNoise = 0.25;                       // µT per axis
 
 struct Session {
   std::vector<Eigen::Vector3d> m;     // readings, sensor frame
@@ -31,9 +32,9 @@ struct Session {
 // 1.5° over the session (gyro bias); a tool with a field along the earth
 // field's direction (off the sphere, not along it) is brought near and
 // taken away over readings 300–600, sin²-shaped, `peak` µT at most.
-Session turning_sensor(double peak, std::uint32_t seed = 5) {
+Session turning_sensor(double peak, std::uint32_t seed = 5, double noise = kNoise) {
   std::mt19937 rng(seed);
-  std::normal_distribution<double> n(0.0, 0.25);
+  std::normal_distribution<double> n(0.0, noise);
   Session s;
   const int count = 1000;
   for (int i = 0; i < count; ++i) {
@@ -70,6 +71,8 @@ TEST(MagWorldTrim, FindsTheHardIronAndLeavesOutTheTransientField) {
   }
   EXPECT_EQ(disturbed_kept, 0U);
   EXPECT_LE(clean_dropped, clean / 50);  // noise alone keeps 98 % or more
+  // What is kept is the sensor noise (the trim cuts its tail a little).
+  EXPECT_NEAR(trim->rms_residual, kNoise, 0.03);
   // Deterministic.
   const auto again = trim_to_world_field(s.m, s.q);
   ASSERT_TRUE(again);
@@ -94,6 +97,11 @@ TEST(MagWorldTrim, NormalizedReadingsAreFittedOnlyWithTheWorldTrim) {
   EXPECT_TRUE(trimmed->world);
   EXPECT_LE((trimmed->offset * unit - kHardIron).norm(), 0.3);
   EXPECT_LE(trimmed->used, 800U);  // the transient's readings are out
+  // The figures are the world fit's, not the failed sphere's.
+  EXPECT_NEAR(trimmed->rms_residual * unit, kNoise, 0.03);
+  EXPECT_GT(trimmed->offset_sigma, 0.0);
+  EXPECT_LE(trimmed->offset_sigma * unit, 0.1);
+  EXPECT_FALSE(trimmed->ellipsoid);
   sphere.world_trim = false;
   EXPECT_FALSE(fit.fit(sphere, &error));
   EXPECT_EQ(error, "the readings do not lie on a sphere");
@@ -105,6 +113,38 @@ TEST(MagWorldTrim, WithoutADisturbanceNearlyEverythingIsKept) {
   ASSERT_TRUE(trim);
   EXPECT_GE(trim->kept, 980U);
   EXPECT_LE((trim->offset - kHardIron).norm(), 0.1);
+  // The standard error says how far the offset is: 1000 readings of
+  // 0.25 µT noise pin it to a few hundredths, and the error is within a
+  // few of them.
+  EXPECT_GT(trim->offset_sigma, 0.005);
+  EXPECT_LT(trim->offset_sigma, 0.05);
+  EXPECT_LE((trim->offset - kHardIron).norm(), 4.0 * trim->offset_sigma);
+}
+
+// Readings far noisier than a magnetometer calibration may leave (1 µT
+// per axis, 2.2 % of the field) fail the sphere's residual test; the
+// world fit, having left the transient out, must pass the same test on
+// its own residual, and does not.
+TEST(MagWorldTrim, AWorldFitIsJudgedByItsOwnResidual) {
+  const Session s = turning_sensor(12.0, 5, 1.0);
+  MagSphereFit fit;
+  for (std::size_t i = 0; i < s.m.size(); ++i) fit.add(s.m[i], s.q[i]);
+  MagSphereOptions o;
+  o.ellipsoid = false;
+  std::string error;
+  EXPECT_FALSE(fit.fit(o, &error));
+  EXPECT_EQ(error, "the readings do not agree with one field in the world frame");
+  // Allowed that residual, the world fit is the result, with its figures.
+  o.max_rms_fraction = 0.03;
+  const auto loose = fit.fit(o, &error);
+  ASSERT_TRUE(loose) << error;
+  EXPECT_TRUE(loose->world);
+  const auto world = trim_to_world_field(s.m, s.q);
+  ASSERT_TRUE(world);
+  EXPECT_GT(world->rms_residual, 0.015 * world->field.norm());
+  EXPECT_EQ(loose->rms_residual, world->rms_residual);
+  EXPECT_EQ(loose->offset_sigma, world->offset_sigma);
+  EXPECT_EQ(loose->used, world->kept);
 }
 
 TEST(MagWorldTrim, OrientationsThatDoNotTurnOrMismatchedInputsGiveNothing) {

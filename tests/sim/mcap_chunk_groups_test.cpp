@@ -11,23 +11,17 @@
 #include "sim/mcap/mcap_message_stream.hpp"
 #include "sim/mcap/mcap_reader.hpp"
 #include "sim/mcap/mcap_writer.hpp"
+#include "tests/sim/mcap_test_util.hpp"
 
 namespace demtrack::mcap {
 namespace {
 
-ReaderOptions streaming() {
-  ReaderOptions o;
-  o.streaming = true;
-  return o;
-}
+using testing::streaming;
 
-struct Written {
-  std::vector<std::uint8_t> finished;
-  std::vector<std::uint8_t> cut;  ///< before close(): no summary
-  std::vector<Message> messages;  ///< in the order written
-  std::uint16_t raw_a = 0;        ///< group 0
-  std::uint16_t raw_b = 0;        ///< group 0
-  std::uint16_t derived = 0;      ///< group 1 (or 0 with one group)
+struct Written : testing::WrittenFile {
+  std::uint16_t raw_a = 0;    ///< group 0
+  std::uint16_t raw_b = 0;    ///< group 0
+  std::uint16_t derived = 0;  ///< group 1 (or 0 with one group)
 };
 
 // Three channels: two "raw" at 1 kHz (ties between them), one "derived"

@@ -19,14 +19,8 @@
 namespace demtrack::mcap {
 namespace {
 
+using testing::streaming;
 using testing::write_sample;
-
-ReaderOptions streaming(unsigned threads) {
-  ReaderOptions o;
-  o.streaming = true;
-  o.threads = threads;
-  return o;
-}
 
 // Every message a stream gives, and the reader's errors after it, as text.
 std::string stream_text(const std::vector<std::uint8_t>& bytes, unsigned threads, Order order) {

@@ -10,21 +10,13 @@
 
 #include "sim/mcap/mcap_reader.hpp"
 #include "sim/mcap/mcap_writer.hpp"
+#include "tests/sim/mcap_test_util.hpp"
 
 namespace demtrack::mcap {
 namespace {
 
-ReaderOptions streaming() {
-  ReaderOptions o;
-  o.streaming = true;
-  return o;
-}
-
-struct Written {
-  std::vector<std::uint8_t> finished;  ///< closed: summary and chunk indexes
-  std::vector<std::uint8_t> cut;       ///< the same before close(): no summary
-  std::vector<Message> messages;       ///< in file order
-};
+using testing::streaming;
+using Written = testing::WrittenFile;
 
 // Chunks of the given log times (one chunk per inner list, flushed by
 // hand), on two channels taken in turn: they overlap in time, one is out

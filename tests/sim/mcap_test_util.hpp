@@ -5,6 +5,7 @@
 #include <memory>
 #include <vector>
 
+#include "sim/mcap/mcap_reader.hpp"
 #include "sim/mcap/mcap_writer.hpp"
 
 namespace demtrack::mcap::testing {
@@ -14,6 +15,22 @@ struct Written {
   std::vector<Message> messages;  ///< in write order
   std::vector<ChunkIndex> chunks;
   Statistics stats;
+};
+
+/// Reader options of the streaming reader (chunks read on demand), on
+/// `threads` threads (1: no read-ahead; the default as ReaderOptions has it).
+inline ReaderOptions streaming(unsigned threads = ReaderOptions{}.threads) {
+  ReaderOptions o;
+  o.streaming = true;
+  o.threads = threads;
+  return o;
+}
+
+/// A file written by hand: closed, and the same bytes before close().
+struct WrittenFile {
+  std::vector<std::uint8_t> finished;  ///< closed: summary and chunk indexes
+  std::vector<std::uint8_t> cut;       ///< before close(): no summary
+  std::vector<Message> messages;       ///< in the order written
 };
 
 /// Pseudo-random but fixed payloads (xorshift), so tests need no RNG state.
