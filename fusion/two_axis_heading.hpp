@@ -39,9 +39,17 @@
 namespace demtrack::fusion {
 
 struct TwoAxisHeadingParams {
-  double spread_deg = 3.0;   ///< stationary 1σ of the relative heading error, deg
-  double revert_s = 30.0;    ///< time the correction takes to revert to 0 unconfirmed, s
-  double noise_deg = 1.0;    ///< 1σ of the constraint's violation from other errors, deg
+  double spread_deg = 3.0;  ///< stationary 1σ of the relative heading error, deg
+  double revert_s = 30.0;   ///< time the correction takes to revert to 0 unconfirmed, s
+  /// 1σ of the constraint's violation from other errors, deg. A real
+  /// elbow is not quite a hinge: on retargeted motion capture its
+  /// violation reaches 4°, and a violation held through a pose is taken
+  /// for a heading error. At 1° the punch clip's right forearm got a
+  /// 2.5° constant offset even from ideal sensors; at 2° run-mocap's
+  /// largest offsets over seeds 1–3 went from 2.96/2.13/2.85° to
+  /// 1.58/1.54/1.98° and the arm means from 0.91/0.84/0.99° to
+  /// 0.85/0.78/0.91°, while scripted (hinge) sessions lost 0.00–0.04°.
+  double noise_deg = 2.0;
   double correlation_s = 1;  ///< that violation's correlation time, s
   /// 1σ of the axes' offset from perpendicular, deg (a real elbow's
   /// carrying angle: estimated, as a constant, alongside δ).

@@ -40,6 +40,9 @@ FuserConfig config(bool constraints) {
   // a share of the heading error until the poses separate the two
   // (TwoAxisHeading's own tests); these tests are about the wiring.
   c.joint_heading.axis_offset_deg = 0;
+  // The skeleton's joints are exact: no violation beyond the test's
+  // heading errors (the default allows for a real elbow's).
+  c.joint_heading.noise_deg = 1.0;
   return c;
 }
 
@@ -78,7 +81,8 @@ Errors run(FrameAssembler& fa, const skel::Skeleton& s, double t0, double t1, do
   in.calibration = calibration;
   Errors e;
   int n = 0;
-  for (double t = t0; t < t1; t += 0.01) {
+  for (int k = 0; t0 + 0.01 * k < t1; ++k) {
+    const double t = t0 + 0.01 * k;
     const auto local = arm_at(s, t);
     // The chain above the upper arm is held at rest (no IMU there).
     const Quaterniond w_upper = local[shoulder] * local[upper];

@@ -43,6 +43,15 @@ Pose pose_at(const Joint& j, double t) {
 
 std::int64_t ns(double t) { return std::llround(t * 1e9); }
 
+// The joint above is an exact hinge-and-twist: its violation is only the
+// error a test adds, so the filter may be told what a hinge's violation
+// is (the default allows for a real elbow's, which is not quite a hinge).
+TwoAxisHeadingParams exact_joint() {
+  TwoAxisHeadingParams p;
+  p.noise_deg = 1.0;
+  return p;
+}
+
 // Runs `seconds` at `rate_hz` with the child's heading reference off by
 // `error(t)` (so the right correction is +error) and returns the last
 // correction.
@@ -50,7 +59,9 @@ template <typename Error>
 double run(TwoAxisHeading& f, const Joint& j, double seconds, double rate_hz, Error error,
            double t0 = 0) {
   double out = 0;
-  for (double t = t0; t < t0 + seconds; t += 1.0 / rate_hz) {
+  const auto frames = std::llround(seconds * rate_hz);
+  for (long long k = 0; k < frames; ++k) {
+    const double t = t0 + static_cast<double>(k) / rate_hz;
     const Pose p = pose_at(j, t);
     out = f.update(ns(t), p.parent, about_up(-error(t)) * p.child);
   }
@@ -59,13 +70,19 @@ double run(TwoAxisHeading& f, const Joint& j, double seconds, double rate_hz, Er
 
 TEST(TwoAxisHeading, RecoversTheChildsHeadingError) {
   const Joint j;
-  TwoAxisHeading f(j.parent_axis, j.child_axis);
+  TwoAxisHeading f(j.parent_axis, j.child_axis, exact_joint());
   const double got = run(f, j, 60, 100, [](double) { return 4 * kDeg; });
   // A little short of it: the pull back to the IMUs' own headings (revert
   // over 30 s) against the frames' (about 2 s here) leaves ~6 %.
   EXPECT_NEAR(got, 4 * kDeg, 0.4 * kDeg);
   EXPECT_NEAR(f.axis_offset(), 0.0, 0.005);
   EXPECT_LT(f.sigma(), 1.5 * kDeg);
+  // Allowing for a real elbow's violation, each frame counts for less and
+  // the pull back leaves more, but most of the error is still found.
+  TwoAxisHeading loose(j.parent_axis, j.child_axis);
+  const double found = run(loose, j, 60, 100, [](double) { return 4 * kDeg; });
+  EXPECT_GT(found, 3.2 * kDeg);
+  EXPECT_LT(found, got);
 }
 
 TEST(TwoAxisHeading, NoErrorGivesNoCorrection) {
@@ -99,7 +116,8 @@ TEST(TwoAxisHeading, SeparatesTheAxesOffsetFromTheHeading) {
 TEST(TwoAxisHeading, AVerticalChildAxisSaysNothing) {
   TwoAxisHeading f(Vector3d::UnitY(), Vector3d::UnitX());
   const Quaterniond down(AngleAxisd(-3.14159265358979323846 / 2, Vector3d::UnitY()));  // x → −z
-  for (double t = 0; t < 20; t += 0.01) {
+  for (int k = 0; k < 2000; ++k) {
+    const double t = 0.01 * k;
     const Quaterniond parent = about_up(0.8 * std::sin(0.5 * t));
     const Quaterniond child =
         parent * down * Quaterniond(AngleAxisd(std::sin(t), Vector3d::UnitX()));
@@ -125,7 +143,7 @@ TEST(TwoAxisHeading, IndependentOfTheFrameRate) {
 // it far faster than the correction reverts, so it is followed.
 TEST(TwoAxisHeading, FollowsASteadyDrift) {
   const Joint j;
-  TwoAxisHeading f(j.parent_axis, j.child_axis);
+  TwoAxisHeading f(j.parent_axis, j.child_axis, exact_joint());
   const auto drift = [](double t) { return 0.1 * kDeg * t; };  // 6°/min
   const double got = run(f, j, 60, 100, drift);
   EXPECT_NEAR(got, drift(60), 0.5 * kDeg);
@@ -138,7 +156,7 @@ TEST(TwoAxisHeading, RevertsWhenThePosesStopConfirmingIt) {
   TwoAxisHeading f(j.parent_axis, j.child_axis);
   const double learnt = run(f, j, 60, 100, [](double) { return 4 * kDeg; });
   const Quaterniond down(AngleAxisd(-3.14159265358979323846 / 2, Vector3d::UnitY()));
-  for (double t = 60.01; t < 90.005; t += 0.01) f.update(ns(t), Quaterniond::Identity(), down);
+  for (int k = 1; k <= 3000; ++k) f.update(ns(60 + 0.01 * k), Quaterniond::Identity(), down);
   EXPECT_NEAR(f.correction(), learnt * std::exp(-30.0 / 30.0), 0.02 * kDeg);
 }
 

@@ -402,11 +402,13 @@ TEST(FusionAccuracy, ArmJointsWithinTheMeasuredBound) {
 // heading to the segment above. How much that gives depends on how far
 // the forearm IMU's heading is off its upper arm's after the calibration:
 // measured over three rigs (2024, 101, 202; motion seed 77), forearm RMSE
-// with and without the correction: 0.67/0.81 against 0.57/0.86, 0.47/0.69
-// against 0.72/1.11, 0.62/0.57 against 0.64/0.71 (left/right, deg), a
-// mean of 0.64 against 0.77. (Before the magnetometer calibration's
+// with and without the correction: 0.61/0.74 against 0.57/0.86, 0.50/0.77
+// against 0.72/1.09, 0.64/0.56 against 0.64/0.63 (left/right, deg), a
+// mean of 0.64 against 0.75. (Before the magnetometer calibration's
 // world-frame trim the headings were further apart after calibration and
-// the correction gained more: 0.73 against 0.94.)
+// the correction gained more: 0.73 against 0.94. Since the correction
+// allows for a real elbow's violation, TwoAxisHeadingParams::noise_deg,
+// it gains a little less on these exact hinges.)
 TEST(FusionAccuracy, TwoAxisJointsCorrectTheForearmsHeading) {
   double on_sum = 0, off_sum = 0;
   for (const std::uint64_t rig : {kRigSeed, std::uint64_t{101}, std::uint64_t{202}}) {
