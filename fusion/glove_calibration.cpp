@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <sstream>
+#include <type_traits>
 
 namespace demtrack::fusion {
 namespace {
@@ -21,7 +23,7 @@ bool is_flex(S s) {
   return static_cast<int>(s) <= static_cast<int>(S::little_far) && !is_abduction(s);
 }
 
-std::size_t idx(S s) { return static_cast<std::size_t>(s); }
+constexpr std::size_t idx(S s) { return static_cast<std::size_t>(s); }
 
 }  // namespace
 
@@ -173,7 +175,7 @@ std::optional<std::string> GloveCalibration::fit() {
                              *sensor_angle(other, reference_hand(HandCalibrationPose::open));
     if (std::abs(other_ref) < 0.1 || (is_flex(sensor) && is_flex(other))) continue;
     const double own_measured =
-        fitted.map(sensor, c->normalized[i]) - fitted.map(sensor, open->normalized[i]);
+        fitted.map(sensor, c->normalized[i]).angle - fitted.map(sensor, open->normalized[i]).angle;
     fitted.coupling_[i] = (own_measured - own_ref) / other_ref;
   }
   fitted.calibrated_ = true;
@@ -181,7 +183,7 @@ std::optional<std::string> GloveCalibration::fit() {
   return std::nullopt;
 }
 
-double GloveCalibration::map(S s, double v) const {
+GloveCalibration::CurvePoint GloveCalibration::map(S s, double v) const {
   const auto& k = curves_[idx(s)];
   if (k.size() == 3) {
     // Three knots (open, grip, fist): the parabola through them. A bend
@@ -195,9 +197,10 @@ double GloveCalibration::map(S s, double v) const {
     const double c = (s12 - s01) / (x2 - x0);  // a + b (x − x0) + c (x − x0)(x − x1)
     const double slope0 = s01 + c * (x0 - x1), slope2 = s01 + c * (2 * x2 - x0 - x1);
     if (slope0 > 0 && slope2 > 0) {
-      if (v <= x0) return k[0].second + slope0 * (v - x0);
-      if (v >= x2) return k[2].second + slope2 * (v - x2);
-      return k[0].second + s01 * (v - x0) + c * (v - x0) * (v - x1);
+      if (v <= x0) return {k[0].second + slope0 * (v - x0), slope0};
+      if (v >= x2) return {k[2].second + slope2 * (v - x2), slope2};
+      return {k[0].second + s01 * (v - x0) + c * (v - x0) * (v - x1),
+              s01 + c * ((v - x0) + (v - x1))};
     }
   }
   // Piecewise linear, end slopes extrapolated.
@@ -205,84 +208,170 @@ double GloveCalibration::map(S s, double v) const {
   while (i + 1 < k.size() && v > k[i].first) ++i;
   const auto& a = k[i - 1];
   const auto& b = k[i];
-  return a.second + (b.second - a.second) * (v - a.first) / (b.first - a.first);
+  return {a.second + (b.second - a.second) * (v - a.first) / (b.first - a.first),
+          (b.second - a.second) / (b.first - a.first)};
 }
 
-anat::HandAngles GloveCalibration::angles(const GloveSample& s) const {
-  std::array<std::optional<double>, kGloveSensorCount> raw;
-  for (std::size_t i = 0; i < kGloveSensorCount; ++i) {
-    const double v = s.normalized[i];
-    if (s.present.test(i) && std::isfinite(v)) raw[i] = map(static_cast<S>(i), v);
-  }
-  auto value = [&](S sensor) -> std::optional<double> {
+namespace {
+
+// HandAngles seen as kAngles doubles in declaration order (the order
+// angle_noise() reports): the thumb's four angles, then each finger's.
+constexpr std::size_t kAngles = sizeof(anat::HandAngles) / sizeof(double);
+using AngleValues = std::array<double, kAngles>;
+constexpr std::size_t kThumbCmcFlexion = 0, kThumbCmcAbduction = 1, kThumbMcp = 2, kThumbIp = 3;
+constexpr std::size_t mcp(std::size_t finger) { return 4 + 4 * finger; }
+constexpr std::size_t pip(std::size_t finger) { return mcp(finger) + 1; }
+constexpr std::size_t dip(std::size_t finger) { return mcp(finger) + 2; }
+constexpr std::size_t spread(std::size_t finger) { return mcp(finger) + 3; }
+static_assert(sizeof(anat::HandAngles) == kAngles * sizeof(double), "HandAngles: doubles only");
+static_assert(offsetof(anat::HandAngles, thumb) == 0 &&
+              offsetof(anat::ThumbAngles, cmc_flexion) == kThumbCmcFlexion * sizeof(double) &&
+              offsetof(anat::ThumbAngles, cmc_abduction) == kThumbCmcAbduction * sizeof(double) &&
+              offsetof(anat::ThumbAngles, mcp_flexion) == kThumbMcp * sizeof(double) &&
+              offsetof(anat::ThumbAngles, ip_flexion) == kThumbIp * sizeof(double));
+static_assert(offsetof(anat::HandAngles, fingers) == mcp(0) * sizeof(double) &&
+              sizeof(anat::FingerAngles) == 4 * sizeof(double) &&
+              offsetof(anat::FingerAngles, pip_flexion) == (pip(0) - mcp(0)) * sizeof(double) &&
+              offsetof(anat::FingerAngles, dip_flexion) == (dip(0) - mcp(0)) * sizeof(double) &&
+              offsetof(anat::FingerAngles, spread) == (spread(0) - mcp(0)) * sizeof(double));
+
+// The sensors a hand angle comes from (the wrist's feed none).
+constexpr std::size_t kHandSensors = idx(S::thumb_palm) + 1;
+
+// A value with its derivative by each hand sensor's normalized reading:
+// angle_noise() carries these through the very assembly angles() runs on
+// plain values, so the gains follow the curves and the coupling exactly
+// (one pass, where a numeric difference evaluates the mapping twice per
+// sensor).
+struct Sensitive {
+  double value = 0;
+  std::array<double, kHandSensors> gain{};
+
+  Sensitive() = default;
+  // A constant (a reference angle): no sensor moves it.
+  Sensitive(double constant) : value(constant) {}
+};
+
+Sensitive operator+(Sensitive a, const Sensitive& b) {
+  a.value = a.value + b.value;
+  for (std::size_t i = 0; i < kHandSensors; ++i) a.gain[i] += b.gain[i];
+  return a;
+}
+Sensitive operator-(Sensitive a, const Sensitive& b) {
+  a.value = a.value - b.value;
+  for (std::size_t i = 0; i < kHandSensors; ++i) a.gain[i] -= b.gain[i];
+  return a;
+}
+Sensitive operator*(double k, Sensitive a) {
+  a.value = k * a.value;
+  for (double& g : a.gain) g *= k;
+  return a;
+}
+Sensitive operator*(Sensitive a, double k) {
+  a.value = a.value * k;
+  for (double& g : a.gain) g *= k;
+  return a;
+}
+
+const AngleValues& open_hand_values() {
+  static const AngleValues open = [] {
+    AngleValues v{};
+    const anat::HandAngles h = reference_hand(HandCalibrationPose::open);
+    std::memcpy(v.data(), &h, sizeof h);
+    return v;
+  }();
+  return open;
+}
+
+// The hand angles from the curves' values of the present hand sensors
+// (`raw`, nullopt where absent) and the cross-coupling coefficients.
+// Value is double for angles() and Sensitive for angle_noise(); the value
+// part is the same arithmetic either way.
+template <class Value>
+std::array<Value, kAngles> assemble(const std::array<std::optional<Value>, kHandSensors>& raw,
+                                    const std::array<double, kGloveSensorCount>& coupling) {
+  auto value = [&](S sensor) -> std::optional<Value> {
     const std::size_t i = idx(sensor);
     if (!raw[i]) return std::nullopt;
-    double v = *raw[i];
+    Value v = *raw[i];
     const S other = glove_neighbour(sensor);
-    if (coupling_[i] != 0 && raw[idx(other)]) v -= coupling_[i] * *raw[idx(other)];
+    if (coupling[i] != 0 && raw[idx(other)]) v = v - coupling[i] * *raw[idx(other)];
     return v;
   };
 
-  anat::HandAngles h = reference_hand(HandCalibrationPose::open);
+  std::array<Value, kAngles> h{};
+  const AngleValues& open = open_hand_values();
+  for (std::size_t k = 0; k < kAngles; ++k) h[k] = open[k];
   const std::array<std::array<S, 2>, 4> fingers = {{{S::index_near, S::index_far},
                                                     {S::middle_near, S::middle_far},
                                                     {S::ring_near, S::ring_far},
                                                     {S::little_near, S::little_far}}};
   for (std::size_t f = 0; f < 4; ++f) {
-    if (const auto mcp = value(fingers[f][0])) {
-      h.fingers[f].mcp_flexion = *mcp;
-      h.fingers[f].pip_flexion = *mcp * kPipPerMcp;
+    if (auto m = value(fingers[f][0])) {
+      h[pip(f)] = *m * kPipPerMcp;
+      h[mcp(f)] = std::move(*m);
     }
-    if (const auto pip = value(fingers[f][1])) h.fingers[f].pip_flexion = *pip;
-    h.fingers[f].dip_flexion = h.fingers[f].pip_flexion * kDipPerPip;
+    if (auto p = value(fingers[f][1])) h[pip(f)] = std::move(*p);
+    h[dip(f)] = h[pip(f)] * kDipPerPip;
   }
   // Abduction sensors measure spread differences only. A hand fans out
   // about the gap between middle and ring finger, so the middle finger sits
   // half that gap towards the thumb; the others chain outwards from it.
   const auto im = value(S::index_middle), mr = value(S::middle_ring), rl = value(S::ring_little);
   if (im || mr || rl) {
-    const double gap = mr.value_or(0.06);
-    h.fingers[1].spread = 0.5 * gap;
-    h.fingers[0].spread = h.fingers[1].spread + im.value_or(0.06);
-    h.fingers[2].spread = h.fingers[1].spread - gap;
-    h.fingers[3].spread = h.fingers[2].spread - rl.value_or(0.06);
+    const Value gap = mr.value_or(0.06);
+    h[spread(1)] = 0.5 * gap;
+    h[spread(0)] = h[spread(1)] + im.value_or(0.06);
+    h[spread(2)] = h[spread(1)] - gap;
+    h[spread(3)] = h[spread(2)] - rl.value_or(0.06);
   }
-  if (const auto mcp = value(S::thumb_near)) {
-    h.thumb.mcp_flexion = *mcp;
-    h.thumb.cmc_flexion = *mcp * kCmcPerThumbMcp;
+  if (auto m = value(S::thumb_near)) {
+    h[kThumbCmcFlexion] = *m * kCmcPerThumbMcp;
+    h[kThumbMcp] = std::move(*m);
   }
-  if (const auto ip = value(S::thumb_far)) h.thumb.ip_flexion = *ip;
-  if (const auto abd = value(S::thumb_index)) h.thumb.cmc_abduction = *abd;
-  if (const auto palm = value(S::thumb_palm)) h.thumb.cmc_flexion = *palm;
+  if (auto ip = value(S::thumb_far)) h[kThumbIp] = std::move(*ip);
+  if (auto abd = value(S::thumb_index)) h[kThumbCmcAbduction] = std::move(*abd);
+  if (auto palm = value(S::thumb_palm)) h[kThumbCmcFlexion] = std::move(*palm);
+  return h;
+}
+
+bool usable(const GloveSample& s, std::size_t i) {
+  return s.present.test(i) && std::isfinite(s.normalized[i]);
+}
+
+}  // namespace
+
+anat::HandAngles GloveCalibration::angles(const GloveSample& s) const {
+  std::array<std::optional<double>, kHandSensors> raw;
+  for (std::size_t i = 0; i < kHandSensors; ++i) {
+    if (usable(s, i)) raw[i] = map(static_cast<S>(i), s.normalized[i]).angle;
+  }
+  const AngleValues v = assemble(raw, coupling_);
+  anat::HandAngles h;
+  static_assert(std::is_trivially_copyable_v<anat::HandAngles>);
+  std::memcpy(static_cast<void*>(&h), v.data(), sizeof h);
   return h;
 }
 
 std::array<double, sizeof(anat::HandAngles) / sizeof(double)> GloveCalibration::angle_noise(
     const GloveSample& s, double sensor_noise) const {
-  constexpr std::size_t kAngles = sizeof(anat::HandAngles) / sizeof(double);
-  static_assert(sizeof(anat::HandAngles) == kAngles * sizeof(double), "HandAngles: doubles only");
-  const auto values = [](const anat::HandAngles& h) {
-    std::array<double, kAngles> v{};
-    std::memcpy(v.data(), &h, sizeof h);
-    return v;
-  };
-  // Each sensor's part by a central difference over a step small against
-  // the curves' knot spacing.
-  constexpr double kStep = 1e-4;
-  std::array<double, kAngles> variance{};
-  for (std::size_t i = 0; i < kGloveSensorCount; ++i) {
-    if (!s.present.test(i) || !std::isfinite(s.normalized[i])) continue;
-    GloveSample up = s, down = s;
-    up.normalized[i] += kStep;
-    down.normalized[i] -= kStep;
-    const auto a = values(angles(up)), b = values(angles(down));
-    for (std::size_t k = 0; k < kAngles; ++k) {
-      const double gain = (a[k] - b[k]) / (2 * kStep);
-      variance[k] += gain * gain * sensor_noise * sensor_noise;
-    }
+  // Each angle's gain by each sensor: the curve's slope at the reading,
+  // carried through the coupling and the assembly.
+  std::array<std::optional<Sensitive>, kHandSensors> raw;
+  for (std::size_t i = 0; i < kHandSensors; ++i) {
+    if (!usable(s, i)) continue;
+    const CurvePoint p = map(static_cast<S>(i), s.normalized[i]);
+    Sensitive& r = raw[i].emplace(p.angle);
+    r.gain[i] = p.slope;
   }
+  const std::array<Sensitive, kAngles> h = assemble(raw, coupling_);
+  // Independent sensors: the variances add.
   std::array<double, kAngles> sigma{};
-  for (std::size_t k = 0; k < kAngles; ++k) sigma[k] = std::sqrt(variance[k]);
+  for (std::size_t k = 0; k < kAngles; ++k) {
+    double variance = 0;
+    for (const double g : h[k].gain) variance += g * g;
+    sigma[k] = std::sqrt(variance) * sensor_noise;
+  }
   return sigma;
 }
 

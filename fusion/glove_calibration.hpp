@@ -58,7 +58,9 @@ class GloveCalibration {
   /// independent) makes in angles(s): the noise through the curves' local
   /// gain and the coupling. Where a curve is steep (two poses' readings
   /// close together, e.g. near the converter's limit) a count of noise is
-  /// a degree, and the rate filter must trust that angle less.
+  /// a degree, and the rate filter must trust that angle less. The gains
+  /// are analytic (each curve's slope at the reading through the coupling
+  /// and the assembly of angles()), one pass per sample.
   std::array<double, sizeof(anat::HandAngles) / sizeof(double)> angle_noise(
       const GloveSample& s, double sensor_noise) const;
 
@@ -72,7 +74,13 @@ class GloveCalibration {
   static std::optional<GloveCalibration> parse(const std::string& text, std::string* error);
 
  private:
-  double map(GloveSensor s, double normalized) const;
+  /// A curve at one normalized reading: the angle (rad) and its slope
+  /// there (rad per unit of normalized reading).
+  struct CurvePoint {
+    double angle;
+    double slope;
+  };
+  CurvePoint map(GloveSensor s, double normalized) const;
 
   std::array<std::vector<std::pair<double, double>>, kGloveSensorCount> curves_;
   std::array<std::optional<GloveSample>, kHandCalibrationPoseCount> captured_;

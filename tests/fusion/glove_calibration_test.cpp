@@ -2,8 +2,13 @@
 // bend sensor's smooth response is followed by the parabola through the
 // open, grip and fist knots (no kink, so no jump in the gain and in the
 // finger's rate at the grip pose), and a parabola that would fold falls
-// back to the piecewise-linear curve.
+// back to the piecewise-linear curve. The angle noise (analytic gains)
+// against numeric differences of the whole mapping.
 #include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstring>
 
 #include "fusion/glove_calibration.hpp"
 
@@ -94,6 +99,63 @@ TEST(GloveCalibration, AnglesNoiseIsTheSensorsThroughTheLocalGain) {
   EXPECT_NEAR(c.angle_noise(reading(0.3), kNoise)[kIndexMcp + 1],
               c.angle_noise(reading(0.3), kNoise)[kIndexMcp], 1e-9);
   EXPECT_EQ(c.angle_noise(reading(0.3), kNoise)[16], 0.0);
+}
+
+// A full glove whose sensors each read their own angle plus a tenth of
+// their neighbour's (the bend that couples in), at the four poses.
+GloveSample full_glove(const anat::HandAngles& hand) {
+  const anat::HandAngles open = reference_hand(HandCalibrationPose::open);
+  GloveSample s;
+  s.device_id = "glove";
+  for (std::size_t i = 0; i <= static_cast<std::size_t>(GloveSensor::thumb_palm); ++i) {
+    const auto sensor = static_cast<GloveSensor>(i);
+    const auto moved = [&](GloveSensor which) {
+      return *sensor_angle(which, hand) - *sensor_angle(which, open);
+    };
+    s.set(sensor, 0, 0.1 + 0.4 * moved(sensor) + 0.1 * moved(glove_neighbour(sensor)));
+  }
+  return s;
+}
+
+std::array<double, 20> angle_values(const anat::HandAngles& h) {
+  std::array<double, 20> v{};
+  static_assert(sizeof h == sizeof v);
+  std::memcpy(v.data(), &h, sizeof h);
+  return v;
+}
+
+TEST(GloveCalibration, AngleNoiseMatchesANumericDifferenceThroughTheCoupling) {
+  GloveCalibration c;
+  for (const auto pose : {HandCalibrationPose::open, HandCalibrationPose::grip,
+                          HandCalibrationPose::fist, HandCalibrationPose::spread})
+    c.capture(pose, full_glove(reference_hand(pose)));
+  ASSERT_FALSE(c.fit().has_value());
+  constexpr double kNoise = 0.002, kStep = 1e-6;
+  // Between open and grip, and past the fist (the end slopes).
+  for (const double w : {0.3, 0.7, 1.3}) {
+    const GloveSample s = full_glove(anat::lerp(reference_hand(HandCalibrationPose::open),
+                                                reference_hand(HandCalibrationPose::grip), w));
+    std::array<double, 20> variance{};
+    double coupled_gain = 0;  // index MCP by the index–middle abduction sensor
+    for (std::size_t i = 0; i < kGloveSensorCount; ++i) {
+      if (!s.present.test(i)) continue;
+      GloveSample up = s, down = s;
+      up.normalized[i] += kStep;
+      down.normalized[i] -= kStep;
+      const auto a = angle_values(c.angles(up)), b = angle_values(c.angles(down));
+      for (std::size_t k = 0; k < 20; ++k) {
+        const double gain = (a[k] - b[k]) / (2 * kStep);
+        variance[k] += gain * gain;
+        if (k == 4 && i == static_cast<std::size_t>(GloveSensor::index_middle)) coupled_gain = gain;
+      }
+    }
+    EXPECT_GT(std::abs(coupled_gain), 0.01) << "the fit found no coupling to check";
+    const auto sigma = c.angle_noise(s, kNoise);
+    for (std::size_t k = 0; k < 20; ++k) {
+      EXPECT_GT(sigma[k], 0.0) << k;
+      EXPECT_NEAR(sigma[k], kNoise * std::sqrt(variance[k]), 1e-8) << "angle " << k << ", w " << w;
+    }
+  }
 }
 
 }  // namespace
