@@ -103,8 +103,9 @@ void Fuser::push(const GloveSample& s) {
 
 void Fuser::filter_sample(GloveTrack& g, const GloveSample& s) const {
   if (config_.glove_sensor_noise > 0) {
-    const auto noise = g.calibration.angle_noise(s, config_.glove_sensor_noise);
-    g.history.push_back(g.filter.update(s.host_ns, g.calibration.angles(s), &noise));
+    GloveCalibration::AngleNoise noise{};
+    const anat::HandAngles angles = g.calibration.angles(s, config_.glove_sensor_noise, noise);
+    g.history.push_back(g.filter.update(s.host_ns, angles, &noise));
   } else {
     g.history.push_back(g.filter.update(s.host_ns, g.calibration.angles(s)));
   }

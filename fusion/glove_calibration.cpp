@@ -353,8 +353,8 @@ anat::HandAngles GloveCalibration::angles(const GloveSample& s) const {
   return h;
 }
 
-std::array<double, sizeof(anat::HandAngles) / sizeof(double)> GloveCalibration::angle_noise(
-    const GloveSample& s, double sensor_noise) const {
+anat::HandAngles GloveCalibration::angles(const GloveSample& s, double sensor_noise,
+                                          AngleNoise& noise) const {
   // Each angle's gain by each sensor: the curve's slope at the reading,
   // carried through the coupling and the assembly.
   std::array<std::optional<Sensitive>, kHandSensors> raw;
@@ -365,14 +365,24 @@ std::array<double, sizeof(anat::HandAngles) / sizeof(double)> GloveCalibration::
     r.gain[i] = p.slope;
   }
   const std::array<Sensitive, kAngles> h = assemble(raw, coupling_);
-  // Independent sensors: the variances add.
-  std::array<double, kAngles> sigma{};
+  AngleValues v{};
   for (std::size_t k = 0; k < kAngles; ++k) {
+    v[k] = h[k].value;
+    // Independent sensors: the variances add.
     double variance = 0;
     for (const double g : h[k].gain) variance += g * g;
-    sigma[k] = std::sqrt(variance) * sensor_noise;
+    noise[k] = std::sqrt(variance) * sensor_noise;
   }
-  return sigma;
+  anat::HandAngles angles;
+  std::memcpy(static_cast<void*>(&angles), v.data(), sizeof angles);
+  return angles;
+}
+
+GloveCalibration::AngleNoise GloveCalibration::angle_noise(const GloveSample& s,
+                                                           double sensor_noise) const {
+  AngleNoise noise{};
+  (void)angles(s, sensor_noise, noise);
+  return noise;
 }
 
 std::string GloveCalibration::serialize() const {

@@ -61,8 +61,11 @@ class GloveCalibration {
   /// a degree, and the rate filter must trust that angle less. The gains
   /// are analytic (each curve's slope at the reading through the coupling
   /// and the assembly of angles()), one pass per sample.
-  std::array<double, sizeof(anat::HandAngles) / sizeof(double)> angle_noise(
-      const GloveSample& s, double sensor_noise) const;
+  using AngleNoise = std::array<double, sizeof(anat::HandAngles) / sizeof(double)>;
+  AngleNoise angle_noise(const GloveSample& s, double sensor_noise) const;
+  /// angles(s) and angle_noise(s, sensor_noise) from the one pass (the
+  /// angles bit for bit those of angles(s)).
+  anat::HandAngles angles(const GloveSample& s, double sensor_noise, AngleNoise& noise) const;
 
   /// The curve of one sensor: (normalized value, angle rad) knots.
   const std::vector<std::pair<double, double>>& curve(GloveSensor s) const {

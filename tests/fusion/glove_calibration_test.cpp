@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 
 #include "fusion/glove_calibration.hpp"
@@ -154,6 +156,15 @@ TEST(GloveCalibration, AngleNoiseMatchesANumericDifferenceThroughTheCoupling) {
     for (std::size_t k = 0; k < 20; ++k) {
       EXPECT_GT(sigma[k], 0.0) << k;
       EXPECT_NEAR(sigma[k], kNoise * std::sqrt(variance[k]), 1e-8) << "angle " << k << ", w " << w;
+    }
+    // Angles and noise from the one pass: the angles bit for bit.
+    GloveCalibration::AngleNoise both{};
+    const auto with_noise = angle_values(c.angles(s, kNoise, both));
+    const auto alone = angle_values(c.angles(s));
+    for (std::size_t k = 0; k < 20; ++k) {
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(with_noise[k]), std::bit_cast<std::uint64_t>(alone[k]))
+          << k;
+      EXPECT_EQ(both[k], sigma[k]) << k;
     }
   }
 }
