@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <sstream>
 #include <type_traits>
@@ -238,38 +239,59 @@ static_assert(offsetof(anat::HandAngles, fingers) == mcp(0) * sizeof(double) &&
 // The sensors a hand angle comes from (the wrist's feed none).
 constexpr std::size_t kHandSensors = idx(S::thumb_palm) + 1;
 
-// A value with its derivative by each hand sensor's normalized reading:
-// angle_noise() carries these through the very assembly angles() runs on
-// plain values, so the gains follow the curves and the coupling exactly
-// (one pass, where a numeric difference evaluates the mapping twice per
-// sensor).
+// A value with its derivative by each hand sensor's normalized reading
+// that moves it: angle_noise() carries these through the very assembly
+// angles() runs on plain values, so the gains follow the curves and the
+// coupling exactly (one pass, where a numeric difference evaluates the
+// mapping twice per sensor). Sparse, sensors ascending: an angle depends
+// on at most four sensors (a spread: two abduction sensors and the flex
+// sensors coupled into them), so a sample's gains cost a few dozen
+// products, not a dense 20 × 15 Jacobian. The gains and their sums are
+// those of the dense products bit for bit (the terms left out are zeros).
 struct Sensitive {
+  static constexpr std::size_t kMostSensors = 8;  // twice what the assembly needs
   double value = 0;
-  std::array<double, kHandSensors> gain{};
+  std::size_t count = 0;
+  std::array<std::uint8_t, kMostSensors> sensor{};
+  std::array<double, kMostSensors> gain{};
 
   Sensitive() = default;
   // A constant (a reference angle): no sensor moves it.
   Sensitive(double constant) : value(constant) {}
 };
 
-Sensitive operator+(Sensitive a, const Sensitive& b) {
-  a.value = a.value + b.value;
-  for (std::size_t i = 0; i < kHandSensors; ++i) a.gain[i] += b.gain[i];
-  return a;
+// a + b or a − b, the gains of sensors in both summed.
+Sensitive combine(const Sensitive& a, const Sensitive& b, bool subtract) {
+  Sensitive r(subtract ? a.value - b.value : a.value + b.value);
+  std::size_t i = 0, j = 0;
+  while ((i < a.count || j < b.count) && r.count < Sensitive::kMostSensors) {
+    const bool from_a = j >= b.count || (i < a.count && a.sensor[i] <= b.sensor[j]);
+    const bool from_b = i >= a.count || (j < b.count && b.sensor[j] <= a.sensor[i]);
+    double g = 0;
+    if (from_a && from_b) {
+      g = subtract ? a.gain[i] - b.gain[j] : a.gain[i] + b.gain[j];
+    } else if (from_a) {
+      g = a.gain[i];
+    } else {
+      g = subtract ? -b.gain[j] : b.gain[j];
+    }
+    r.sensor[r.count] = from_a ? a.sensor[i] : b.sensor[j];
+    r.gain[r.count++] = g;
+    i += from_a ? 1 : 0;
+    j += from_b ? 1 : 0;
+  }
+  return r;
 }
-Sensitive operator-(Sensitive a, const Sensitive& b) {
-  a.value = a.value - b.value;
-  for (std::size_t i = 0; i < kHandSensors; ++i) a.gain[i] -= b.gain[i];
-  return a;
-}
+Sensitive operator+(const Sensitive& a, const Sensitive& b) { return combine(a, b, false); }
+Sensitive operator-(const Sensitive& a, const Sensitive& b) { return combine(a, b, true); }
 Sensitive operator*(double k, Sensitive a) {
   a.value = k * a.value;
-  for (double& g : a.gain) g *= k;
+  for (std::size_t i = 0; i < a.count; ++i) a.gain[i] *= k;
   return a;
 }
 Sensitive operator*(Sensitive a, double k) {
   a.value = a.value * k;
-  for (double& g : a.gain) g *= k;
+  for (std::size_t i = 0; i < a.count; ++i) a.gain[i] *= k;
   return a;
 }
 
@@ -362,7 +384,9 @@ anat::HandAngles GloveCalibration::angles(const GloveSample& s, double sensor_no
     if (!usable(s, i)) continue;
     const CurvePoint p = map(static_cast<S>(i), s.normalized[i]);
     Sensitive& r = raw[i].emplace(p.angle);
-    r.gain[i] = p.slope;
+    r.count = 1;
+    r.sensor[0] = static_cast<std::uint8_t>(i);
+    r.gain[0] = p.slope;
   }
   const std::array<Sensitive, kAngles> h = assemble(raw, coupling_);
   AngleValues v{};
@@ -370,7 +394,7 @@ anat::HandAngles GloveCalibration::angles(const GloveSample& s, double sensor_no
     v[k] = h[k].value;
     // Independent sensors: the variances add.
     double variance = 0;
-    for (const double g : h[k].gain) variance += g * g;
+    for (std::size_t i = 0; i < h[k].count; ++i) variance += h[k].gain[i] * h[k].gain[i];
     noise[k] = std::sqrt(variance) * sensor_noise;
   }
   anat::HandAngles angles;
