@@ -588,9 +588,11 @@ bool Reader::decompress_chunk(std::size_t i, std::vector<std::uint8_t>& stored_s
   const bool inflated =
       decompress(h.compression, stored, h.uncompressed_size, options_.max_chunk_bytes, out, err);
   // Read once per pass: not worth keeping resident (nor its message
-  // indexes). Read with pread (streaming) it never was: the mapping's pages
-  // stay untouched, and a madvise per chunk would be a syscall for nothing.
-  if (fd_ < 0) release_range(c.offset, c.length + c.message_index_length);
+  // indexes). Read with pread from a reader opened from the summary it
+  // never was (nothing touched the mapping's pages there), and a madvise
+  // per chunk would be a syscall for nothing; after a scan, which read the
+  // chunks through the mapping, its pages go.
+  if (fd_ < 0 || data_scanned_) release_range(c.offset, c.length + c.message_index_length);
   if (!inflated) return false;
   if (check_crc && h.uncompressed_crc != 0) {
     const std::uint32_t crc = crc32(0, out.data(), out.size());
