@@ -58,9 +58,14 @@ class GloveCalibration {
   /// independent) makes in angles(s): the noise through the curves' local
   /// gain and the coupling. Where a curve is steep (two poses' readings
   /// close together, e.g. near the converter's limit) a count of noise is
-  /// a degree, and the rate filter must trust that angle less.
-  std::array<double, sizeof(anat::HandAngles) / sizeof(double)> angle_noise(
-      const GloveSample& s, double sensor_noise) const;
+  /// a degree, and the rate filter must trust that angle less. The gains
+  /// are analytic (each curve's slope at the reading through the coupling
+  /// and the assembly of angles()), one pass per sample.
+  using AngleNoise = std::array<double, sizeof(anat::HandAngles) / sizeof(double)>;
+  AngleNoise angle_noise(const GloveSample& s, double sensor_noise) const;
+  /// angles(s) and angle_noise(s, sensor_noise) from the one pass (the
+  /// angles bit for bit those of angles(s)).
+  anat::HandAngles angles(const GloveSample& s, double sensor_noise, AngleNoise& noise) const;
 
   /// The curve of one sensor: (normalized value, angle rad) knots.
   const std::vector<std::pair<double, double>>& curve(GloveSensor s) const {
@@ -72,7 +77,13 @@ class GloveCalibration {
   static std::optional<GloveCalibration> parse(const std::string& text, std::string* error);
 
  private:
-  double map(GloveSensor s, double normalized) const;
+  /// A curve at one normalized reading: the angle (rad) and its slope
+  /// there (rad per unit of normalized reading).
+  struct CurvePoint {
+    double angle;
+    double slope;
+  };
+  CurvePoint map(GloveSensor s, double normalized) const;
 
   std::array<std::vector<std::pair<double, double>>, kGloveSensorCount> curves_;
   std::array<std::optional<GloveSample>, kHandCalibrationPoseCount> captured_;
