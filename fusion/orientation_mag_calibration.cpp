@@ -8,7 +8,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "fusion/fixed_seed_draw.hpp"
+#include "fusion/least_median.hpp"
 
 namespace demtrack::fusion {
 namespace {
@@ -163,16 +163,11 @@ constexpr const char* kNotSpanned = "the orientations do not span the sphere";
 std::optional<std::vector<bool>> robust_inliers(const std::vector<Eigen::Vector3d>& m,
                                                 const Eigen::Vector3d& centre, std::size_t trials,
                                                 double min_outlier) {
-  const std::size_t n = m.size();
-  const std::size_t stride = std::max<std::size_t>(1, n / 400);  // bounds the scoring cost
-  std::vector<double> r;
-  r.reserve(n / stride + 1);
-  FixedSeedDraw draw;
-  double best = INFINITY;
-  Eigen::Vector3d best_b = Eigen::Vector3d::Zero();
-  double best_radius = 0;
-  for (std::size_t t = 0; t < trials; ++t) {
-    const auto idx = draw.distinct<4>(n);
+  struct Sphere {
+    Eigen::Vector3d b;
+    double radius;
+  };
+  const auto solve = [&](const std::array<std::size_t, 4>& idx) -> std::optional<Sphere> {
     Eigen::Matrix4d a;
     Eigen::Vector4d rhs;
     for (int k = 0; k < 4; ++k) {
@@ -181,28 +176,21 @@ std::optional<std::vector<bool>> robust_inliers(const std::vector<Eigen::Vector3
       rhs[k] = p.squaredNorm();
     }
     const Eigen::FullPivLU<Eigen::Matrix4d> lu(a);
-    if (lu.rank() < 4) continue;
+    if (lu.rank() < 4) return std::nullopt;
     const Eigen::Vector4d x = lu.solve(rhs);
     const double r2 = x[3] + x.head<3>().squaredNorm();
-    if (!x.allFinite() || !(r2 > 0)) continue;
-    const Eigen::Vector3d b = x.head<3>() + centre;
-    const double radius = std::sqrt(r2);
-    r.clear();
-    for (std::size_t i = 0; i < n; i += stride) r.push_back(std::abs((m[i] - b).norm() - radius));
-    const auto mid = r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2);
-    std::nth_element(r.begin(), mid, r.end());
-    if (*mid < best) {
-      best = *mid;
-      best_b = b;
-      best_radius = radius;
-    }
-  }
-  if (!std::isfinite(best)) return std::nullopt;
+    if (!x.allFinite() || !(r2 > 0)) return std::nullopt;
+    return Sphere{x.head<3>() + centre, std::sqrt(r2)};
+  };
+  const auto residual = [&](const Sphere& s, std::size_t i) {
+    return std::abs((m[i] - s.b).norm() - s.radius);
+  };
+  const auto best = least_median<4, Sphere>(m.size(), trials, solve, residual);
+  if (!best) return std::nullopt;
   // 1.4826 · median |residual| estimates σ for Gaussian residuals.
-  const double limit = std::max(2.5 * 1.4826 * best, min_outlier);
-  std::vector<bool> keep(n);
-  for (std::size_t i = 0; i < n; ++i)
-    keep[i] = std::abs((m[i] - best_b).norm() - best_radius) <= limit;
+  const double limit = std::max(2.5 * 1.4826 * best->median, min_outlier);
+  std::vector<bool> keep(m.size());
+  for (std::size_t i = 0; i < m.size(); ++i) keep[i] = residual(best->best, i) <= limit;
   return keep;
 }
 

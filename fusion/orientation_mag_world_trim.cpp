@@ -9,7 +9,7 @@
 #include <cmath>
 #include <utility>
 
-#include "fusion/fixed_seed_draw.hpp"
+#include "fusion/least_median.hpp"
 
 namespace demtrack::fusion {
 namespace {
@@ -92,15 +92,7 @@ double median(std::vector<double>& v) {
 
 // Least median of residuals over solutions through kMinimal readings.
 std::optional<Model> robust_start(const Readings& d, const MagWorldTrimOptions& o) {
-  const std::size_t n = d.size();
-  const std::size_t stride = std::max<std::size_t>(1, n / 400);  // bounds the scoring cost
-  std::vector<double> r;
-  r.reserve(n / stride + 1);
-  FixedSeedDraw draw;
-  double best = INFINITY;
-  std::optional<Model> out;
-  for (std::size_t t = 0; t < o.trials; ++t) {
-    const auto idx = draw.distinct<kMinimal>(n);
+  const auto solve = [&](const std::array<std::size_t, kMinimal>& idx) -> std::optional<Model> {
     MinimalRows a;
     Eigen::Matrix<double, 3 * kMinimal, 1> y;
     for (std::size_t k = 0; k < kMinimal; ++k) {
@@ -108,19 +100,15 @@ std::optional<Model> robust_start(const Readings& d, const MagWorldTrimOptions& 
       y.segment<3>(static_cast<Eigen::Index>(3 * k)) = d.y(idx[k]);
     }
     const Eigen::ColPivHouseholderQR<MinimalRows> qr(a);
-    if (qr.rank() < kUnknowns) continue;
+    if (qr.rank() < kUnknowns) return std::nullopt;
     const VectorX x = qr.solve(y);
-    if (!x.allFinite()) continue;
-    const Model mdl = model(x);
-    r.clear();
-    for (std::size_t i = 0; i < n; i += stride) r.push_back(d.residual(mdl, i));
-    const double score = median(r);
-    if (score < best) {
-      best = score;
-      out = mdl;
-    }
-  }
-  return out;
+    if (!x.allFinite()) return std::nullopt;
+    return model(x);
+  };
+  const auto residual = [&](const Model& x, std::size_t i) { return d.residual(x, i); };
+  const auto best = least_median<kMinimal, Model>(d.size(), o.trials, solve, residual);
+  if (!best) return std::nullopt;
+  return best->best;
 }
 
 // The normal matrix Σ A_iᵀ A_i of the kept readings.
