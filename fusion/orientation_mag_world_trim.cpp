@@ -123,18 +123,15 @@ MatrixXx normal_matrix(const Readings& d, const std::vector<bool>& keep) {
 }
 
 std::optional<Model> least_squares(const Readings& d, const std::vector<bool>& keep) {
-  MatrixXx n = MatrixXx::Zero();
   VectorX rhs = VectorX::Zero();
   std::size_t used = 0;
   for (std::size_t i = 0; i < d.size(); ++i) {
     if (!keep[i]) continue;
-    const Rows a = d.a(i);
-    n += a.transpose() * a;
-    rhs += a.transpose() * d.y(i);
+    rhs += d.a(i).transpose() * d.y(i);
     ++used;
   }
   if (used < kMinimal) return std::nullopt;
-  const Eigen::LDLT<MatrixXx> ldlt(n);
+  const Eigen::LDLT<MatrixXx> ldlt(normal_matrix(d, keep));
   if (ldlt.info() != Eigen::Success) return std::nullopt;
   const VectorX x = ldlt.solve(rhs);
   if (!x.allFinite()) return std::nullopt;
@@ -157,15 +154,15 @@ std::size_t inliers(const Readings& d, const Model& x, const MagWorldTrimOptions
   return kept;
 }
 
-// The per-axis RMS residual of the kept readings and the offset's
-// worst-direction standard error: cov(x) = σ² N⁻¹ with σ² the residual
+// The per-axis RMS residual of out's kept readings and the standard error
+// of its offset in the worst direction: cov(x) = σ² N⁻¹ with σ² the residual
 // variance per row; b = W⁻¹ c, so db = W⁻¹ (dc − dW b).
-void diagnostics(const Readings& d, const Model& x, std::size_t kept, const Eigen::Vector3d& b,
-                 MagWorldTrim& out) {
+void diagnostics(const Readings& d, const Model& x, MagWorldTrim& out) {
+  const Eigen::Vector3d& b = out.offset;
   double sum = 0;
   for (std::size_t i = 0; i < d.size(); ++i)
     if (out.keep[i]) sum += std::pow(d.residual(x, i), 2);
-  const double rows = 3.0 * static_cast<double>(kept);
+  const double rows = 3.0 * static_cast<double>(out.kept);
   out.rms_residual = std::sqrt(sum / rows);
   out.offset_sigma = INFINITY;
   if (rows <= kUnknowns) return;
@@ -211,7 +208,7 @@ std::optional<MagWorldTrim> trim_to_world_field(const std::vector<Eigen::Vector3
   out.offset = w.solve(x->c);
   out.field = x->field;
   out.correction = x->w;
-  diagnostics(d, *x, out.kept, out.offset, out);
+  diagnostics(d, *x, out);
   return out;
 }
 
