@@ -18,6 +18,13 @@ using Eigen::Vector3d;
 constexpr std::size_t kGloveStatesKept = 8;
 constexpr std::size_t kGloveSamplesKept = 16;
 
+std::vector<skel::JointIndex> imu_segments(const std::vector<ImuBinding>& imus) {
+  std::vector<skel::JointIndex> out;
+  out.reserve(imus.size());
+  for (const ImuBinding& b : imus) out.push_back(b.segment);
+  return out;
+}
+
 // The twist angle about +z of a rotation (its heading).
 double heading_of(const Quaterniond& q) { return 2.0 * std::atan2(q.z(), q.w()); }
 
@@ -41,6 +48,7 @@ std::array<dem::DualQuat, skel::kJointCount> posture_world(const skel::Skeleton&
 Fuser::Fuser(FuserConfig config)
     : config_(std::move(config)),
       skeleton_(skel::Skeleton::from_measurements(config_.body)),
+      segment_accel_(skeleton_, imu_segments(config_.imus), config_.sensor_lever_fraction),
       assembler_(config_, skeleton_) {
   for (std::size_t i = 0; i < config_.imus.size(); ++i) {
     imus_.push_back(std::make_unique<ImuTrack>(config_.imus[i].track));
@@ -67,8 +75,28 @@ void Fuser::push(const ImuSample& s) {
     return;
   }
   const std::uint64_t before = imus_[*b]->ignored();
-  imus_[*b]->push(s);
+  if (config_.segment_acceleration && !config_.imus[*b].track.use_device_orientation) {
+    const std::size_t i = *b;
+    imus_[i]->push(
+        s, [this, i](std::int64_t t, const Vector3d& rate) { return explained_accel(i, t, rate); });
+  } else {
+    imus_[*b]->push(s);
+  }
   if (imus_[*b]->ignored() != before) ++counters_.rejected_samples;
+}
+
+Eigen::Vector3d Fuser::explained_accel(std::size_t b, std::int64_t t_ns, const Vector3d& rate) {
+  const BodyCalibration::Imu& c = calibration_.imus[b];
+  // Before the calibration the profile's nominal mounting stands in: the
+  // sensor's own turn about its joint needs only roughly where the bone
+  // is (segment_acceleration.hpp on lever errors); the chain needs W.
+  const Quaterniond segment_to_sensor =
+      c.calibrated ? c.segment_to_sensor : config_.imus[b].nominal_sensor_to_segment.conjugate();
+  std::optional<Quaterniond> sensor_to_w;
+  if (c.calibrated) {
+    if (const auto q = imus_[b]->at(t_ns)) sensor_to_w = yaw(-c.heading) * q->state.orientation;
+  }
+  return segment_accel_.predict(b, t_ns, rate, segment_to_sensor, sensor_to_w);
 }
 
 void Fuser::push(const GloveSample& s) {

@@ -40,6 +40,7 @@
 #include "fusion/imu_track.hpp"
 #include "fusion/joint_limits.hpp"
 #include "fusion/samples.hpp"
+#include "fusion/segment_acceleration.hpp"
 #include "fusion/skeleton.hpp"
 #include "fusion/two_axis_heading.hpp"
 
@@ -78,6 +79,12 @@ struct FuserConfig {
   /// segments have an IMU.
   bool joint_heading_constraints = true;
   TwoAxisHeadingParams joint_heading;
+  /// Subtract from each IMU's accelerometer the acceleration the body's
+  /// rotations explain (SegmentAcceleration) before its orientation
+  /// filter; `sensor_lever_fraction`: where the sensors sit along their
+  /// bones, from the joint.
+  bool segment_acceleration = true;
+  double sensor_lever_fraction = 0.5;
   std::int64_t glove_max_prediction_ns = 50'000'000;
   /// The gloves' angle and rate filter (glove_rate_filter.hpp).
   GloveRateFilterParams glove_filter;
@@ -166,12 +173,17 @@ class Fuser {
   /// One raw sample through g's calibration and rate filter into its history.
   void filter_sample(GloveTrack& g, const GloveSample& s) const;
   std::optional<std::size_t> imu_binding(const std::string& device, std::uint8_t sensor) const;
+  /// What the body's rotations explain of binding b's accelerometer
+  /// sample at t_ns (host timeline) with bias-corrected rate `rate`
+  /// (ImuTrack::ExplainAccel).
+  Eigen::Vector3d explained_accel(std::size_t b, std::int64_t t_ns, const Eigen::Vector3d& rate);
   std::optional<GloveState> glove_at(const GloveTrack& g, std::int64_t t_ns,
                                      PoseSource* source) const;
 
   FuserConfig config_;
   skel::Skeleton skeleton_;
   std::vector<std::unique_ptr<ImuTrack>> imus_;
+  SegmentAcceleration segment_accel_;
   std::array<GloveTrack, 2> gloves_;
   BodyCalibration calibration_;
   std::uint64_t calibration_count_ = 0;  ///< calibrate() and set_body_calibration() calls

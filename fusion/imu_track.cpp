@@ -50,7 +50,7 @@ Eigen::Quaterniond ImuTrack::to_enu(EarthFrame f) {
   return Eigen::Quaterniond::Identity();
 }
 
-void ImuTrack::push(const ImuSample& s) {
+void ImuTrack::push(const ImuSample& s, const ExplainAccel& explain) {
   const std::int64_t t = s.device_ns ? clock_.map(*s.device_ns, s.host_ns) : s.host_ns;
   if (!history_.empty() && t <= history_.back().t_ns) {
     ++ignored_;  // out of order or duplicate
@@ -76,7 +76,11 @@ void ImuTrack::push(const ImuSample& s) {
     }
     const Eigen::Vector3d* mag = corrected ? &*corrected : nullptr;
     const Eigen::Quaterniond* delta_q = s.delta_q ? &*s.delta_q : nullptr;
-    filter_.update(t, *s.gyro, *s.accel, mag, delta_q);
+    // A zero reading is a dead sensor, which the filter counts and skips:
+    // it stays zero.
+    Eigen::Vector3d acc = *s.accel;
+    if (explain && acc.squaredNorm() > 0.0) acc -= explain(t, *s.gyro - filter_.gyro_bias());
+    filter_.update(t, *s.gyro, acc, mag, delta_q);
     // With the orientation the filter now has from gyroscope and
     // accelerometer alone, for the fit's world-frame trim and its gravity
     // alignment.

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <optional>
 
 #include "fusion/clock_sync.hpp"
@@ -42,9 +43,19 @@ class ImuTrack {
  public:
   explicit ImuTrack(ImuTrackOptions options = {});
 
+  /// What the body's motion explains of an accelerometer sample
+  /// (SegmentAcceleration): given the sample's time on the host timeline
+  /// (clock sync applied, ns) and its bias-corrected rate (rad/s, sensor
+  /// frame), the acceleration of the sensor's point (m/s², sensor frame),
+  /// which is subtracted from the accelerometer before the orientation
+  /// filter.
+  using ExplainAccel =
+      std::function<Eigen::Vector3d(std::int64_t t_ns, const Eigen::Vector3d& rate)>;
+
   /// Feeds a decoded sample. Samples without gyro and accel (and without a
   /// device orientation when that is used) are counted and ignored.
-  void push(const ImuSample& s);
+  /// `explain` (may be empty) is asked once per sample the filter takes.
+  void push(const ImuSample& s, const ExplainAccel& explain = {});
 
   /// The state at host time t_ns: exact/interpolated inside the history,
   /// predicted up to max_prediction_ns past it (rotating on at the newest

@@ -89,13 +89,13 @@ fs::path mocap_dir() { return fs::path(demtrack::test::shared_dir()) / "data" / 
 TEST_F(DefaultAccuracy, EveryDevClip) {
   // Per clip: what it gives today, with the margin.
   const std::map<std::string, Bounds> bounds = {
-      {"bandai-1_bye_normal_001", {0.75, 0.9, 2.75, 0.029, 0.395}},
-      {"bandai-1_byebye_active_001", {1.6, 1.65, 2.3, 0.05, 0.265}},
-      {"bandai-1_call_normal_001", {1.2, 0.85, 2.45, 0.039, 0.295}},
-      {"bandai-1_guide_normal_001", {0.8, 0.8, 2.25, 0.028, 0.325}},
-      {"bandai-1_punch_normal_001", {1.7, 1.9, 2.3, 0.065, 0.265}},
-      {"bandai-1_respond_normal_001", {0.92, 1.0, 2.8, 0.018, 0.385}},
-      {"cmu_131_01", {1.5, 0.85, 2.25, 0.067, 0.27}},
+      {"bandai-1_bye_normal_001", {0.65, 0.9, 2.75, 0.029, 0.395}},
+      {"bandai-1_byebye_active_001", {1.3, 1.2, 2.3, 0.05, 0.265}},
+      {"bandai-1_call_normal_001", {0.7, 0.85, 2.45, 0.039, 0.295}},
+      {"bandai-1_guide_normal_001", {0.6, 0.65, 2.25, 0.028, 0.325}},
+      {"bandai-1_punch_normal_001", {1.3, 1.55, 2.3, 0.065, 0.265}},
+      {"bandai-1_respond_normal_001", {0.66, 1.0, 2.8, 0.018, 0.385}},
+      {"cmu_131_01", {1.3, 0.85, 2.25, 0.067, 0.27}},
   };
   std::size_t seen = 0;
   std::error_code ec;
@@ -117,9 +117,9 @@ TEST_F(DefaultAccuracy, EveryDevClip) {
 
 TEST_F(DefaultAccuracy, ScriptedSessionsOfSeveralSeeds) {
   const std::map<std::uint64_t, Bounds> bounds = {
-      {101, {0.6, 0.78, 2.25, 0.032, 0.21}},
+      {101, {0.6, 0.6, 2.25, 0.032, 0.21}},
       {202, {0.7, 0.9, 2.05, 0.024, 0.305}},
-      {303, {0.85, 0.78, 1.9, 0.035, 0.265}},
+      {303, {0.8, 0.7, 1.9, 0.035, 0.265}},
   };
   for (const auto& [seed, b] : bounds) {
     SimCommandOptions o;
