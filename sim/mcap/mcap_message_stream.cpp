@@ -14,6 +14,26 @@ namespace {
 
 using bytes::le64;
 
+// A Message record's fixed fields (channel id u16, sequence u32, log and
+// publish times u64), before its data.
+constexpr std::uint64_t kMessageHeaderSize = 2 + 4 + 8 + 8;
+struct MessageHeader {
+  std::uint16_t channel_id;
+  std::uint32_t sequence;
+  std::uint64_t log_time;
+  std::uint64_t publish_time;
+  std::uint64_t data_size;
+};
+
+// The little-endian T at `at`; the caller has checked the bounds.
+template <typename T>
+T little_endian(std::span<const std::uint8_t> data, std::uint64_t at) {
+  T v = 0;
+  for (std::size_t i = 0; i < sizeof(T); ++i)
+    v = static_cast<T>(v | static_cast<T>(static_cast<T>(data[at + i]) << (8 * i)));
+  return v;
+}
+
 bool earlier(const MessageStream::Item& a, const MessageStream::Item& b) {
   return a.log_time < b.log_time;
 }
@@ -145,19 +165,25 @@ bool MessageStream::load(std::size_t i, Run& run, bool sort) {
       return fail(ReadErrorKind::bad_chunk, "record at records offset " + std::to_string(p) +
                                                 " declares bytes beyond the chunk's records");
     if (op == static_cast<std::uint8_t>(Opcode::message)) {
-      records::MessageView m;
-      if (!records::decode(recs.subspan(static_cast<std::size_t>(p + kRecordPrefixSize),
-                                        static_cast<std::size_t>(len)),
-                           m))
+      // The fixed header read in place (the hot loop of a replay): what
+      // records::decode gives, without its generic field walk.
+      if (len < kMessageHeaderSize)
         return fail(ReadErrorKind::bad_chunk,
                     "message at records offset " + std::to_string(p) + " shorter than its header");
+      const std::uint64_t at = p + kRecordPrefixSize;
+      const MessageHeader m{little_endian<std::uint16_t>(recs, at),
+                            little_endian<std::uint32_t>(recs, at + 2),
+                            little_endian<std::uint64_t>(recs, at + 6),
+                            little_endian<std::uint64_t>(recs, at + 14), len - kMessageHeaderSize};
       if (m.channel_id >= channel_of_.size() || channel_of_[m.channel_id] == nullptr) {
         if (r.chunk_errors_reported_.insert(i).second)
           r.error(ReadErrorKind::unknown_channel, c.offset,
                   "message on undefined channel " + std::to_string(m.channel_id) + " at offset " +
                       std::to_string(p) + " in the chunk");
       } else {
-        if (wanted(m.channel_id)) run.items.push_back({m.log_time, p});
+        if (wanted(m.channel_id))
+          run.items.push_back(
+              {m.log_time, p, m.publish_time, m.sequence, m.data_size, m.channel_id});
         min_t = std::min(min_t, m.log_time);
         max_t = std::max(max_t, m.log_time);
       }
@@ -200,16 +226,26 @@ void MessageStream::drop_exhausted() {
 const MessageRef* MessageStream::deliver(Run& run) {
   const Item& item = run.items[run.pos++];
   const auto record = run.records.subspan(static_cast<std::size_t>(item.offset));
-  const std::uint64_t len = le64(record, 1);
-  records::MessageView mv;
-  records::decode(record.subspan(kRecordPrefixSize, static_cast<std::size_t>(len)), mv);
-  current_.channel_id = mv.channel_id;
-  current_.sequence = mv.sequence;
-  current_.log_time = mv.log_time;
-  current_.publish_time = mv.publish_time;
-  current_.data = mv.data;
-  current_.channel = channel_of_[mv.channel_id];  // load() kept only defined channels
   current_.in_chunk = run.chunk != Run::kLoose;
+  if (current_.in_chunk) {
+    // load() decoded and bounds-checked the header: the data ends the record.
+    const std::size_t body = kRecordPrefixSize + kMessageHeaderSize;
+    current_.channel_id = item.channel_id;
+    current_.sequence = item.sequence;
+    current_.log_time = item.log_time;
+    current_.publish_time = item.publish_time;
+    current_.data = record.subspan(body, static_cast<std::size_t>(item.data_size));
+  } else {
+    const std::uint64_t len = le64(record, 1);
+    records::MessageView mv;
+    records::decode(record.subspan(kRecordPrefixSize, static_cast<std::size_t>(len)), mv);
+    current_.channel_id = mv.channel_id;
+    current_.sequence = mv.sequence;
+    current_.log_time = mv.log_time;
+    current_.publish_time = mv.publish_time;
+    current_.data = mv.data;
+  }
+  current_.channel = channel_of_[current_.channel_id];  // load() kept only defined channels
   current_.record_offset = current_.in_chunk ? run.file_offset : item.offset;
   current_.chunk = current_.in_chunk ? run.chunk : 0;
   return &current_;

@@ -64,9 +64,16 @@ class MessageStream {
   /// Chunks this stream will load in all (a channel filter leaves some out).
   std::size_t chunks_to_load() const { return pending_.size(); }
 
+  /// A message to deliver. In a chunk's run, load() decoded its header
+  /// already (the fields below), so deliver() does not parse it again;
+  /// a loose message is decoded when delivered (its bytes are the file's).
   struct Item {
     std::uint64_t log_time;
     std::uint64_t offset;  ///< record offset in the run's records (loose: in the file)
+    std::uint64_t publish_time = 0;
+    std::uint32_t sequence = 0;
+    std::uint64_t data_size = 0;  ///< the data follows the record's fixed header
+    std::uint16_t channel_id = 0;
   };
 
  private:

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "devices/pipeline/pipeline.hpp"
+#include "sim/recording/event_count.hpp"
 
 namespace demtrack::sim {
 
@@ -35,27 +36,31 @@ class FrameWorker final : public FrameInputsReceiver {
   void commit() override;
   /// Delivers every committed frame, then stops the thread. Idempotent.
   void finish();
+  /// Futex wakes of the worker and of the producer so far (for tests and benchmarks).
+  std::uint64_t wakes() const { return worker_wake_.wakes() + producer_wake_.wakes(); }
 
  private:
   void run();
-  void wake_worker();
+  /// Frames committed, without the closing bit.
+  std::uint64_t committed() const { return tail_.load(std::memory_order_seq_cst) & ~kClosing; }
 
-  // tail_: frames committed, with kClosing set by finish(), so closing is
-  // a change of the value the worker waits on (no lost wake-up).
+  // tail_: frames committed, with kClosing set by finish().
   static constexpr std::uint64_t kClosing = std::uint64_t{1} << 63;
-  // A sleeping worker is woken once per this many frames (each wake is a
-  // futex call, as costly as assembling a frame), when the ring is full,
-  // and at finish(); a producer waiting on a full ring likewise once per
-  // this many frames assembled, and when the worker runs out of frames.
-  // Frames wait a little, nothing else changes.
+  // A sleeping worker is woken when this many frames wait (each wake is a
+  // futex call and a context switch, as costly as assembling a frame),
+  // when the ring is full, and at finish(); a producer sleeping on a full
+  // ring likewise when this many slots are free. Frames wait a little,
+  // nothing else changes. At most the ring's size.
   static constexpr std::size_t kWakeBatch = 16;
-  std::size_t unannounced_ = 0;  ///< producer side: commits since the last wake
+  const std::size_t batch_;
 
   fusion::FrameAssembler& assembler_;
   Pipeline::FrameCallback on_frame_;
   std::vector<fusion::FrameInputs> ring_;
   std::atomic<std::uint64_t> head_{0};  ///< frames assembled
   std::atomic<std::uint64_t> tail_{0};
+  EventCount worker_wake_;    ///< the worker sleeps here on an empty ring
+  EventCount producer_wake_;  ///< the producer sleeps here on a full ring
   std::thread thread_;
 };
 
