@@ -68,8 +68,8 @@ class MessageStream {
   /// already (the fields below), so deliver() does not parse it again;
   /// a loose message is decoded when delivered (its bytes are the file's).
   struct Item {
-    std::uint64_t log_time;
-    std::uint64_t offset;  ///< record offset in the run's records (loose: in the file)
+    std::uint64_t log_time = 0;
+    std::uint64_t offset = 0;  ///< record offset in the run's records (loose: in the file)
     std::uint64_t publish_time = 0;
     std::uint32_t sequence = 0;
     std::uint64_t data_size = 0;  ///< the data follows the record's fixed header

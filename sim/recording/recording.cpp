@@ -72,15 +72,27 @@ std::vector<std::uint8_t> encode_packet(const Packet& p) {
 }
 
 bool decode_packet_view(View data, Packet& p, View& payload, std::string& error) {
-  In in(data);
-  std::uint8_t version = 0, transport = 0, kind = 0, pad = 0;
-  std::uint32_t n = 0;
-  if (!(in.u8(version) && in.u8(transport) && in.u8(kind) && in.u8(p.can_flags) &&
-        in.u8(p.endpoint) && in.u8(pad) && in.u8(pad) && in.u8(pad) && in.i64(p.t_ns) &&
-        in.u64(p.seq) && in.u32(p.can_id) && in.u32(n))) {
+  // The fixed 32-byte header read in place, one load per field (every
+  // replayed packet comes through here): version, transport, kind,
+  // can_flags, endpoint u8, 3 bytes padding, t_ns i64, seq u64, can_id
+  // u32, payload length u32, all little-endian.
+  constexpr std::size_t kHeader = 32;
+  if (data.size() < kHeader) {
     error = "packet.v1: " + std::to_string(data.size()) + " bytes, shorter than its 32-byte header";
     return false;
   }
+  const auto le = [&](std::size_t at, std::size_t n) {
+    std::uint64_t v = 0;
+    for (std::size_t i = 0; i < n; ++i) v |= static_cast<std::uint64_t>(data[at + i]) << (8 * i);
+    return v;
+  };
+  const std::uint8_t version = data[0], transport = data[1], kind = data[2];
+  p.can_flags = data[3];
+  p.endpoint = data[4];
+  p.t_ns = static_cast<std::int64_t>(le(8, 8));
+  p.seq = le(16, 8);
+  p.can_id = static_cast<std::uint32_t>(le(24, 4));
+  const auto n = static_cast<std::uint32_t>(le(28, 4));
   if (version != kVersion) {
     error = "packet.v1: version " + std::to_string(version) + ", expected 1";
     return false;
@@ -91,11 +103,12 @@ bool decode_packet_view(View data, Packet& p, View& payload, std::string& error)
             std::to_string(kind) + " out of range";
     return false;
   }
-  if (in.remaining() != n || !in.view(n, payload)) {
+  if (data.size() - kHeader != n) {
     error = "packet.v1: declares " + std::to_string(n) + " payload bytes, holds " +
-            std::to_string(in.remaining());
+            std::to_string(data.size() - kHeader);
     return false;
   }
+  payload = data.subspan(kHeader);
   p.transport = static_cast<Transport>(transport);
   p.kind = static_cast<PacketKind>(kind);
   return true;

@@ -110,6 +110,8 @@ std::unique_ptr<ReplaySource> ReplaySource::open(std::shared_ptr<const mcap::Rea
       it = device_index.emplace(dev, static_cast<std::uint16_t>(s->device_ids_.size())).first;
       s->device_ids_.push_back(dev);
     }
+    if (id >= s->device_of_channel_.size())
+      s->device_of_channel_.resize(static_cast<std::size_t>(id) + 1, kNotPacket);
     s->device_of_channel_[id] = it->second;
     s->played_channels_.push_back(id);
     if (const auto n = r.scanned_statistics().channel_message_counts.find(id);
@@ -141,7 +143,7 @@ bool ReplaySource::entry_of(const mcap::MessageRef& m, Entry& e, bool count_skip
                     (m.channel ? m.channel->topic : std::string("?")) + "' (record at offset " +
                     std::to_string(m.record_offset) + "): " + why;
     }
-    if (device_of_channel_.count(m.channel_id) != 0) ++skipped_packets_;
+    if (device_of(m.channel_id) != kNotPacket) ++skipped_packets_;
   };
   if (m.log_time > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 2)) {
     skip("log time out of range");
@@ -152,7 +154,7 @@ bool ReplaySource::entry_of(const mcap::MessageRef& m, Entry& e, bool count_skip
     skip("log time out of range");
     return false;
   }
-  if (const auto dev = device_of_channel_.find(m.channel_id); dev != device_of_channel_.end()) {
+  if (const std::uint16_t dev = device_of(m.channel_id); dev != kNotPacket) {
     std::string why;
     std::span<const std::uint8_t> payload;
     Packet& header = decoded_;  // the fields of the packet; its bytes stay where they are
@@ -165,7 +167,7 @@ bool ReplaySource::entry_of(const mcap::MessageRef& m, Entry& e, bool count_skip
     e.seq = header.seq;
     e.payload = payload;
     e.can_id = header.can_id;
-    e.device = dev->second;
+    e.device = dev;
     e.transport = static_cast<std::uint8_t>(header.transport);
     e.kind = static_cast<std::uint8_t>(header.kind);
     e.can_flags = header.can_flags;

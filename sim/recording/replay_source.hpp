@@ -193,7 +193,13 @@ class ReplaySource {
   bool has_entries_ = false;       ///< the recording has at least one
   bool first_pass_done_ = false;   ///< a pass reached the end (counts are complete)
   std::int64_t clock_offset_ = 0;  ///< log time - recorded monotonic time
-  std::map<std::uint16_t, std::uint16_t> device_of_channel_;  ///< packet channels
+  /// Packet channels: device_of_channel_[channel id] = index into
+  /// device_ids_, kNotPacket for the other ids (a lookup per message).
+  std::vector<std::uint16_t> device_of_channel_;
+  static constexpr std::uint16_t kNotPacket = 0xFFFF;
+  std::uint16_t device_of(std::uint16_t channel) const {
+    return channel < device_of_channel_.size() ? device_of_channel_[channel] : kNotPacket;
+  }
   std::vector<std::uint16_t> played_channels_;  ///< packet and calibration event channels
   std::vector<std::string> device_ids_;
   bool finished_ = false;  ///< final advance of the current lap done
