@@ -39,9 +39,21 @@ bool earlier(const MessageStream::Item& a, const MessageStream::Item& b) {
 }
 
 // Finished chunks the read-ahead may hold: enough to ride out the
-// helper's scheduling on a busy machine, a few hundred KiB for a
-// recorder's chunks.
+// helper's scheduling on a busy machine. Each time the ring fills, the
+// helper sleeps until half of it is free (a futex wait and a wake), so
+// small chunks get a deeper ring: a recorder's chunks (about 8 KiB
+// uncompressed, 70,000 of them in an hour's packets) 64, in half a MiB;
+// chunks of a MiB or more keep the 8 they always had.
 constexpr std::size_t kReadAheadChunks = 8;
+constexpr std::size_t kReadAheadChunksMax = 64;
+constexpr std::uint64_t kReadAheadBytes = std::uint64_t{1} << 20;
+
+// The ring's depth for chunks whose largest holds `largest` bytes uncompressed.
+std::size_t read_ahead_depth(std::uint64_t largest) {
+  const std::uint64_t fit = kReadAheadBytes / std::max<std::uint64_t>(largest, 1);
+  return static_cast<std::size_t>(
+      std::clamp<std::uint64_t>(fit, kReadAheadChunks, kReadAheadChunksMax));
+}
 
 }  // namespace
 
@@ -103,11 +115,15 @@ void MessageStream::start(Order order) {
       std::min(reader.options_.threads, std::max(1U, std::thread::hardware_concurrency()));
   if (threads >= 2 && pending_.size() >= 2) {
     std::vector<std::size_t> to_read;
-    for (const std::size_t i : pending_)
-      if (!reader.retained_chunk(i)) to_read.push_back(i);
+    std::uint64_t largest = 0;
+    for (const std::size_t i : pending_) {
+      if (reader.retained_chunk(i)) continue;
+      to_read.push_back(i);
+      largest = std::max(largest, chunks[i].header.uncompressed_size);
+    }
     if (to_read.size() >= 2)
-      read_ahead_ = std::make_unique<ChunkReadAhead>(reader, std::move(to_read), kReadAheadChunks,
-                                                     check_crc_);
+      read_ahead_ = std::make_unique<ChunkReadAhead>(reader, std::move(to_read),
+                                                     read_ahead_depth(largest), check_crc_);
   }
 }
 

@@ -51,7 +51,7 @@ class FrameWorker final : public FrameInputsReceiver {
   // when the ring is full, and at finish(); a producer sleeping on a full
   // ring likewise when this many slots are free. Frames wait a little,
   // nothing else changes. At most the ring's size.
-  static constexpr std::size_t kWakeBatch = 16;
+  static constexpr std::size_t kWakeBatch = 32;
   const std::size_t batch_;
 
   fusion::FrameAssembler& assembler_;
