@@ -1,6 +1,7 @@
 #include "devices/xbus/xbus_frame.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <string>
 
 #include "devices/hid_text.hpp"
@@ -9,10 +10,28 @@ namespace demtrack::xbus {
 
 namespace {
 
+// The bytes' sum mod 256, eight bytes a step (every message of a replay
+// is summed): the even and the odd bytes of a word in 16-bit lanes, each
+// lane gaining at most 2 × 255 a step, so 128 steps fit before a fold.
 std::uint8_t sum(std::span<const std::uint8_t> bytes) {
-  unsigned s = 0;
-  for (const auto b : bytes) s += b;
-  return static_cast<std::uint8_t>(s);
+  constexpr std::uint64_t kLow = 0x00FF00FF00FF00FFULL;
+  constexpr std::size_t kStepsPerFold = 128;
+  const std::uint8_t* p = bytes.data();
+  std::size_t n = bytes.size();
+  std::uint64_t total = 0;
+  while (n >= 8) {
+    const std::size_t steps = std::min(n / 8, kStepsPerFold);
+    std::uint64_t lanes = 0;
+    for (std::size_t k = 0; k < steps; ++k, p += 8) {
+      std::uint64_t w = 0;
+      std::memcpy(&w, p, sizeof w);
+      lanes += (w & kLow) + ((w >> 8) & kLow);
+    }
+    n -= steps * 8;
+    for (int k = 0; k < 4; ++k) total += (lanes >> (16 * k)) & 0xFFFFU;
+  }
+  for (; n > 0; --n, ++p) total += *p;
+  return static_cast<std::uint8_t>(total);
 }
 
 }  // namespace

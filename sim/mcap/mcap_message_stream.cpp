@@ -166,6 +166,11 @@ bool MessageStream::load(std::size_t i, Run& run, bool sort) {
                   "chunk: " + why);
     run.records = run.owned;
   }
+  if (!spare_items_.empty()) {
+    run.items = std::move(spare_items_.back());
+    spare_items_.pop_back();
+    run.items.clear();
+  }
   const auto recs = run.records;
   std::uint64_t p = 0;
   std::uint64_t min_t = UINT64_MAX;
@@ -223,6 +228,7 @@ bool MessageStream::load(std::size_t i, Run& run, bool sort) {
     std::stable_sort(run.items.begin(), run.items.end(), earlier);
   if (run.items.empty()) {
     if (run.owned.capacity() > 0) spare_.push_back(std::move(run.owned));
+    if (run.items.capacity() > 0) spare_items_.push_back(std::move(run.items));
     return false;
   }
   return true;
@@ -235,6 +241,7 @@ void MessageStream::drop_exhausted() {
       continue;
     }
     if (runs_[k].owned.capacity() > 0) spare_.push_back(std::move(runs_[k].owned));
+    if (runs_[k].items.capacity() > 0) spare_items_.push_back(std::move(runs_[k].items));
     runs_.erase(runs_.begin() + static_cast<std::ptrdiff_t>(k));
   }
 }

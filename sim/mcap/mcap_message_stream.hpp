@@ -104,6 +104,7 @@ class MessageStream {
   std::size_t next_pending_ = 0;
   std::vector<Run> runs_;  ///< loaded, not yet exhausted (loose messages too)
   std::vector<std::vector<std::uint8_t>> spare_;  ///< dropped chunks' buffers, reused
+  std::vector<std::vector<Item>> spare_items_;    ///< and their message lists
   bool loose_loaded_ = false;
   MessageRef current_;
   /// reader.channels() by id (null: undefined), looked up once per message.

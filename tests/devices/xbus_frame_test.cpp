@@ -33,6 +33,28 @@ TEST(XbusFrame, ErrorMessageGolden) {
             (Bytes{0xFA, 0xFF, 0x42, 0x01, 0x04, 0xBA}));
 }
 
+// The checksum sums eight bytes a step: every length (the tail after the
+// last full step, the 128-step folds of long messages, the 0xFF bytes
+// that fill the lanes fastest) gives what a byte-by-byte sum gives.
+TEST(XbusFrame, ChecksumEqualsTheByteByByteSumAtEveryLength) {
+  std::uint32_t state = 12345;
+  const auto next_byte = [&] {
+    state = state * 1103515245U + 12345U;
+    return static_cast<std::uint8_t>(state >> 24);
+  };
+  for (std::size_t n = 0; n <= 2100; ++n) {
+    for (const bool all_ff : {false, true}) {
+      Bytes data(n);
+      for (auto& b : data) b = all_ff ? std::uint8_t{0xFF} : next_byte();
+      const std::uint8_t length[1] = {static_cast<std::uint8_t>(n)};
+      unsigned s = 0xFFU + 0x36U + length[0];
+      for (const auto b : data) s += b;
+      const auto want = static_cast<std::uint8_t>(0x100U - (s & 0xFFU));
+      ASSERT_EQ(checksum(0xFF, 0x36, length, data), want) << n << " bytes, all 0xff " << all_ff;
+    }
+  }
+}
+
 TEST(XbusFrame, ChecksumMakesSumZero) {
   Bytes data(37);
   std::iota(data.begin(), data.end(), std::uint8_t{200});
