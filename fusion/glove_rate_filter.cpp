@@ -51,7 +51,9 @@ anat::HandAngles advance(const GloveState& s, double dt_s) {
 
 GloveRateFilter::GloveRateFilter(GloveRateFilterParams params) : params_(params) {}
 
-GloveRateFilter::ModelEstimate GloveRateFilter::moment_matched(
+// Inline: update() calls it three times per angle and report (a call
+// each cost as much as its arithmetic); the arithmetic is the same.
+inline GloveRateFilter::ModelEstimate GloveRateFilter::moment_matched(
     const std::array<ModelEstimate, 2>& models, const std::array<double, 2>& weight) {
   ModelEstimate x;
   for (std::size_t k = 0; k < 2; ++k) {

@@ -1,5 +1,6 @@
 #include "devices/xbus/xbus_mtdata2.hpp"
 
+#include <array>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -43,11 +44,29 @@ constexpr TypeInfo kTypes[] = {
     {DataType::status_word, "status_word", 0, 4, false},
 };
 
+// kTypes' index by a type's upper 12 bits (kNoType: none): every item of every
+// MTData2 message is looked up, so by table rather than by search.
+constexpr bool type_low_bits_clear() {
+  for (const auto& t : kTypes)
+    if ((static_cast<std::uint16_t>(t.type) & 0x000F) != 0) return false;
+  return true;
+}
+static_assert(type_low_bits_clear(), "kTypeIndex keys the types by their upper 12 bits");
+constexpr std::size_t kTypeSlots = std::size_t{1} << 12;
+constexpr std::uint8_t kNoType = 0xFF;
+static_assert(std::size(kTypes) < kNoType);
+constexpr std::array<std::uint8_t, kTypeSlots> kTypeIndex = [] {
+  std::array<std::uint8_t, kTypeSlots> index{};
+  index.fill(kNoType);
+  for (std::size_t i = 0; i < std::size(kTypes); ++i)
+    index[static_cast<std::uint16_t>(kTypes[i].type) >> 4] = static_cast<std::uint8_t>(i);
+  return index;
+}();
+
 const TypeInfo* find_type(std::uint16_t type_bits) {
-  for (const auto& t : kTypes) {
-    if (static_cast<std::uint16_t>(t.type) == type_bits) return &t;
-  }
-  return nullptr;
+  if ((type_bits & 0x000F) != 0) return nullptr;  // no type has these bits
+  const std::uint8_t i = kTypeIndex[type_bits >> 4];
+  return i == kNoType ? nullptr : &kTypes[i];
 }
 
 const TypeInfo& info(DataType t) {
