@@ -14,14 +14,46 @@ namespace {
 
 using bytes::le64;
 
+// A Message record's fixed fields (channel id u16, sequence u32, log and
+// publish times u64), before its data.
+constexpr std::uint64_t kMessageHeaderSize = 2 + 4 + 8 + 8;
+struct MessageHeader {
+  std::uint16_t channel_id;
+  std::uint32_t sequence;
+  std::uint64_t log_time;
+  std::uint64_t publish_time;
+  std::uint64_t data_size;
+};
+
+// The little-endian T at `at`; the caller has checked the bounds.
+template <typename T>
+T little_endian(std::span<const std::uint8_t> data, std::uint64_t at) {
+  T v = 0;
+  for (std::size_t i = 0; i < sizeof(T); ++i)
+    v = static_cast<T>(v | static_cast<T>(static_cast<T>(data[at + i]) << (8 * i)));
+  return v;
+}
+
 bool earlier(const MessageStream::Item& a, const MessageStream::Item& b) {
   return a.log_time < b.log_time;
 }
 
 // Finished chunks the read-ahead may hold: enough to ride out the
-// helper's scheduling on a busy machine, a few hundred KiB for a
-// recorder's chunks.
+// helper's scheduling on a busy machine. Each time the ring fills, the
+// helper sleeps until half of it is free (a futex wait and a wake), so
+// small chunks get a deeper ring: a recorder's chunks (about 8 KiB
+// uncompressed, 70,000 of them in an hour's packets) 64, in half a MiB;
+// chunks of a MiB or more keep the 8 they always had.
 constexpr std::size_t kReadAheadChunks = 8;
+constexpr std::size_t kReadAheadChunksMax = 64;
+constexpr std::uint64_t kReadAheadBytes = std::uint64_t{1} << 20;
+
+// The ring's depth for chunks whose largest holds `largest` bytes uncompressed.
+std::size_t read_ahead_depth(std::uint64_t largest) {
+  const std::uint64_t fit = kReadAheadBytes / std::max<std::uint64_t>(largest, 1);
+  return static_cast<std::size_t>(
+      std::clamp<std::uint64_t>(fit, kReadAheadChunks, kReadAheadChunksMax));
+}
 
 }  // namespace
 
@@ -83,11 +115,15 @@ void MessageStream::start(Order order) {
       std::min(reader.options_.threads, std::max(1U, std::thread::hardware_concurrency()));
   if (threads >= 2 && pending_.size() >= 2) {
     std::vector<std::size_t> to_read;
-    for (const std::size_t i : pending_)
-      if (!reader.retained_chunk(i)) to_read.push_back(i);
+    std::uint64_t largest = 0;
+    for (const std::size_t i : pending_) {
+      if (reader.retained_chunk(i)) continue;
+      to_read.push_back(i);
+      largest = std::max(largest, chunks[i].header.uncompressed_size);
+    }
     if (to_read.size() >= 2)
-      read_ahead_ = std::make_unique<ChunkReadAhead>(reader, std::move(to_read), kReadAheadChunks,
-                                                     check_crc_);
+      read_ahead_ = std::make_unique<ChunkReadAhead>(reader, std::move(to_read),
+                                                     read_ahead_depth(largest), check_crc_);
   }
 }
 
@@ -130,6 +166,11 @@ bool MessageStream::load(std::size_t i, Run& run, bool sort) {
                   "chunk: " + why);
     run.records = run.owned;
   }
+  if (!spare_items_.empty()) {
+    run.items = std::move(spare_items_.back());
+    spare_items_.pop_back();
+    run.items.clear();
+  }
   const auto recs = run.records;
   std::uint64_t p = 0;
   std::uint64_t min_t = UINT64_MAX;
@@ -145,19 +186,25 @@ bool MessageStream::load(std::size_t i, Run& run, bool sort) {
       return fail(ReadErrorKind::bad_chunk, "record at records offset " + std::to_string(p) +
                                                 " declares bytes beyond the chunk's records");
     if (op == static_cast<std::uint8_t>(Opcode::message)) {
-      records::MessageView m;
-      if (!records::decode(recs.subspan(static_cast<std::size_t>(p + kRecordPrefixSize),
-                                        static_cast<std::size_t>(len)),
-                           m))
+      // The fixed header read in place (the hot loop of a replay): what
+      // records::decode gives, without its generic field walk.
+      if (len < kMessageHeaderSize)
         return fail(ReadErrorKind::bad_chunk,
                     "message at records offset " + std::to_string(p) + " shorter than its header");
+      const std::uint64_t at = p + kRecordPrefixSize;
+      const MessageHeader m{little_endian<std::uint16_t>(recs, at),
+                            little_endian<std::uint32_t>(recs, at + 2),
+                            little_endian<std::uint64_t>(recs, at + 6),
+                            little_endian<std::uint64_t>(recs, at + 14), len - kMessageHeaderSize};
       if (m.channel_id >= channel_of_.size() || channel_of_[m.channel_id] == nullptr) {
         if (r.chunk_errors_reported_.insert(i).second)
           r.error(ReadErrorKind::unknown_channel, c.offset,
                   "message on undefined channel " + std::to_string(m.channel_id) + " at offset " +
                       std::to_string(p) + " in the chunk");
       } else {
-        if (wanted(m.channel_id)) run.items.push_back({m.log_time, p});
+        if (wanted(m.channel_id))
+          run.items.push_back(
+              {m.log_time, p, m.publish_time, m.sequence, m.data_size, m.channel_id});
         min_t = std::min(min_t, m.log_time);
         max_t = std::max(max_t, m.log_time);
       }
@@ -181,6 +228,7 @@ bool MessageStream::load(std::size_t i, Run& run, bool sort) {
     std::stable_sort(run.items.begin(), run.items.end(), earlier);
   if (run.items.empty()) {
     if (run.owned.capacity() > 0) spare_.push_back(std::move(run.owned));
+    if (run.items.capacity() > 0) spare_items_.push_back(std::move(run.items));
     return false;
   }
   return true;
@@ -193,6 +241,7 @@ void MessageStream::drop_exhausted() {
       continue;
     }
     if (runs_[k].owned.capacity() > 0) spare_.push_back(std::move(runs_[k].owned));
+    if (runs_[k].items.capacity() > 0) spare_items_.push_back(std::move(runs_[k].items));
     runs_.erase(runs_.begin() + static_cast<std::ptrdiff_t>(k));
   }
 }
@@ -200,16 +249,26 @@ void MessageStream::drop_exhausted() {
 const MessageRef* MessageStream::deliver(Run& run) {
   const Item& item = run.items[run.pos++];
   const auto record = run.records.subspan(static_cast<std::size_t>(item.offset));
-  const std::uint64_t len = le64(record, 1);
-  records::MessageView mv;
-  records::decode(record.subspan(kRecordPrefixSize, static_cast<std::size_t>(len)), mv);
-  current_.channel_id = mv.channel_id;
-  current_.sequence = mv.sequence;
-  current_.log_time = mv.log_time;
-  current_.publish_time = mv.publish_time;
-  current_.data = mv.data;
-  current_.channel = channel_of_[mv.channel_id];  // load() kept only defined channels
   current_.in_chunk = run.chunk != Run::kLoose;
+  if (current_.in_chunk) {
+    // load() decoded and bounds-checked the header: the data ends the record.
+    const std::size_t body = kRecordPrefixSize + kMessageHeaderSize;
+    current_.channel_id = item.channel_id;
+    current_.sequence = item.sequence;
+    current_.log_time = item.log_time;
+    current_.publish_time = item.publish_time;
+    current_.data = record.subspan(body, static_cast<std::size_t>(item.data_size));
+  } else {
+    const std::uint64_t len = le64(record, 1);
+    records::MessageView mv;
+    records::decode(record.subspan(kRecordPrefixSize, static_cast<std::size_t>(len)), mv);
+    current_.channel_id = mv.channel_id;
+    current_.sequence = mv.sequence;
+    current_.log_time = mv.log_time;
+    current_.publish_time = mv.publish_time;
+    current_.data = mv.data;
+  }
+  current_.channel = channel_of_[current_.channel_id];  // load() kept only defined channels
   current_.record_offset = current_.in_chunk ? run.file_offset : item.offset;
   current_.chunk = current_.in_chunk ? run.chunk : 0;
   return &current_;
