@@ -79,46 +79,45 @@ Vector3d sample(SegmentAcceleration& p, const Arm& arm, std::size_t i, skel::Joi
   return p.predict(i, ns(t), arm.rate(j, t), arm.mount(j), arm.sensor_to_w(j, t));
 }
 
-TEST(SegmentAcceleration, TheChainPredictsEachSensorsAcceleration) {
+struct Worst {
+  double error = 0;  // the largest |predicted − true|, m/s²
+  double truth = 0;  // the largest |true|, m/s²
+};
+
+// Ten seconds of the chest, upper arm and forearm sampled at 100 Hz, the
+// forearm `forearm_lag_s` after the other two; the worst over all three.
+Worst run_chain(double forearm_lag_s) {
   const Arm arm;
   const std::vector<skel::JointIndex> segments = {kChest, kUpperArm, kForearm};
   SegmentAcceleration p(arm.skeleton, segments);
-  double worst_error = 0, worst_true = 0;
+  Worst w;
   for (int k = 0; k < 1000; ++k) {
-    const double t = k * kPeriod;
     for (std::size_t i = 0; i < segments.size(); ++i) {
+      const double t = k * kPeriod + (segments[i] == kForearm ? forearm_lag_s : 0.0);
       const Vector3d predicted = sample(p, arm, i, segments[i], t);
       if (k < 3) continue;  // the angular acceleration needs three rates
       const Vector3d truth = arm.true_accel(segments[i], t);
-      worst_error = std::max(worst_error, (predicted - truth).norm());
-      worst_true = std::max(worst_true, truth.norm());
+      w.error = std::max(w.error, (predicted - truth).norm());
+      w.truth = std::max(w.truth, truth.norm());
     }
   }
+  return w;
+}
+
+TEST(SegmentAcceleration, TheChainPredictsEachSensorsAcceleration) {
+  const Worst w = run_chain(0.0);
   // The forearm's point reaches about 4 m/s²; the difference of 100 Hz
   // rates leaves about a two-thousandth of that.
-  EXPECT_GT(worst_true, 3.0);
-  EXPECT_LT(worst_error, 0.005 * worst_true) << "largest error " << worst_error << " m/s²";
+  EXPECT_GT(w.truth, 3.0);
+  EXPECT_LT(w.error, 0.005 * w.truth) << "largest error " << w.error << " m/s²";
 }
 
 TEST(SegmentAcceleration, SensorsSampledOutOfStepStillAgree) {
   // The devices' clocks are not aligned: the forearm's samples fall 6 ms
   // after the upper arm's, so it meets a parent state 6 ms old (carried on
   // by its angular acceleration: about 1 % of the truth is left).
-  const Arm arm;
-  const std::vector<skel::JointIndex> segments = {kChest, kUpperArm, kForearm};
-  SegmentAcceleration p(arm.skeleton, segments);
-  double worst_error = 0, worst_true = 0;
-  for (int k = 0; k < 1000; ++k) {
-    const double t = k * kPeriod;
-    sample(p, arm, 0, kChest, t);
-    sample(p, arm, 1, kUpperArm, t);
-    const Vector3d predicted = sample(p, arm, 2, kForearm, t + 0.006);
-    if (k < 3) continue;
-    const Vector3d truth = arm.true_accel(kForearm, t + 0.006);
-    worst_error = std::max(worst_error, (predicted - truth).norm());
-    worst_true = std::max(worst_true, truth.norm());
-  }
-  EXPECT_LT(worst_error, 0.02 * worst_true) << "largest error " << worst_error << " m/s²";
+  const Worst w = run_chain(0.006);
+  EXPECT_LT(w.error, 0.02 * w.truth) << "largest error " << w.error << " m/s²";
 }
 
 TEST(SegmentAcceleration, ASensorsOwnTurnNeedsNoOrientation) {
