@@ -12,7 +12,6 @@ SegmentAcceleration::SegmentAcceleration(const skel::Skeleton& skeleton,
   links_.reserve(segments.size());
   for (const skel::JointIndex j : segments) {
     Link l;
-    l.segment = j;
     const skel::JointInfo& info = skeleton.info(j);
     l.lever = info.bone_axis * (lever_fraction * info.bone_length);
     // Joint frames at rest are all the body's frame, so the rest offsets
@@ -30,18 +29,13 @@ SegmentAcceleration::SegmentAcceleration(const skel::Skeleton& skeleton,
     }
     links_.push_back(l);
   }
-  for (State& s : states_) {
-    s.rate[0] = s.rate[1] = Vector3d::Zero();
-    s.joint_accel = s.omega_w = s.alpha_w = Vector3d::Zero();
-    s.segment_to_w = Quaterniond::Identity();
-  }
 }
 
-Vector3d SegmentAcceleration::angular_acceleration(State& s, std::int64_t t_ns,
-                                                   const Vector3d& rate) {
+std::optional<Vector3d> SegmentAcceleration::angular_acceleration(State& s, std::int64_t t_ns,
+                                                                  const Vector3d& rate) {
   const std::int64_t step = t_ns - s.t_ns;
   if (s.rates == 0 || step <= 0 || step > kMaxRateStepNs) s.rates = 0;
-  Vector3d alpha = Vector3d::Zero();
+  std::optional<Vector3d> alpha;
   const double dt = static_cast<double>(step) * 1e-9;
   // The second-order backward difference is the derivative at the sample
   // itself; the first-order one is that of half a period earlier, a lag
@@ -82,12 +76,12 @@ Vector3d SegmentAcceleration::predict(std::size_t i, std::int64_t t_ns, const Ve
     s.chained = false;
     return Vector3d::Zero();
   }
-  const bool first = s.rates == 0 || t_ns - s.t_ns > kMaxRateStepNs || t_ns <= s.t_ns;
-  const Vector3d alpha = angular_acceleration(s, t_ns, rate);
-  if (first) {
+  const std::optional<Vector3d> alpha_or = angular_acceleration(s, t_ns, rate);
+  if (!alpha_or) {
     s.chained = false;
     return Vector3d::Zero();
   }
+  const Vector3d& alpha = *alpha_or;
   const Vector3d p = segment_to_sensor * l.lever;
   Vector3d a = alpha.cross(p) + rate.cross(rate.cross(p));
   s.chained = sensor_to_w.has_value();

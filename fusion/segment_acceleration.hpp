@@ -78,22 +78,25 @@ class SegmentAcceleration {
 
  private:
   struct Link {
-    skel::JointIndex segment = 0;
     Eigen::Vector3d lever;                // joint → sensor, segment frame, m
     std::optional<std::size_t> ancestor;  // the nearest binding up the chain
     Eigen::Vector3d from_ancestor;        // ancestor's joint → this joint, its frame at rest, m
   };
   struct State {
     std::int64_t t_ns = 0;
-    int rates = 0;                // rate samples seen in sequence (0, 1, 2+)
-    Eigen::Vector3d rate[2];      // the last two rates, newest first, sensor frame
-    bool chained = false;         // the world-frame values below are set
-    Eigen::Vector3d joint_accel;  // this joint's acceleration, W, m/s²
-    Eigen::Vector3d omega_w;      // rad/s, W
-    Eigen::Vector3d alpha_w;      // rad/s², W
-    Eigen::Quaterniond segment_to_w;
+    int rates = 0;  // rate samples seen in sequence (0, 1, 2+)
+    // The last two rates, newest first, sensor frame.
+    Eigen::Vector3d rate[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+    bool chained = false;                                   // the world-frame values below are set
+    Eigen::Vector3d joint_accel = Eigen::Vector3d::Zero();  // this joint's acceleration, W, m/s²
+    Eigen::Vector3d omega_w = Eigen::Vector3d::Zero();      // rad/s, W
+    Eigen::Vector3d alpha_w = Eigen::Vector3d::Zero();      // rad/s², W
+    Eigen::Quaterniond segment_to_w = Eigen::Quaterniond::Identity();
   };
-  Eigen::Vector3d angular_acceleration(State& s, std::int64_t t_ns, const Eigen::Vector3d& rate);
+  // Pushes `rate` into s; the angular acceleration (rad/s², sensor frame)
+  // at t_ns, or nullopt when there is no earlier rate in sequence.
+  std::optional<Eigen::Vector3d> angular_acceleration(State& s, std::int64_t t_ns,
+                                                      const Eigen::Vector3d& rate);
   Eigen::Vector3d joint_acceleration(const Link& l, std::int64_t t_ns) const;
 
   std::vector<Link> links_;
