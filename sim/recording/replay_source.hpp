@@ -77,7 +77,7 @@ struct ReplayOptions {
   /// With speed 0 and no loop: run() assembles frames on a second thread
   /// (sim/recording/frame_worker.hpp; same frames, on_frame then runs there, and a
   /// pause() from it takes effect after the frames already sampled, at
-  /// most the worker's ring of 256, have been delivered).
+  /// most the worker's ring of 64, have been delivered).
   bool assemble_on_worker = true;
 };
 
