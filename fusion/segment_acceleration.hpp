@@ -27,8 +27,14 @@
 // joint, the middle by default. An error in it (or in the mounting's
 // rotation) makes an error that is the acceleration of a point rigidly
 // fixed to the segment, which averages out as that point's velocity stays
-// bounded: on the dev clips a sensor placed at 0.3 or 0.7 of its bone
-// scores within 0.02° of one placed at 0.5.
+// bounded. Mostly: with the simulated sensors halfway, a lever of 0.3 or
+// 0.7 of the bone scored within 0.02° of 0.5 on the dev clips, but one of
+// 0.8 took 0.01–0.07° onto the arms' mean (seeds 1–3) and the punch
+// clip's largest offset from 1.31° to 1.72° (seed 1). Telling it 0.8 for
+// sensors that do sit at 0.8 scored worse than leaving 0.5 (0.83/0.78/
+// 0.90° against 0.77/0.77/0.83°), probably because the prediction's own
+// errors (a gyro scale error in the centripetal term) grow with the
+// lever; so where a strap sits is not a setting.
 //
 // Frames: rates rad/s in the sensor frame; orientations map sensor → W
 // (the calibrated world frame, +z up); accelerations m/s². Time ns on the
