@@ -218,7 +218,8 @@ const Frame& FrameAssembler::assemble(const FrameInputs& in) {
           const Quaterniond base_turn = yaw(base);
           const double own =
               seg[info.parent]
-                  ? two_axis_[j]->update(t_ns, base_turn * seg[info.parent]->q, base_turn * q)
+                  ? two_axis_[j]->update(t_ns, base_turn * seg[info.parent]->q, base_turn * q,
+                                         (omega - seg[info.parent]->omega).norm())
                   : two_axis_[j]->correction();
           heading_applied_[j] = base + own;
           const Quaterniond turn = yaw(heading_applied_[j]);

@@ -36,7 +36,7 @@ void TwoAxisHeading::predict(double dt_s) {
 }
 
 double TwoAxisHeading::update(std::int64_t t_ns, const Eigen::Quaterniond& parent,
-                              const Eigen::Quaterniond& child) {
+                              const Eigen::Quaterniond& child, double relative_rate) {
   if (!started_) {  // the first frame only starts the clock
     started_ = true;
     t_ns_ = t_ns;
@@ -53,13 +53,16 @@ double TwoAxisHeading::update(std::int64_t t_ns, const Eigen::Quaterniond& paren
   const Eigen::Vector3d v(cd * c.x() - sd * c.y(), sd * c.x() + cd * c.y(), c.z());
   const double violation = w1.dot(v) - x_(1);
   const double sensitivity = -w1.x() * v.y() + w1.y() * v.x();  // w1 · (ẑ × v)
-  if (!std::isfinite(violation) || !std::isfinite(sensitivity)) return x_(0);
+  if (!std::isfinite(violation) || !std::isfinite(sensitivity) || !std::isfinite(relative_rate)) {
+    return x_(0);
+  }
   if (std::abs(sensitivity) < params_.min_sensitivity || std::abs(violation) > max_violation_) {
     return x_(0);
   }
   // violation(δ + e, offset + o) ≈ violation + s e − o = 0.
   const Eigen::RowVector2d h(sensitivity, -1.0);
-  const double r = noise2_ * params_.correlation_s / dt;
+  const double motion = params_.rate_noise_s * relative_rate;
+  const double r = (noise2_ + motion * motion) * params_.correlation_s / dt;
   const Eigen::Vector2d ph = p_ * h.transpose();
   const Eigen::Vector2d k = ph / (h.dot(ph) + r);
   x_ -= k * violation;

@@ -51,6 +51,19 @@ struct TwoAxisHeadingParams {
   /// 0.85/0.78/0.91°, while scripted (hinge) sessions lost 0.00–0.04°.
   double noise_deg = 2.0;
   double correlation_s = 1;  ///< that violation's correlation time, s
+  /// The violation's 1σ grows by this per rad/s of the joint's relative
+  /// angular rate (s: rad of violation per rad/s). While a joint turns
+  /// fast the two IMUs' inclinations err differently (each accelerometer
+  /// sees motion its chain prediction misses), and a burst of violation
+  /// would be held as heading long after the motion. The punch clip's
+  /// guard, reached by one fast swing, kept a 1.2–1.4° offset on the right
+  /// forearm from ideal sensors with the constraint (0.2–0.3° without).
+  /// At 0.01 (on the clip windows before clips were played whole,
+  /// sim/motion/clip_motion.hpp): dev clips over seeds 1–3, arm means 0.755/0.763/0.827° →
+  /// 0.742/0.759/0.813°, largest offsets 1.31/1.21/1.44° → 1.00/1.21/1.43°,
+  /// scripted sessions unchanged; the sum of both rates' squares (not
+  /// their difference) cost byebye seed 2 0.17°.
+  double rate_noise_s = 0.01;
   /// 1σ of the axes' offset from perpendicular, deg (a real elbow's
   /// carrying angle: estimated, as a constant, alongside δ).
   double axis_offset_deg = 5.0;
@@ -70,10 +83,12 @@ class TwoAxisHeading {
 
   /// One frame at t_ns (CLOCK_MONOTONIC ns, increasing): parent and child
   /// segment → W. `child` already carries the parent's own correction, not
-  /// this one. Returns the correction to apply to the child (rad about W's
-  /// +z): child_corrected = Rz(correction) · child.
+  /// this one. `relative_rate` is |ω_child − ω_parent| (rad/s), which
+  /// widens the frame's violation noise (rate_noise_s). Returns the
+  /// correction to apply to the child (rad about W's +z):
+  /// child_corrected = Rz(correction) · child.
   double update(std::int64_t t_ns, const Eigen::Quaterniond& parent,
-                const Eigen::Quaterniond& child);
+                const Eigen::Quaterniond& child, double relative_rate = 0);
   /// The segments' headings were reset (a new body calibration): the
   /// correction keeps its value but its uncertainty returns to the
   /// stationary spread, so the next frames decide it afresh.

@@ -183,9 +183,32 @@ TEST(TwoAxisHeading, NonFiniteInputLeavesTheStateAlone) {
   const double sigma = f.sigma();
   f.update(ns(30.005), Quaterniond(nan, 0, 0, 0), Quaterniond::Identity());
   f.update(ns(30.01), Quaterniond::Identity(), Quaterniond(1, nan, 0, 0));
+  const Pose p = pose_at(j, 30.015);
+  f.update(ns(30.015), p.parent, p.child, nan);
   EXPECT_NEAR(f.correction(), learnt, 0.005 * kDeg);  // the prediction's decay over 20 ms only
   EXPECT_TRUE(std::isfinite(f.sigma()));
   EXPECT_GE(f.sigma(), sigma);
+}
+
+// The same violation counts for less while the joint turns fast: a
+// violation then is mostly the IMUs' dynamic errors, and held as heading
+// it would outlast the motion.
+TEST(TwoAxisHeading, AFastJointTrustsItsViolationLess) {
+  const Joint j;
+  TwoAxisHeading still(j.parent_axis, j.child_axis);
+  TwoAxisHeading fast(j.parent_axis, j.child_axis);
+  double at_rest = 0, turning = 0;
+  for (int k = 0; k < 200; ++k) {  // 2 s at 100 Hz, the child 4° off
+    const double t = k / 100.0;
+    const Pose p = pose_at(j, t);
+    const Quaterniond child = about_up(-4 * kDeg) * p.child;
+    at_rest = still.update(ns(t), p.parent, child, 0.0);
+    turning = fast.update(ns(t), p.parent, child, 6.0);  // rad/s, a swing of the forearm
+  }
+  EXPECT_GT(at_rest, 0.5 * kDeg);
+  EXPECT_GT(turning, 0.0);
+  EXPECT_LT(turning, 0.7 * at_rest);  // 0.47° against 0.79° here
+  EXPECT_LT(still.sigma(), fast.sigma());
 }
 
 // A frame whose violation is far beyond the model (a joint outside it, an
