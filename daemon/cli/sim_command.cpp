@@ -23,6 +23,7 @@
 #include "fusion/calibration_procedure.hpp"
 #include "sim/bvh/bvh_import.hpp"
 #include "sim/bvh/bvh_joint_names.hpp"
+#include "sim/bvh/bvh_up_axis.hpp"
 #include "sim/motion/clip_motion.hpp"
 #include "sim/recording/recorded_pipeline.hpp"
 #include "sim/trainee/simulated_trainee.hpp"
@@ -81,6 +82,7 @@ std::shared_ptr<const sim::BvhMotion> load_clip(const SimCommandOptions& o, cons
   }
   sim::BvhImportOptions io;
   io.metres_per_unit = o.bvh_scale;
+  io.up_axis = o.bvh_up;
   io.start_at_origin = true;
   io.name = std::filesystem::path(o.motion).stem().string();
   std::shared_ptr<const sim::BvhMotion> clip =
@@ -101,7 +103,8 @@ std::shared_ptr<const sim::BvhMotion> load_clip(const SimCommandOptions& o, cons
   out << "demtrack sim: " << o.motion << ": " << file->frames << " frames at "
       << std::lround(1.0 / file->frame_time) << " fps (" << seconds.str()
       << " s), 1 unit = " << clip->metres_per_unit() << " m"
-      << (o.bvh_scale ? "" : " (from the hips height)") << '\n'
+      << (o.bvh_scale ? "" : " (from the hips height)") << ", up " << clip->up_axis()
+      << (o.bvh_up ? "" : " (from the spine's direction)") << '\n'
       << "  mapped " << mapped.size() << ": " << join(mapped) << '\n';
   if (!mapping.unmapped.empty())
     out << "  unmapped " << mapping.unmapped.size() << ": " << join(mapping.unmapped) << '\n';
@@ -155,8 +158,12 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
     err << "demtrack sim: --bvh-scale must be a positive number of metres per unit\n";
     return 1;
   }
-  if (o.motion.empty() && (o.bvh_scale || !o.joint_map.empty())) {
-    err << "demtrack sim: --bvh-scale and --joint-map need --motion\n";
+  if (o.bvh_up && !sim::named_bvh_up(*o.bvh_up)) {
+    err << "demtrack sim: --bvh-up must be y or z (optionally signed: +z, -y)\n";
+    return 1;
+  }
+  if (o.motion.empty() && (o.bvh_scale || o.bvh_up || !o.joint_map.empty())) {
+    err << "demtrack sim: --bvh-scale, --bvh-up and --joint-map need --motion\n";
     return 1;
   }
   if (!(o.rate_hz >= 1 && o.rate_hz <= 1000)) {
@@ -231,13 +238,12 @@ int run_sim_command(const SimCommandOptions& o, std::ostream& out, std::ostream&
   if (clip && !o.duration_s) {
     // To the end of the clip's first performance: after a prelude the
     // trainee holds still for clip_blend_s and the clip fades in over that
-    // hold (Session::add's overlap); it lasts the clip and half its ease-in.
-    const double piece =
-        sim::ClipPlayback(clip, tc.clip_blend_s, Eigen::Vector3d::Zero()).duration();
-    const double prelude = tc.calibration ? tc.calibration->duration_s() : 0.0;
-    const double hold = std::max(0.0, tc.clip_blend_s);
-    const double start = tc.calibration ? prelude + hold - std::min(hold, piece) : 0.0;
-    end_s = std::max(0.1, start + piece - prelude);
+    // whole hold (Session::add's overlap; a performance lasts at least two
+    // fades), so it starts where the prelude ends; it lasts the clip and
+    // its ease-in and ease-out (the hold of its last pose after that is for
+    // looping).
+    end_s = std::max(
+        0.1, sim::ClipPlayback(clip, tc.clip_blend_s, Eigen::Vector3d::Zero()).playback_end());
   }
   if (tc.calibration) {
     pipeline->start_calibration(*tc.calibration, kStartNs);
@@ -328,6 +334,9 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   cmd->add_option_function<double>(
       "--bvh-scale", [opts](double v) { opts->bvh_scale = v; },
       "metres per BVH unit (default: the clip's hips height scaled to the body's)");
+  cmd->add_option_function<std::string>(
+      "--bvh-up", [opts](const std::string& v) { opts->bvh_up = v; },
+      "the BVH's up axis, y or z (default: the one the clip's spine points along)");
   cmd->add_option("--joint-map", opts->joint_map,
                   "'bvh_joint = our_joint' lines replacing the automatic joint mapping");
   cmd->footer(

@@ -1,6 +1,6 @@
 // `demtrack sim -o OUT.mcap [--seed N] [--duration S] [--rate HZ]
 // [--no-calibration | --plan full|two-pose|standard] [--motion FILE.bvh
-// [--bvh-scale M] [--joint-map FILE]]`: a simulated trainee (the daemon's
+// [--bvh-scale M] [--bvh-up y|z] [--joint-map FILE]]`: a simulated trainee (the daemon's
 // default station: two 14-sensor 5DT gloves, seven Xsens USB trackers —
 // three per arm and the chest) calibrated by the daemon's default plan
 // (full) and recorded as fast as
@@ -13,7 +13,9 @@
 // instead of the scripted sessions (sim/bvh/bvh_import.hpp: rest-pose
 // retargeting, C² spline; bvh_joint_names.hpp: the joint mapping, which
 // --joint-map's "bvh_joint = our_joint" lines replace), for the clip's
-// length or --duration s, looping with a cross-fade. The ground truth is
+// length (eased in and out) or --duration s, looping (each performance
+// holds its last pose while the next fades in). Up is +Y, or +Z where the
+// clip's spine points that way (--bvh-up says it). The ground truth is
 // the retargeted clip. Clips without finger joints leave the hands to the
 // scripted sessions (the glove's own motion). What the mapping leaves out
 // is printed once.
@@ -58,6 +60,8 @@ struct SimCommandOptions {
   std::string motion;  ///< a BVH clip to perform; empty: the scripted sessions
   /// Metres per BVH unit; nullopt: the clip's hips height onto the body's.
   std::optional<double> bvh_scale;
+  /// The BVH's up axis ("y", "z"); nullopt: found from the clip's motion.
+  std::optional<std::string> bvh_up;
   std::string joint_map;  ///< a joint map file replacing the automatic mapping
 };
 

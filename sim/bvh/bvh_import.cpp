@@ -13,6 +13,7 @@
 #include "sim/bvh/arm_retarget.hpp"
 #include "sim/bvh/bvh_joint_names.hpp"
 #include "sim/bvh/bvh_skeleton.hpp"
+#include "sim/bvh/bvh_up_axis.hpp"
 
 namespace demtrack::sim {
 
@@ -267,7 +268,7 @@ std::optional<BvhFile> parse_bvh(std::string_view text, BvhError& error, const B
 }
 
 void bvh_globals(const BvhFile& file, std::size_t k, std::vector<Eigen::Quaterniond>& rotation,
-                 std::vector<Eigen::Vector3d>& position) {
+                 std::vector<Eigen::Vector3d>& position, const Eigen::Quaterniond& to_y_up) {
   rotation.resize(file.joints.size());
   position.resize(file.joints.size());
   for (std::size_t b = 0; b < file.joints.size(); ++b) {
@@ -295,6 +296,11 @@ void bvh_globals(const BvhFile& file, std::size_t k, std::vector<Eigen::Quaterni
       position[b] = position[pi] + rotation[pi] * pos;
       rotation[b] = (rotation[pi] * r).normalized();
     }
+  }
+  if (to_y_up.w() == 1.0) return;  // a Y-up file, as nearly all are
+  for (std::size_t b = 0; b < file.joints.size(); ++b) {
+    rotation[b] = (to_y_up * rotation[b] * to_y_up.conjugate()).normalized();
+    position[b] = to_y_up * position[b];
   }
 }
 
@@ -408,10 +414,11 @@ std::vector<std::vector<skel::JointIndex>> segment_ends(skel::JointIndex j) {
 // C: our rest direction `ours` onto the actor's `actor` (both our frame).
 // The roll about them: the lateral directions (left − right, zero where
 // there are none) when both are well off their segments, else the body's
-// forward (+y), else the shortest arc.
+// forward (ours +y, the actor's `actor_forward`), else the shortest arc.
 Eigen::Quaterniond align_rest(Eigen::Vector3d ours, Eigen::Vector3d actor,
                               const Eigen::Vector3d& ours_lateral,
-                              const Eigen::Vector3d& actor_lateral) {
+                              const Eigen::Vector3d& actor_lateral,
+                              const Eigen::Vector3d& actor_forward) {
   ours.normalize();
   actor.normalize();
   const auto off = [](const Eigen::Vector3d& a, const Eigen::Vector3d& v) {
@@ -428,19 +435,23 @@ Eigen::Quaterniond align_rest(Eigen::Vector3d ours, Eigen::Vector3d actor,
     return Eigen::Quaterniond(frame(actor, actor_lateral) * frame(ours, ours_lateral).transpose())
         .normalized();
   const Eigen::Vector3d fwd = Eigen::Vector3d::UnitY();
-  if (off(ours, fwd) && off(actor, fwd))
-    return Eigen::Quaterniond(frame(actor, fwd) * frame(ours, fwd).transpose()).normalized();
+  if (off(ours, fwd) && off(actor, actor_forward))
+    return Eigen::Quaterniond(frame(actor, actor_forward) * frame(ours, fwd).transpose())
+        .normalized();
   return Eigen::Quaterniond::FromTwoVectors(ours, actor).normalized();
 }
 
 // The rest geometry of a BVH (every channel zero: offsets only, BVH
 // frame, file units).
+// The rest pose in the Y-up frame (the file's offsets turned by to_y_up).
 struct RestGeometry {
   std::vector<Eigen::Vector3d> position;
   std::vector<std::vector<std::size_t>> children;
   double tiny = 0;  // lengths below this are no direction
+  Eigen::Quaterniond to_y_up;
 
-  explicit RestGeometry(const BvhFile& f) : position(f.joints.size()), children(f.joints.size()) {
+  RestGeometry(const BvhFile& f, const Eigen::Quaterniond& turn)
+      : position(f.joints.size()), children(f.joints.size()), to_y_up(turn) {
     double extent = 0;
     for (std::size_t b = 0; b < f.joints.size(); ++b) {
       const BvhJoint& j = f.joints[b];
@@ -452,6 +463,7 @@ struct RestGeometry {
       }
       extent = std::max(extent, position[b].cwiseAbs().maxCoeff());
     }
+    for (auto& p : position) p = to_y_up * p;
     tiny = 1e-9 * (1.0 + (std::isfinite(extent) ? extent : 0.0));
   }
 
@@ -464,13 +476,16 @@ struct RestGeometry {
 
   // The joint's own bone: the mean of its children's offsets (through
   // zero-length children to theirs), else its End Site.
-  Eigen::Vector3d bone(const BvhFile& f, std::size_t b) const {
+  Eigen::Vector3d bone(const BvhFile& f, std::size_t b) const { return to_y_up * file_bone(f, b); }
+
+  // The same in the file's axes.
+  Eigen::Vector3d file_bone(const BvhFile& f, std::size_t b) const {
     const BvhJoint& j = f.joints[b];
     if (children[b].empty()) return j.has_end_site ? j.end_offset : Eigen::Vector3d::Zero();
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     for (const std::size_t c : children[b]) {
       const Eigen::Vector3d& o = f.joints[c].offset;
-      sum += o.norm() > tiny ? o : bone(f, c);
+      sum += o.norm() > tiny ? o : file_bone(f, c);
     }
     return sum / static_cast<double>(children[b].size());
   }
@@ -499,6 +514,50 @@ constexpr double kSameRestRad = 1e-3;   // ≈ 0.06°
 double quarter_turns(double angle) {
   constexpr double kQuarter = std::numbers::pi / 2;
   return kQuarter * std::round(angle / kQuarter);
+}
+
+// The way the actor faces at rest, in our frame, where the rest pose
+// stands (the spine within 30° of up): its left (the spread of the upper
+// arms, else of the collarbones, else of the legs; left − right) crossed
+// with up, to the nearest quarter turn about up — exporters face an axis,
+// most of them ours (+y), some the other way (−Z in BVH). +y where the
+// rest does not stand (bones laid along X: the motion settles the rolls).
+Eigen::Vector3d actor_forward(const BvhFile& f, const RestGeometry& rest,
+                              const std::array<int, skel::kJointCount>& bvh_of) {
+  using BJ = skel::BodyJoint;
+  const int hips = bvh_of[skel::joint(BJ::hips)];
+  const int chest = bvh_of[skel::joint(BJ::chest)] >= 0 ? bvh_of[skel::joint(BJ::chest)]
+                                                        : bvh_of[skel::joint(BJ::spine)];
+  if (hips < 0 || chest < 0) return Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d spine = bvh::from_bvh(rest.position[static_cast<std::size_t>(chest)] -
+                                              rest.position[static_cast<std::size_t>(hips)]);
+  constexpr double kStandingCos = 0.87;  // cos 30°
+  if (!(spine.z() > kStandingCos * spine.norm())) return Eigen::Vector3d::UnitY();
+  std::optional<Eigen::Vector3d> left;
+  for (const auto& [l, r] : {std::pair{BJ::left_upper_arm, BJ::right_upper_arm},
+                             std::pair{BJ::left_shoulder, BJ::right_shoulder}}) {
+    const int bl = bvh_of[skel::joint(l)], br = bvh_of[skel::joint(r)];
+    if (bl < 0 || br < 0) continue;
+    const Eigen::Vector3d spread =
+        rest.position[static_cast<std::size_t>(bl)] - rest.position[static_cast<std::size_t>(br)];
+    if (spread.norm() > rest.tiny) {
+      left = spread;
+      break;
+    }
+  }
+  if (!left) {
+    std::array<std::optional<Eigen::Vector3d>, 2> leg;
+    for (const std::size_t c : rest.children[static_cast<std::size_t>(hips)]) {
+      if (const auto side = bvh_joint_side(f.joints[c].name))
+        leg[static_cast<std::size_t>(*side)] = rest.point_below(f, c);
+    }
+    if (leg[0] && leg[1] && (*leg[0] - *leg[1]).norm() > rest.tiny) left = *leg[0] - *leg[1];
+  }
+  if (!left) return Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d facing = bvh::from_bvh(*left).cross(Eigen::Vector3d::UnitZ());
+  if (!(std::hypot(facing.x(), facing.y()) > 0)) return Eigen::Vector3d::UnitY();
+  const double yaw = quarter_turns(std::atan2(-facing.x(), facing.y()));
+  return {-std::sin(yaw), std::cos(yaw), 0.0};
 }
 
 std::array<Eigen::Quaterniond, skel::kJointCount> rest_rolls(
@@ -644,8 +703,28 @@ std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJoint
   m->frames_ = file.frames;
   m->skeleton_ = s;
 
+  // Which way is up: given, or the spine's mean direction over the clip.
+  BvhUp up;
+  if (options.up_axis) {
+    const auto named = named_bvh_up(*options.up_axis);
+    if (!named) {
+      error = "up axis '" + *options.up_axis + "' is not y or z";
+      return nullptr;
+    }
+    up = *named;
+  } else {
+    const skel::JointIndex chest = skel::joint(skel::BodyJoint::chest);
+    const skel::JointIndex spine = skel::joint(skel::BodyJoint::spine);
+    const int above = bvh_of[chest] >= 0 ? bvh_of[chest] : bvh_of[spine];
+    if (above >= 0) {
+      up = detect_bvh_up(file, static_cast<std::size_t>(bvh_of[hips]),
+                         static_cast<std::size_t>(above));
+    }
+  }
+  m->up_axis_ = up.axis;
+
   // Rest-pose alignment (see the header).
-  const RestGeometry rest(file);
+  const RestGeometry rest(file, up.to_y_up);
   std::array<Eigen::Vector3d, skel::kJointCount> ours_rest;
   for (const skel::JointIndex j : s.kinematic_order()) {
     const skel::JointIndex p = s.info(j).parent;
@@ -653,8 +732,8 @@ std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJoint
         (p == skel::kNoParent ? Eigen::Vector3d::Zero() : ours_rest[p]) + s.info(j).rest_offset;
   }
   m->align_.fill(Eigen::Quaterniond::Identity());
-  for (std::size_t jj = 0; jj < skel::kJointCount; ++jj) {
-    const auto j = static_cast<skel::JointIndex>(jj);
+  const Eigen::Vector3d forward = actor_forward(file, rest, bvh_of);
+  for (const skel::JointIndex j : s.kinematic_order()) {
     const int b = bvh_of[j];
     if (b < 0) continue;
     const auto bi = static_cast<std::size_t>(b);
@@ -692,23 +771,36 @@ std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJoint
         actor_lateral = bvh::from_bvh(*leg[0] - *leg[1]);
       }
     } else if (j == skel::joint(skel::BodyJoint::chest)) {
-      // The arms' tops give the shoulders' width.
+      // The arms' tops give the shoulders' width: the collarbones' inner
+      // ends, or the shoulder joints where the collarbones all start at
+      // one point on the spine (3ds Max-style skeletons).
       using BJ = skel::BodyJoint;
       for (const auto& [l, r] : {std::pair{BJ::left_shoulder, BJ::right_shoulder},
                                  std::pair{BJ::left_upper_arm, BJ::right_upper_arm}}) {
         const int bl = bvh_of[skel::joint(l)], br = bvh_of[skel::joint(r)];
         if (bl < 0 || br < 0) continue;
+        const Eigen::Vector3d spread = rest.position[static_cast<std::size_t>(bl)] -
+                                       rest.position[static_cast<std::size_t>(br)];
+        if (!(spread.norm() > rest.tiny)) continue;
         ours_lateral = ours_rest[skel::joint(l)] - ours_rest[skel::joint(r)];
-        actor_lateral = bvh::from_bvh(rest.position[static_cast<std::size_t>(bl)] -
-                                      rest.position[static_cast<std::size_t>(br)]);
+        actor_lateral = bvh::from_bvh(spread);
         break;
       }
     }
     if (actor.allFinite() && actor.norm() > rest.tiny && actor_lateral.allFinite()) {
-      const Eigen::Quaterniond c = align_rest(ours, actor, ours_lateral, actor_lateral);
+      const Eigen::Quaterniond c = align_rest(ours, actor, ours_lateral, actor_lateral, forward);
       // Rests that agree to the printed digits (our own exports: offsets
       // in µm, a short thumb bone's direction good to ~1e-5 rad) are ours.
       if (c.angularDistance(Eigen::Quaterniond::Identity()) > kSameRestRad) m->align_[j] = c;
+    } else {
+      // No bone to go by (a hand ending in a zero End Site): the rest
+      // frame is the segment above's, as in ours (zero local at rest).
+      for (skel::JointIndex p = s.info(j).parent; p != skel::kNoParent; p = s.info(p).parent) {
+        if (bvh_of[p] >= 0) {
+          m->align_[j] = m->align_[p];
+          break;
+        }
+      }
     }
   }
   for (const skel::Side side : {skel::Side::left, skel::Side::right}) {
@@ -734,7 +826,7 @@ std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJoint
   std::array<Eigen::Quaterniond, skel::kJointCount> world;
   std::array<Eigen::Quaterniond, skel::kJointCount> local;
   for (std::size_t k = 0; k < file.frames; ++k) {
-    bvh_globals(file, k, g_rot, g_pos);
+    bvh_globals(file, k, g_rot, g_pos, up.to_y_up);
     for (const skel::JointIndex j : s.kinematic_order()) {
       const skel::JointIndex parent = s.info(j).parent;
       const Eigen::Quaterniond parent_world =

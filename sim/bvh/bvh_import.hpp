@@ -10,8 +10,9 @@
 // Mapping (BvhMotion): a joint map (BVH joint name → skeleton joint name;
 // parse_joint_map reads "bvh_name = skeleton_joint" lines, '#' comments,
 // auto_joint_map in bvh_joint_names.hpp finds one from the names) says
-// which BVH joint drives which of our joints. BVH's Y-up frame is
-// converted to ours (sim/bvh/bvh_skeleton.hpp).
+// which BVH joint drives which of our joints. BVH's Y-up frame (a Z-up
+// file turned into it first, bvh_up_axis.hpp) is converted to ours
+// (sim/bvh/bvh_skeleton.hpp).
 //
 // Retargeting by rest-pose alignment. A BVH's rest pose has every channel
 // zero, so every joint's global rotation is identity there and its bones
@@ -29,8 +30,11 @@
 // joint's own bone (its children's offsets, End Site) where that next
 // joint is not mapped. The roll about the segment: for the hips and the
 // chest the rest spread of the legs / the shoulders (left − right, the
-// neighbouring bones), elsewhere the body's forward (BVH +Z, our +y)
-// where the segments are well away from it, else the shortest arc. What
+// neighbouring bones), elsewhere the body's forward (our +y; the
+// actor's the way its standing rest faces, BVH +Z for most exporters,
+// −Z for some) where the segments are well away from it, else the
+// shortest arc; a joint without a bone (a zero End Site) the segment
+// above's. What
 // the rest geometry cannot tell (an exporter's right-side frames turned
 // half a turn from the left's, a lumbar segment without side branches) the
 // motion settles in quarter turns: each arm rolls so the elbow flexes
@@ -122,8 +126,12 @@ std::optional<BvhFile> parse_bvh(std::string_view text, BvhError& error,
 /// Frame k's global rotation (joint frame → BVH world) and position
 /// (BVH frame, file units) of every joint: the product of the rotation
 /// channels along the chain; position channels replace a joint's OFFSET.
+/// `to_y_up` turns the file's axes into the Y-up frame (bvh_up_axis.hpp):
+/// every rotation conjugated, every position turned, so the rest pose's
+/// rotations stay identity.
 void bvh_globals(const BvhFile& file, std::size_t k, std::vector<Eigen::Quaterniond>& rotation,
-                 std::vector<Eigen::Vector3d>& position);
+                 std::vector<Eigen::Vector3d>& position,
+                 const Eigen::Quaterniond& to_y_up = Eigen::Quaterniond::Identity());
 
 /// BVH joint name → skeleton joint.
 using BvhJointMap = std::map<std::string, skel::JointIndex>;
@@ -143,6 +151,9 @@ struct BvhImportOptions {
   /// (where the simulated trainee stands); the height is kept.
   bool start_at_origin = false;
   std::string name = "bvh";
+  /// The file's up axis ("y", "z", "+z", "-y"…; bvh_up_axis.hpp);
+  /// nullopt: found from the motion (the spine's mean direction).
+  std::optional<std::string> up_axis;
 };
 
 class BvhMotion final : public Motion {
@@ -170,6 +181,8 @@ class BvhMotion final : public Motion {
   Eigen::Quaterniond local(std::size_t k, skel::JointIndex j) const;
   /// The scale used (given, or from the hips height), m per file unit.
   double metres_per_unit() const { return metres_per_unit_; }
+  /// The file's up axis used ("+Y", "+Z", …), given or found.
+  const std::string& up_axis() const { return up_axis_; }
   /// Whether any finger joint of that side ([left, right]) is mapped.
   const std::array<bool, 2>& drives_fingers() const { return fingers_; }
   /// C_j of the rest-pose alignment (our rest frame → the actor's rest
@@ -188,6 +201,7 @@ class BvhMotion final : public Motion {
   double frame_time_ = 0;
   std::size_t frames_ = 0;
   double metres_per_unit_ = 1;
+  std::string up_axis_ = "+Y";
   skel::Skeleton skeleton_;
   std::array<bool, 2> fingers_{};
   std::array<Eigen::Quaterniond, skel::kJointCount> align_;

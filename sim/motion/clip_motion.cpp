@@ -5,19 +5,34 @@
 
 namespace demtrack::sim {
 
-ClipPlayback::ClipPlayback(std::shared_ptr<const Motion> clip, double ease_in_s,
-                           const Eigen::Vector3d& offset)
-    : clip_(std::move(clip)), ease_in_s_(std::max(0.0, ease_in_s)), offset_(offset) {}
+ClipPlayback::ClipPlayback(std::shared_ptr<const Motion> clip, double ease_s,
+                           const Eigen::Vector3d& offset, double hold_s)
+    : clip_(std::move(clip)),
+      ease_s_(std::clamp(ease_s, 0.0, std::max(0.0, clip_->duration()))),
+      offset_(offset),
+      hold_s_(std::max(0.0, hold_s)) {}
 
-double ClipPlayback::duration() const { return clip_->duration() + ease_in_s_ / 2; }
+double ClipPlayback::playback_end() const { return clip_->duration() + ease_s_; }
+
+double ClipPlayback::duration() const { return playback_end() + hold_s_; }
+
+namespace {
+// Clip time covered u s into an ease of length e (speed minimum_jerk(u/e)):
+// its integral e s⁴ (5/2 − 3 s + s²) reaches e/2 at s = 1, where the speed
+// is 1 with zero derivative.
+double eased(double u, double e) {
+  const double s = u / e;
+  return e * s * s * s * s * (2.5 + s * (-3.0 + s));
+}
+}  // namespace
 
 double ClipPlayback::clip_time(double t) const {
+  const double end = playback_end();
   if (!(t > 0)) return 0;
-  if (t >= ease_in_s_) return t - ease_in_s_ / 2;
-  // Speed minimum_jerk(t/L); its integral L s⁴ (5/2 − 3 s + s²) reaches
-  // L/2 at s = 1, where the speed is 1 with zero derivative.
-  const double s = t / ease_in_s_;
-  return ease_in_s_ * s * s * s * s * (2.5 + s * (-3.0 + s));
+  if (t >= end) return clip_->duration();
+  if (t < ease_s_) return eased(t, ease_s_);
+  if (t > end - ease_s_) return clip_->duration() - eased(end - t, ease_s_);
+  return t - ease_s_ / 2;
 }
 
 BodyPose ClipPlayback::pose(const skel::Skeleton& s, double t) const {

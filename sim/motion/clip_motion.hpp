@@ -14,18 +14,25 @@
 
 namespace demtrack::sim {
 
-/// `clip` played at `offset` (added to the root position), starting
-/// still: its first pose is held at t = 0 and its playback speed rises
-/// from 0 to 1 over the first `ease_in_s` s (minimum-jerk speed profile),
-/// so the piece's velocity and acceleration start at zero and stay
-/// continuous — what a cross-fade from a held pose needs to stay C².
-/// With ease_in_s = 0 it is the clip itself. duration() = the clip's +
-/// ease_in_s / 2.
+/// `clip` played at `offset` (added to the root position), starting and
+/// ending still: its playback speed rises from 0 to 1 over the first
+/// `ease_s` s and falls back to 0 over the last (minimum-jerk speed
+/// profiles; each covers ease_s / 2 of the clip), so the piece's velocity
+/// and acceleration start and end at zero and stay continuous — what a
+/// cross-fade from or into a held pose needs to stay C². Every frame is
+/// played. The clip's last pose is then held for `hold_s`, so the next
+/// piece can fade in over that hold. ease_s is at most the clip's length
+/// (a single frame is a held pose). With ease_s = hold_s = 0 it is the
+/// clip itself. playback_end() = the clip's length + ease_s; duration() =
+/// playback_end() + hold_s.
 class ClipPlayback final : public Motion {
  public:
-  ClipPlayback(std::shared_ptr<const Motion> clip, double ease_in_s, const Eigen::Vector3d& offset);
+  ClipPlayback(std::shared_ptr<const Motion> clip, double ease_s, const Eigen::Vector3d& offset,
+               double hold_s = 0);
   std::string_view name() const override { return clip_->name(); }
   double duration() const override;
+  /// When the clip's last frame is reached, s from the piece's start.
+  double playback_end() const;
   BodyPose pose(const skel::Skeleton& s, double t) const override;
   BodyAngles angles(double t) const override;
   /// The clip's own time (s) at piece time t.
@@ -33,8 +40,9 @@ class ClipPlayback final : public Motion {
 
  private:
   std::shared_ptr<const Motion> clip_;
-  double ease_in_s_;
+  double ease_s_;
   Eigen::Vector3d offset_;
+  double hold_s_;
 };
 
 /// `body` with the hands of `hands` on the sides where `replace` is set

@@ -219,8 +219,15 @@ struct SimulatedTrainee::Impl {
       prelude = true;
     }
     while (sessions == 0 || motion->duration() < t) {
+      const double before = motion->duration();
       if (config.clip) {
         add_clip(prelude);
+        // A piece that does not lengthen the motion would be added forever.
+        if (!(motion->duration() > before)) {
+          throw std::invalid_argument(
+              "simulated trainee: the clip is too short to perform (no length and no "
+              "cross-fade)");
+        }
       } else {
         const double blend = sessions > 0 ? kSessionBlendS : (prelude ? kPreludeBlendS : 0.0);
         motion->add(make_session(config.seed + sessions, config.session_s), blend);
@@ -229,8 +236,10 @@ struct SimulatedTrainee::Impl {
     }
   }
 
-  // One performance of the clip (see TraineeConfig::clip): the first eases
-  // in from a held first pose, each next one starts where the last ended.
+  // One performance of the clip (see TraineeConfig::clip): each starts
+  // and ends still and holds its last pose for the cross-fade's length, so
+  // the next one fades in over that hold, starting where the last ended on
+  // the floor; no performance is cut short however short the clip.
   mutable Eigen::Vector3d clip_offset = Eigen::Vector3d::Zero();
   void add_clip(bool after_prelude) const {
     const bool first = sessions == 0;
@@ -247,7 +256,11 @@ struct SimulatedTrainee::Impl {
               std::vector<KeyframeMotion::Key>{{0.0, neutral_pose()}, {blend, neutral_pose()}}),
           0.0);
     }
-    auto play = std::make_unique<ClipPlayback>(config.clip, first ? blend : 0.0, clip_offset);
+    // Each performance lasts at least two cross-fades, so even a clip of a
+    // single frame moves the session on by one.
+    const double playback = ClipPlayback(config.clip, blend, clip_offset).playback_end();
+    const double hold = blend + std::max(0.0, blend - playback);
+    auto play = std::make_unique<ClipPlayback>(config.clip, blend, clip_offset, hold);
     const double length = play->duration();
     const bool scripted_hands = !config.clip_drives_fingers[0] || !config.clip_drives_fingers[1];
     std::unique_ptr<Motion> piece = std::move(play);

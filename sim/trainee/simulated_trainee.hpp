@@ -87,10 +87,10 @@ struct TraineeConfig {
   /// import, sim/bvh): after the calibration plan the trainee stands
   /// relaxed for clip_blend_s (so no fade reaches into the plan's last
   /// averaging window) while easing into the clip's first pose
-  /// (ClipPlayback, cross-faded over that hold), performs it, and performs
-  /// it again (cross-faded over clip_blend_s from its end into its start,
-  /// moved on the floor to where the last one ended) for as long as it
-  /// runs. The hands of the
+  /// (ClipPlayback, cross-faded over that hold), performs it whole, holds
+  /// its last pose for clip_blend_s and performs it again (fading in over
+  /// that hold, moved on the floor to where the last one ended) for as
+  /// long as it runs. The hands of the
   /// sides where clip_drives_fingers is false ([left, right]) follow the
   /// scripted sessions (the glove's own motion).
   std::shared_ptr<const Motion> clip;

@@ -89,13 +89,13 @@ fs::path mocap_dir() { return fs::path(demtrack::test::shared_dir()) / "data" / 
 TEST_F(DefaultAccuracy, EveryDevClip) {
   // Per clip: what it gives today, with the margin.
   const std::map<std::string, Bounds> bounds = {
-      {"bandai-1_bye_normal_001", {0.65, 0.9, 2.75, 0.029, 0.395}},
-      {"bandai-1_byebye_active_001", {1.3, 1.2, 2.3, 0.05, 0.265}},
-      {"bandai-1_call_normal_001", {0.7, 0.85, 2.45, 0.039, 0.295}},
-      {"bandai-1_guide_normal_001", {0.6, 0.65, 2.25, 0.028, 0.325}},
-      {"bandai-1_punch_normal_001", {1.3, 1.55, 2.3, 0.065, 0.265}},
-      {"bandai-1_respond_normal_001", {0.66, 1.0, 2.8, 0.018, 0.385}},
-      {"cmu_131_01", {1.3, 0.85, 2.25, 0.067, 0.27}},
+      {"bandai-1_bye_normal_001", {0.6, 0.85, 2.65, 0.016, 0.235}},
+      {"bandai-1_byebye_active_001", {1.35, 1.3, 2.25, 0.046, 0.255}},
+      {"bandai-1_call_normal_001", {0.65, 0.85, 2.4, 0.022, 0.245}},
+      {"bandai-1_guide_normal_001", {0.55, 0.65, 2.75, 0.015, 0.275}},
+      {"bandai-1_punch_normal_001", {1.25, 1.5, 2.25, 0.04, 0.255}},
+      {"bandai-1_respond_normal_001", {0.65, 0.75, 2.7, 0.017, 0.225}},
+      {"cmu_131_01", {1.35, 0.95, 2.2, 0.038, 0.255}},
   };
   std::size_t seen = 0;
   std::error_code ec;

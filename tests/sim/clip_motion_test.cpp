@@ -25,22 +25,24 @@ const skel::Skeleton& skeleton() {
   return s;
 }
 
-// A 30 fps, 3 s clip (arms down, _L/_R names) whose arms and trunk swing
-// smoothly, the hips walking forward.
-std::shared_ptr<const BvhMotion> swinging_clip() {
+// A 30 fps clip of `frames` frames (3 s by default; arms down, _L/_R
+// names) whose arms and trunk swing smoothly, the hips walking forward.
+std::shared_ptr<const BvhMotion> swinging_clip(std::size_t frames = 91) {
   const test::Naming names = {
       {Role::hips, "Hips"},           {Role::lower_back, "Spine"},    {Role::chest, "Chest"},
       {Role::l_collar, "Shoulder_L"}, {Role::l_upper, "UpperArm_L"},  {Role::l_fore, "LowerArm_L"},
       {Role::l_hand, "Hand_L"},       {Role::r_collar, "Shoulder_R"}, {Role::r_upper, "UpperArm_R"},
       {Role::r_fore, "LowerArm_R"},   {Role::r_hand, "Hand_R"}};
   constexpr double kFps = 30;
-  const test::Clip clip = test::make_clip(
-      names, test::Rest::arms_down, 91, 1 / kFps, [](std::size_t k, std::size_t j, std::size_t c) {
-        const double t = static_cast<double>(k) / kFps;
-        if (j == 0) return c == 2 ? 40.0 * t : 0.0;  // hips: 0.4 m/s forward (BVH +Z)
-        return (10.0 + 5.0 * static_cast<double>(j % 3)) *
-               std::sin(1.7 * t + static_cast<double>(j + c));
-      });
+  const test::Clip clip =
+      test::make_clip(names, test::Rest::arms_down, frames, 1 / kFps,
+                      [](std::size_t k, std::size_t j, std::size_t c) {
+                        const double t = static_cast<double>(k) / kFps;
+                        if (j == 0)
+                          return c == 2 ? 40.0 * t : 0.0;  // hips: 0.4 m/s forward (BVH +Z)
+                        return (10.0 + 5.0 * static_cast<double>(j % 3)) *
+                               std::sin(1.7 * t + static_cast<double>(j + c));
+                      });
   BvhError e;
   const auto f = parse_bvh(clip.text, e);
   EXPECT_TRUE(f) << e.to_string();
@@ -65,20 +67,28 @@ TraineeConfig swinging_clip_session(std::uint64_t seed) {
   return c;
 }
 
-TEST(ClipPlayback, EasesInFromTheFirstPose) {
+TEST(ClipPlayback, EasesInAndOutAndPlaysEveryFrame) {
   const auto clip = swinging_clip();
-  const ClipPlayback p(clip, 1.0, Eigen::Vector3d(1, 2, 0));
-  EXPECT_DOUBLE_EQ(p.duration(), clip->duration() + 0.5);
+  const double d = clip->duration();
+  const ClipPlayback p(clip, 1.0, Eigen::Vector3d(1, 2, 0), 0.7);
+  EXPECT_DOUBLE_EQ(p.playback_end(), d + 1.0);
+  EXPECT_DOUBLE_EQ(p.duration(), d + 1.7);
   EXPECT_EQ(p.clip_time(-1), 0.0);
   EXPECT_EQ(p.clip_time(0), 0.0);
   EXPECT_DOUBLE_EQ(p.clip_time(1.0), 0.5);
   EXPECT_DOUBLE_EQ(p.clip_time(2.0), 1.5);
-  // Speed 0 → 1 with no jump in speed or its rate at either end.
+  EXPECT_DOUBLE_EQ(p.clip_time(d), d - 0.5);
+  EXPECT_DOUBLE_EQ(p.clip_time(d + 1.0), d);  // the last frame, then held
+  EXPECT_DOUBLE_EQ(p.clip_time(d + 1.5), d);
+  // Speed 0 → 1 → 0 with no jump in speed or its rate at the eases' ends.
   constexpr double h = 1e-4;
   const auto speed = [&](double t) { return (p.clip_time(t + h) - p.clip_time(t - h)) / (2 * h); };
   EXPECT_NEAR(speed(h), 0.0, 1e-6);
   EXPECT_NEAR(speed(1.0), 1.0, 1e-6);
   EXPECT_NEAR((speed(1.0 + h) - speed(1.0 - h)) / (2 * h), 0.0, 1e-3);
+  EXPECT_NEAR(speed(d), 1.0, 1e-6);
+  EXPECT_NEAR((speed(d + h) - speed(d - h)) / (2 * h), 0.0, 1e-3);
+  EXPECT_NEAR(speed(d + 1.0 - h), 0.0, 1e-6);
   EXPECT_NEAR(p.angles(0.3).root_position.x(), clip->angles(p.clip_time(0.3)).root_position.x() + 1,
               1e-12);
 }
@@ -109,8 +119,9 @@ TEST(TraineeWithClip, NoAccelerationJumpIntoTheClipOrAtItsLoop) {
   const double prelude = c.calibration->duration_s();
   const double d = c.clip->duration();
   // A hold of the cross-fade's length after the prelude, then the clip
-  // fades in over it; the second performance fades in over the first's end.
-  const double loop_start = prelude + d + 0.5 - 1.0;
+  // fades in over it; the second performance fades in over the hold of the
+  // first's last pose, which follows the whole clip and its ease-out.
+  const double loop_start = prelude + d + 1.0;
   trainee.advance(static_cast<std::int64_t>((loop_start + 2.0) * 1e9), out);
   const auto timeline = dynamic_cast<const Session&>(trainee.motion()).timeline();
   ASSERT_GE(timeline.size(), 4U);
@@ -143,6 +154,40 @@ TEST(TraineeWithClip, NoAccelerationJumpIntoTheClipOrAtItsLoop) {
                     .angularDistance(trainee.motion().pose(skeleton(), prelude).local[index]));
   }
   EXPECT_GT(turned, 0.05);
+}
+
+// Clips shorter than the cross-fade — a single frame, a tenth of a
+// second, a little over the fade — are performed again and again like any
+// other: the session moves on by at least a fade per performance (it once
+// stood still and grew without end, or jumped between overlapping fades).
+TEST(TraineeWithClip, ClipsShorterThanTheFadeLoopSmoothly) {
+  for (const std::size_t frames : {1U, 4U, 34U}) {
+    TraineeConfig c = swinging_clip_session(5);
+    c.clip = swinging_clip(frames);
+    SimulatedTrainee trainee(c);
+    std::vector<Packet> out;
+    const double prelude = c.calibration->duration_s();
+    const double end = prelude + 6.0;
+    trainee.advance(static_cast<std::int64_t>(end * 1e9), out);
+    const auto& session = dynamic_cast<const Session&>(trainee.motion());
+    const auto timeline = session.timeline();
+    ASSERT_GE(timeline.size(), 4U) << frames << " frames";
+    for (std::size_t k = 3; k < timeline.size(); ++k) {
+      EXPECT_GE(timeline[k].first - timeline[k - 1].first, 1.0 - 1e-9) << frames << " frames";
+    }
+    const skel::JointIndex i = skel::joint(BJ::right_forearm);
+    const auto world = [&](double t) {
+      return world_poses(trainee.motion(), skeleton(), t)[i].real;
+    };
+    if (frames == 1) {  // a pose: held through every performance
+      EXPECT_LT(world(timeline[3].first + 0.3).angularDistance(world(end)), 1e-9);
+    } else {
+      EXPECT_LT(
+          test::acceleration_jump_ratio(world, timeline[3].first - 0.5, timeline[3].first + 1.5),
+          0.1)
+          << frames << " frames";
+    }
+  }
 }
 
 TEST(TraineeWithClip, HoldsTheLastCalibrationPoseThroughItsWindow) {
