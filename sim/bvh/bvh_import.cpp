@@ -441,9 +441,8 @@ Eigen::Quaterniond align_rest(Eigen::Vector3d ours, Eigen::Vector3d actor,
   return Eigen::Quaterniond::FromTwoVectors(ours, actor).normalized();
 }
 
-// The rest geometry of a BVH (every channel zero: offsets only, BVH
-// frame, file units).
-// The rest pose in the Y-up frame (the file's offsets turned by to_y_up).
+// The rest geometry of a BVH (every channel zero: offsets only, file
+// units), turned into the Y-up frame by to_y_up (bvh_up_axis.hpp).
 struct RestGeometry {
   std::vector<Eigen::Vector3d> position;
   std::vector<std::vector<std::size_t>> children;
