@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <initializer_list>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -515,6 +516,42 @@ double quarter_turns(double angle) {
   return kQuarter * std::round(angle / kQuarter);
 }
 
+using SidePair = std::pair<skel::BodyJoint, skel::BodyJoint>;  // left, right
+
+// The first of `pairs` whose both joints are mapped and apart at rest
+// (collarbones may all start at one point on the spine).
+std::optional<SidePair> spread_pair(const RestGeometry& rest,
+                                    const std::array<int, skel::kJointCount>& bvh_of,
+                                    std::initializer_list<SidePair> pairs) {
+  for (const auto& [l, r] : pairs) {
+    const int bl = bvh_of[skel::joint(l)], br = bvh_of[skel::joint(r)];
+    if (bl < 0 || br < 0) continue;
+    const Eigen::Vector3d spread =
+        rest.position[static_cast<std::size_t>(bl)] - rest.position[static_cast<std::size_t>(br)];
+    if (spread.norm() > rest.tiny) return SidePair{l, r};
+  }
+  return std::nullopt;
+}
+
+// Left − right of the legs (the sided children of BVH joint `hips`) at
+// rest, if it has both.
+std::optional<Eigen::Vector3d> leg_spread(const BvhFile& f, const RestGeometry& rest,
+                                          std::size_t hips) {
+  std::array<std::optional<Eigen::Vector3d>, 2> leg;
+  for (const std::size_t c : rest.children[hips]) {
+    if (const auto side = bvh_joint_side(f.joints[c].name))
+      leg[static_cast<std::size_t>(*side)] = rest.point_below(f, c);
+  }
+  if (!leg[0] || !leg[1]) return std::nullopt;
+  return *leg[0] - *leg[1];
+}
+
+Eigen::Vector3d rest_spread(const RestGeometry& rest,
+                            const std::array<int, skel::kJointCount>& bvh_of, const SidePair& p) {
+  return rest.position[static_cast<std::size_t>(bvh_of[skel::joint(p.first)])] -
+         rest.position[static_cast<std::size_t>(bvh_of[skel::joint(p.second)])];
+}
+
 // The way the actor faces at rest, in our frame, where the rest pose
 // stands (the spine within 30° of up): its left (the spread of the upper
 // arms, else of the collarbones, else of the legs; left − right) crossed
@@ -533,26 +570,14 @@ Eigen::Vector3d actor_forward(const BvhFile& f, const RestGeometry& rest,
   constexpr double kStandingCos = 0.87;  // cos 30°
   if (!(spine.z() > kStandingCos * spine.norm())) return Eigen::Vector3d::UnitY();
   std::optional<Eigen::Vector3d> left;
-  for (const auto& [l, r] : {std::pair{BJ::left_upper_arm, BJ::right_upper_arm},
-                             std::pair{BJ::left_shoulder, BJ::right_shoulder}}) {
-    const int bl = bvh_of[skel::joint(l)], br = bvh_of[skel::joint(r)];
-    if (bl < 0 || br < 0) continue;
-    const Eigen::Vector3d spread =
-        rest.position[static_cast<std::size_t>(bl)] - rest.position[static_cast<std::size_t>(br)];
-    if (spread.norm() > rest.tiny) {
-      left = spread;
-      break;
-    }
+  if (const auto arms = spread_pair(
+          rest, bvh_of,
+          {{BJ::left_upper_arm, BJ::right_upper_arm}, {BJ::left_shoulder, BJ::right_shoulder}})) {
+    left = rest_spread(rest, bvh_of, *arms);
+  } else {
+    left = leg_spread(f, rest, static_cast<std::size_t>(hips));
   }
-  if (!left) {
-    std::array<std::optional<Eigen::Vector3d>, 2> leg;
-    for (const std::size_t c : rest.children[static_cast<std::size_t>(hips)]) {
-      if (const auto side = bvh_joint_side(f.joints[c].name))
-        leg[static_cast<std::size_t>(*side)] = rest.point_below(f, c);
-    }
-    if (leg[0] && leg[1] && (*leg[0] - *leg[1]).norm() > rest.tiny) left = *leg[0] - *leg[1];
-  }
-  if (!left) return Eigen::Vector3d::UnitY();
+  if (!left || !(left->norm() > rest.tiny)) return Eigen::Vector3d::UnitY();
   const Eigen::Vector3d facing = bvh::from_bvh(*left).cross(Eigen::Vector3d::UnitZ());
   if (!(std::hypot(facing.x(), facing.y()) > 0)) return Eigen::Vector3d::UnitY();
   const double yaw = quarter_turns(std::atan2(-facing.x(), facing.y()));
@@ -760,30 +785,20 @@ std::unique_ptr<BvhMotion> BvhMotion::create(const BvhFile& file, const BvhJoint
     Eigen::Vector3d ours_lateral = Eigen::Vector3d::Zero(), actor_lateral = ours_lateral;
     if (j == hips) {
       // The legs (sided children of the hips) give the pelvis's width.
-      std::array<std::optional<Eigen::Vector3d>, 2> leg;
-      for (const std::size_t c : rest.children[bi]) {
-        if (const auto side = bvh_joint_side(file.joints[c].name))
-          leg[static_cast<std::size_t>(*side)] = rest.point_below(file, c);
-      }
-      if (leg[0] && leg[1]) {
+      if (const auto legs = leg_spread(file, rest, bi)) {
         ours_lateral = -Eigen::Vector3d::UnitX();
-        actor_lateral = bvh::from_bvh(*leg[0] - *leg[1]);
+        actor_lateral = bvh::from_bvh(*legs);
       }
     } else if (j == skel::joint(skel::BodyJoint::chest)) {
       // The arms' tops give the shoulders' width: the collarbones' inner
       // ends, or the shoulder joints where the collarbones all start at
       // one point on the spine (3ds Max-style skeletons).
       using BJ = skel::BodyJoint;
-      for (const auto& [l, r] : {std::pair{BJ::left_shoulder, BJ::right_shoulder},
-                                 std::pair{BJ::left_upper_arm, BJ::right_upper_arm}}) {
-        const int bl = bvh_of[skel::joint(l)], br = bvh_of[skel::joint(r)];
-        if (bl < 0 || br < 0) continue;
-        const Eigen::Vector3d spread = rest.position[static_cast<std::size_t>(bl)] -
-                                       rest.position[static_cast<std::size_t>(br)];
-        if (!(spread.norm() > rest.tiny)) continue;
-        ours_lateral = ours_rest[skel::joint(l)] - ours_rest[skel::joint(r)];
-        actor_lateral = bvh::from_bvh(spread);
-        break;
+      if (const auto tops = spread_pair(rest, bvh_of,
+                                        {{BJ::left_shoulder, BJ::right_shoulder},
+                                         {BJ::left_upper_arm, BJ::right_upper_arm}})) {
+        ours_lateral = ours_rest[skel::joint(tops->first)] - ours_rest[skel::joint(tops->second)];
+        actor_lateral = bvh::from_bvh(rest_spread(rest, bvh_of, *tops));
       }
     }
     if (actor.allFinite() && actor.norm() > rest.tiny && actor_lateral.allFinite()) {
