@@ -127,6 +127,25 @@ void GloveCalibration::capture(HandCalibrationPose pose, const GloveSample& mean
   captured_[static_cast<std::size_t>(pose)] = mean_sample;
 }
 
+namespace {
+
+// A pose's mean reading this close to the converter's top (4095 of 4096
+// counts for 12 bits) was clipped for at least part of the hold: the
+// bend sensor read more than the converter holds, so the pose's angle
+// lies beyond the reading. 16 counts, a few times a bend sensor's noise.
+// (The bottom is not treated so: an open hand read at 0 is still the
+// open hand, and the hand rests there most.)
+constexpr double kClippedAbove = 1.0 - 17.0 / 4096.0;
+// The most bend (rad, ≈ 14°) a clipped pose's knot may leave unread at
+// the rail when it is left out of the curve. (Chosen on the scripted
+// hands of fourteen simulation seeds and nine sessions, against the
+// standard station's finger test: 0.4 rad read a ring finger's fist
+// 19° short there, 6.6° RMSE; 0.25–0.3 gave the broad set's best rates
+// and angles.)
+constexpr double kLargestUnreadBend = 0.25;
+
+}  // namespace
+
 std::optional<std::string> GloveCalibration::fit() {
   const auto& open = captured_[static_cast<std::size_t>(HandCalibrationPose::open)];
   const auto& fist = captured_[static_cast<std::size_t>(HandCalibrationPose::fist)];
@@ -145,11 +164,33 @@ std::optional<std::string> GloveCalibration::fit() {
     } else {
       poses = {HandCalibrationPose::open, HandCalibrationPose::grip, HandCalibrationPose::fist};
     }
-    std::vector<std::pair<double, double>> knots;
+    std::vector<std::pair<double, double>> knots, clipped;
     for (const auto pose : poses) {
       const auto& c = captured_[static_cast<std::size_t>(pose)];
       if (!c || !c->has(sensor)) continue;
-      knots.emplace_back(c->normalized[i], *sensor_angle(sensor, reference_hand(pose)));
+      (c->normalized[i] < kClippedAbove ? knots : clipped)
+          .emplace_back(c->normalized[i], *sensor_angle(sensor, reference_hand(pose)));
+    }
+    // A clipped pose's knot squeezes the curve below it: every angle
+    // between the last unclipped pose and the rail reads as too little
+    // bend, and its rate with it. Without it the unclipped poses' curve,
+    // run on to the rail, reads that stretch right, and the rail itself
+    // as the curve's end, short of the clipped pose's angle. So the knot
+    // is left out where that shortfall is small; where it is large (the
+    // grip already near the rail), a fist read at the rail is better read
+    // as the fist, and the knot stays. With fewer than two unclipped
+    // poses the clipped knots stay too (a squeezed curve is better than
+    // none).
+    if (knots.size() >= 2) {
+      std::sort(knots.begin(), knots.end());
+      GloveCalibration unclipped;
+      unclipped.curves_[i] = knots;
+      for (const auto& k : clipped) {
+        if (k.second - unclipped.map(sensor, k.first).angle > kLargestUnreadBend)
+          knots.push_back(k);
+      }
+    } else {
+      knots.insert(knots.end(), clipped.begin(), clipped.end());
     }
     std::sort(knots.begin(), knots.end());
     // Keep a strictly increasing curve: drop knots that would fold it.

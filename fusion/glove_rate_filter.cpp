@@ -51,16 +51,24 @@ anat::HandAngles advance(const GloveState& s, double dt_s) {
 
 GloveRateFilter::GloveRateFilter(GloveRateFilterParams params) : params_(params) {}
 
+std::array<double, GloveRateFilter::kModels> GloveRateFilter::densities() const {
+  return {params_.steady_accel_psd, params_.agile_accel_psd, params_.fast_accel_psd};
+}
+
+std::array<double, GloveRateFilter::kModels> GloveRateFilter::dwells() const {
+  return {params_.steady_dwell_s, params_.agile_dwell_s, params_.fast_dwell_s};
+}
+
 // Inline: update() calls it three times per angle and report (a call
 // each cost as much as its arithmetic); the arithmetic is the same.
 inline GloveRateFilter::ModelEstimate GloveRateFilter::moment_matched(
-    const std::array<ModelEstimate, 2>& models, const std::array<double, 2>& weight) {
+    const std::array<ModelEstimate, kModels>& models, const std::array<double, kModels>& weight) {
   ModelEstimate x;
-  for (std::size_t k = 0; k < 2; ++k) {
+  for (std::size_t k = 0; k < kModels; ++k) {
     x.angle += weight[k] * models[k].angle;
     x.rate += weight[k] * models[k].rate;
   }
-  for (std::size_t k = 0; k < 2; ++k) {
+  for (std::size_t k = 0; k < kModels; ++k) {
     const double da = models[k].angle - x.angle, dr = models[k].rate - x.rate;
     x.p.p00 += weight[k] * (models[k].p.p00 + da * da);
     x.p.p01 += weight[k] * (models[k].p.p01 + da * dr);
@@ -79,14 +87,17 @@ void GloveRateFilter::restart(std::int64_t t_ns, const anat::HandAngles& measure
   state_.restart = true;
   const Values z = values(measured);
   // Start with the models' long-run shares (their dwell times).
-  const double agile = params_.agile_dwell_s / (params_.steady_dwell_s + params_.agile_dwell_s);
+  const std::array<double, kModels> dwell = dwells();
+  double dwell_sum = 0;
+  for (const double d : dwell) dwell_sum += d;
   for (std::size_t i = 0; i < kAngles; ++i) {
-    models_[i].model[0] = {z[i], 0, p0};
-    models_[i].model[1] = {z[i], 0, p0};
-    models_[i].weight = {1 - agile, agile};
+    for (std::size_t k = 0; k < kModels; ++k) {
+      models_[i].model[k] = {z[i], 0, p0};
+      models_[i].weight[k] = dwell[k] / dwell_sum;
+    }
     state_.covariance[i] = p0;
     state_.step_accel_psd[i] = params_.steady_accel_psd;
-    state_.agile[i] = agile;
+    state_.agile[i] = 1 - models_[i].weight[0];
   }
 }
 
@@ -98,11 +109,20 @@ const GloveState& GloveRateFilter::update(std::int64_t t_ns, const anat::HandAng
     return state_;
   }
   const double dt = static_cast<double>(gap) * 1e-9;
-  const std::array<double, 2> q{params_.steady_accel_psd, params_.agile_accel_psd};
-  // π[i][j]: from model i to model j over dt (exponential dwell times).
-  const double stay_steady = std::exp(-dt / params_.steady_dwell_s);
-  const double stay_agile = std::exp(-dt / params_.agile_dwell_s);
-  const double pi[2][2] = {{stay_steady, 1 - stay_steady}, {1 - stay_agile, stay_agile}};
+  const std::array<double, kModels> q = densities();
+  const std::array<double, kModels> dwell = dwells();
+  // pi[i][j]: from model i to model j over dt (exponential dwell times).
+  // The models form a ladder, steady ↔ agile ↔ fast: a finger speeds up
+  // or settles through the middle one, so a still finger's noise does not
+  // jump straight to the fast model (which would pass it as rate).
+  std::array<std::array<double, kModels>, kModels> pi{};
+  for (std::size_t i = 0; i < kModels; ++i) {
+    const double stay = std::exp(-dt / dwell[i]);
+    const bool middle = i > 0 && i + 1 < kModels;
+    pi[i][i] = stay;
+    if (i > 0) pi[i][i - 1] = middle ? (1 - stay) / 2 : 1 - stay;
+    if (i + 1 < kModels) pi[i][i + 1] = middle ? (1 - stay) / 2 : 1 - stay;
+  }
   Values angle{}, rate{};
   const Values z = values(measured);
   for (std::size_t i = 0; i < kAngles; ++i) {
@@ -111,16 +131,24 @@ const GloveState& GloveRateFilter::update(std::int64_t t_ns, const anat::HandAng
     AngleModels& m = models_[i];
     // Mixing: each model starts from the others' estimates weighted by
     // the probability that the finger came from them.
-    std::array<ModelEstimate, 2> mixed{};
-    std::array<double, 2> prior{};
-    for (std::size_t j = 0; j < 2; ++j) {
-      prior[j] = pi[0][j] * m.weight[0] + pi[1][j] * m.weight[1];
-      const double w0 = pi[0][j] * m.weight[0] / prior[j];
-      mixed[j] = moment_matched(m.model, {w0, 1 - w0});
+    std::array<ModelEstimate, kModels> mixed{};
+    std::array<double, kModels> prior{};
+    for (std::size_t j = 0; j < kModels; ++j) {
+      for (std::size_t k = 0; k < kModels; ++k) prior[j] += pi[k][j] * m.weight[k];
+      // No way into model j (its neighbours' weights underflowed): it
+      // keeps its own estimate, at no weight.
+      if (!(prior[j] > 0)) {
+        mixed[j] = m.model[j];
+        continue;
+      }
+      std::array<double, kModels> w{};
+      for (std::size_t k = 0; k < kModels; ++k) w[k] = pi[k][j] * m.weight[k] / prior[j];
+      mixed[j] = moment_matched(m.model, w);
     }
     // Each model predicts and takes the report; its likelihood re-weights it.
-    std::array<double, 2> posterior{};
-    for (std::size_t j = 0; j < 2; ++j) {
+    std::array<double, kModels> posterior{};
+    double total = 0;
+    for (std::size_t j = 0; j < kModels; ++j) {
       const AngleCovariance a = predict(mixed[j].p, dt, q[j]);
       const double predicted = mixed[j].angle + dt * mixed[j].rate;
       const double innovation = z[i] - predicted;
@@ -130,19 +158,21 @@ const GloveState& GloveRateFilter::update(std::int64_t t_ns, const anat::HandAng
                     mixed[j].rate + k1 * innovation,
                     {(1 - k0) * a.p00, (1 - k0) * a.p01, a.p11 - k1 * a.p01}};
       posterior[j] = prior[j] * std::exp(-0.5 * innovation * innovation / s) / std::sqrt(s);
+      total += posterior[j];
     }
-    const double total = posterior[0] + posterior[1];
-    // Both likelihoods underflow only for a report far off both models:
+    // Every likelihood underflows only for a report far off all models:
     // the rate has changed abruptly.
-    m.weight = total > 0 ? std::array<double, 2>{posterior[0] / total, posterior[1] / total}
-                         : std::array<double, 2>{0.0, 1.0};
+    for (std::size_t j = 0; j < kModels; ++j)
+      m.weight[j] = total > 0 ? posterior[j] / total : (j + 1 == kModels ? 1.0 : 0.0);
     // The combined (moment-matched) state.
     const ModelEstimate c = moment_matched(m.model, m.weight);
     angle[i] = c.angle;
     rate[i] = c.rate;
     state_.covariance[i] = c.p;
-    state_.step_accel_psd[i] = m.weight[0] * q[0] + m.weight[1] * q[1];
-    state_.agile[i] = m.weight[1];
+    double psd = 0;
+    for (std::size_t j = 0; j < kModels; ++j) psd += m.weight[j] * q[j];
+    state_.step_accel_psd[i] = psd;
+    state_.agile[i] = 1 - m.weight[0];
   }
   state_.angle = hand(angle);
   state_.rate = hand(rate);

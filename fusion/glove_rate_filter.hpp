@@ -11,8 +11,8 @@
 // report or two (a grasp, a tap, a press starting or stopping). One
 // acceleration density cannot serve both: small, and a grasp's rate lags
 // behind; large, and a still finger's rate is noise. So each angle runs
-// two such models, "steady" and "agile" (densities `steady_accel_psd` and
-// `agile_accel_psd`), combined by the interacting multiple model
+// three such models, "steady", "agile" and "fast" (a grasp's start, a
+// tap's turn), combined by the interacting multiple model
 // estimator (IMM): the models' states are mixed by the probabilities of
 // staying or switching (mean dwell times), each is updated with the
 // report, and the report's likelihood under each re-weights them. Each
@@ -39,21 +39,26 @@ namespace demtrack::fusion {
 
 struct GloveRateFilterParams {
   /// Spectral densities of a finger's angular acceleration, rad²/s³, in
-  /// the two models: how quickly its rate may change between reports
-  /// while it holds still or sweeps steadily, and while it starts, stops
-  /// or turns. (Chosen on the simulated trainee's scripted sessions and
-  /// on the dev clips together: a lower agile density follows slow hand
-  /// motion better, a higher one fast taps.)
+  /// the three models: how quickly its rate may change between reports
+  /// while it holds still or sweeps steadily, while it starts, stops or
+  /// turns, and while it taps or flicks. One agile density cannot serve
+  /// both kinds of change: low, and it lags a tap; high, and a slow
+  /// hand's rate is noise. (Chosen on the scripted hands of fourteen
+  /// simulation seeds and nine scripted sessions together, bench/README.md:
+  /// with two models, the agile density chosen on three seeds, 10, left
+  /// the fast hands of other seeds with a rate error of a third of their
+  /// speed.)
   double steady_accel_psd = 0.02;
-  double agile_accel_psd = 10.0;
-  /// Mean time a finger stays steady, and stays agile, s: the models'
-  /// switching probabilities per report. A start or stop of a grasp or a
-  /// tap takes a few reports (0.2 s), the holds and sweeps between them
-  /// seconds; a longer agile dwell keeps the agile model's noisy rate in
-  /// the mix after the finger has settled. (Chosen with the densities on
-  /// scripted sessions and the dev clips of two seeds together.)
+  double agile_accel_psd = 5.0;
+  double fast_accel_psd = 100.0;
+  /// Mean time a finger stays in each model, s: the models' switching
+  /// probabilities per report (steady ↔ agile ↔ fast). A start or stop of
+  /// a grasp or a tap takes a few reports (0.2 s), the holds and sweeps
+  /// between them seconds; a longer agile dwell keeps the agile model's
+  /// noisy rate in the mix after the finger has settled.
   double steady_dwell_s = 3.0;
-  double agile_dwell_s = 0.2;
+  double agile_dwell_s = 0.4;
+  double fast_dwell_s = 0.2;
   /// 1σ of one report's angle error, rad (the glove's noise after its
   /// calibration's gain; ≈ 0.2°); with update()'s per-angle noise, its
   /// floor. (0.003 with the fuser's per-angle noise: chosen on scripted
@@ -84,8 +89,8 @@ struct GloveState {
   /// models' densities weighted by their probabilities.
   std::array<AngleCovariance, kHandAngleCount> covariance{};
   std::array<double, kHandAngleCount> step_accel_psd{};
-  /// Per angle, the probability of the agile model: that the finger's
-  /// rate is changing quickly.
+  /// Per angle, the probability of the agile and fast models together:
+  /// that the finger's rate is changing quickly.
   std::array<double, kHandAngleCount> agile{};
   /// The first report after a restart (nothing before it to smooth with).
   bool restart = true;
@@ -121,16 +126,21 @@ class GloveRateFilter {
     double angle = 0, rate = 0;
     AngleCovariance p;
   };
-  /// Both models of one angle, [steady, agile], with their probabilities.
+  /// The models of one angle, [steady, agile, fast], with their
+  /// probabilities.
+  static constexpr std::size_t kModels = 3;
   struct AngleModels {
-    std::array<ModelEstimate, 2> model;
-    std::array<double, 2> weight{};
+    std::array<ModelEstimate, kModels> model;
+    std::array<double, kModels> weight{};
   };
   void restart(std::int64_t t_ns, const anat::HandAngles& measured);
-  /// The weighted mean of two estimates with its covariance (the spread
+  /// The models' acceleration densities and dwell times, in model order.
+  std::array<double, kModels> densities() const;
+  std::array<double, kModels> dwells() const;
+  /// The weighted mean of the estimates with its covariance (the spread
   /// between them included).
-  static ModelEstimate moment_matched(const std::array<ModelEstimate, 2>& models,
-                                      const std::array<double, 2>& weight);
+  static ModelEstimate moment_matched(const std::array<ModelEstimate, kModels>& models,
+                                      const std::array<double, kModels>& weight);
 
   GloveRateFilterParams params_;
   bool started_ = false;

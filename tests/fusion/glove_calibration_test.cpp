@@ -2,7 +2,8 @@
 // bend sensor's smooth response is followed by the parabola through the
 // open, grip and fist knots (no kink, so no jump in the gain and in the
 // finger's rate at the grip pose), and a parabola that would fold falls
-// back to the piecewise-linear curve. The angle noise (analytic gains)
+// back to the piecewise-linear curve; a pose the converter clipped is
+// left out of it. The angle noise (analytic gains)
 // against numeric differences of the whole mapping.
 #include <gtest/gtest.h>
 
@@ -81,6 +82,35 @@ TEST(GloveCalibration, AParabolaThatWouldFoldIsNotUsed) {
     EXPECT_GT(now, last) << 0.01 * i;
     last = now;
   }
+}
+
+TEST(GloveCalibration, AFistReadAtTheConvertersTopIsLeftOutOfTheCurve) {
+  // A sensor whose fist reading the 12-bit converter clipped (4095 of
+  // 4096): the fist's angle lies beyond that reading. The curve is the
+  // open-grip chord run on to the rail (which reaches the fist's angle
+  // well before it), so a reading between grip and the rail reads the
+  // bend the chord gives, not one squeezed towards the fist's angle.
+  constexpr double kTop = 4095.0 / 4096.0;
+  const GloveCalibration clipped = calibrated(0.1, 0.5, kTop);
+  const double chord = 1.0 / 0.4;  // open → grip: 1 rad over 0.4
+  for (const double v : {0.6, 0.8, 0.9, kTop})
+    EXPECT_NEAR(index_mcp(clipped, v), chord * (v - 0.1), 1e-12) << v;
+  // A grip already near the rail leaves too much bend unread there (the
+  // chord ends 0.29 rad short of the fist): the clipped fist stays a knot,
+  // so a fist read at the rail reads as the fist.
+  const GloveCalibration near = calibrated(0.1, 0.95, kTop);
+  EXPECT_NEAR(index_mcp(near, kTop), reference_mcp(HandCalibrationPose::fist), 1e-12);
+  EXPECT_NEAR(index_mcp(near, 0.95), reference_mcp(HandCalibrationPose::grip), 1e-12);
+  // Just below the clip margin the fist is a knot as before.
+  const GloveCalibration kept = calibrated(0.1, 0.5, kTop - 20.0 / 4096.0);
+  EXPECT_NEAR(index_mcp(kept, kTop - 20.0 / 4096.0), reference_mcp(HandCalibrationPose::fist),
+              1e-12);
+  // With open and a clipped fist only, the clipped knot stays: a curve.
+  GloveCalibration two;
+  two.capture(HandCalibrationPose::open, reading(0.1));
+  two.capture(HandCalibrationPose::fist, reading(kTop));
+  ASSERT_FALSE(two.fit().has_value());
+  EXPECT_NEAR(index_mcp(two, kTop), reference_mcp(HandCalibrationPose::fist), 1e-12);
 }
 
 TEST(GloveCalibration, AnglesNoiseIsTheSensorsThroughTheLocalGain) {

@@ -120,6 +120,7 @@ TEST(GloveRateFilter, AStillFingerIsQuietAndAStartIsFollowed) {
   // reports when the finger starts.
   GloveRateFilterParams one_model;
   one_model.steady_accel_psd = one_model.agile_accel_psd;
+  one_model.fast_accel_psd = one_model.agile_accel_psd;
   GloveRateFilter both, agile_only(one_model);
   std::mt19937 rng(11);
   std::normal_distribution<double> noise(0.0, one_model.angle_noise);
@@ -149,6 +150,45 @@ TEST(GloveRateFilter, AStillFingerIsQuietAndAStartIsFollowed) {
   EXPECT_GT(most_agile_at_start, 0.9);
   const double quiet = std::sqrt(still_both / still_n), noisy = std::sqrt(still_agile / still_n);
   EXPECT_LT(quiet, noisy / 3) << "still finger: " << quiet << " vs " << noisy << " rad/s";
+}
+
+TEST(GloveRateFilter, AFastModelFollowsTapsAndLeavesAStillFingerQuiet) {
+  // A finger still for 2 s, then tapping at 4 Hz (±0.4 rad, peaks of
+  // 10 rad/s): the fast model follows the taps' turns, which the agile
+  // density alone lags (a filter whose fast model has the agile density
+  // is the two-model filter), and the ladder steady ↔ agile ↔ fast keeps
+  // the still finger as quiet as the two-model filter does.
+  GloveRateFilterParams two_models;
+  two_models.fast_accel_psd = two_models.agile_accel_psd;
+  GloveRateFilter three, two(two_models);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  constexpr double kTwoPiF = 2 * M_PI * 4.0;
+  double tap3 = 0, tap2 = 0, still3 = 0, still2 = 0;
+  int taps = 0, stills = 0;
+  for (int k = 0; k < 375; ++k) {
+    const double t = k * kPeriod * 1e-9;
+    const bool tapping = t >= 2.0;
+    const double angle = tapping ? 0.5 + 0.4 * std::sin(kTwoPiF * (t - 2.0)) : 0.5;
+    const double rate = tapping ? 0.4 * kTwoPiF * std::cos(kTwoPiF * (t - 2.0)) : 0.0;
+    anat::HandAngles z = ramp(0, 0.5, 0);
+    z.fingers[1].mcp_flexion = angle + noise(rng);
+    const double r3 = three.update(k * kPeriod, z).rate.fingers[1].mcp_flexion;
+    const double r2 = two.update(k * kPeriod, z).rate.fingers[1].mcp_flexion;
+    if (t > 0.5 && t < 2.0) {
+      still3 += r3 * r3;
+      still2 += r2 * r2;
+      ++stills;
+    }
+    if (t > 2.5) {
+      tap3 += (r3 - rate) * (r3 - rate);
+      tap2 += (r2 - rate) * (r2 - rate);
+      ++taps;
+    }
+  }
+  const double tap_err3 = std::sqrt(tap3 / taps), tap_err2 = std::sqrt(tap2 / taps);
+  EXPECT_LT(tap_err3, 0.7 * tap_err2) << tap_err3 << " vs " << tap_err2 << " rad/s";
+  EXPECT_LT(std::sqrt(still3 / stills), 1.2 * std::sqrt(still2 / stills));
 }
 
 TEST(GloveRateFilter, ANoisierAngleIsTrustedLess) {
