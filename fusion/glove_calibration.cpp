@@ -183,11 +183,9 @@ std::optional<std::string> GloveCalibration::fit() {
     // none).
     if (knots.size() >= 2) {
       std::sort(knots.begin(), knots.end());
-      GloveCalibration unclipped;
-      unclipped.curves_[i] = knots;
+      const std::vector<std::pair<double, double>> unclipped = knots;
       for (const auto& k : clipped) {
-        if (k.second - unclipped.map(sensor, k.first).angle > kLargestUnreadBend)
-          knots.push_back(k);
+        if (k.second - map(unclipped, k.first).angle > kLargestUnreadBend) knots.push_back(k);
       }
     } else {
       knots.insert(knots.end(), clipped.begin(), clipped.end());
@@ -225,8 +223,8 @@ std::optional<std::string> GloveCalibration::fit() {
   return std::nullopt;
 }
 
-GloveCalibration::CurvePoint GloveCalibration::map(S s, double v) const {
-  const auto& k = curves_[idx(s)];
+GloveCalibration::CurvePoint GloveCalibration::map(const std::vector<std::pair<double, double>>& k,
+                                                   double v) {
   if (k.size() == 3) {
     // Three knots (open, grip, fist): the parabola through them. A bend
     // sensor's response is smooth, so between the poses it bends like the

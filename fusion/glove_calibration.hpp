@@ -83,7 +83,11 @@ class GloveCalibration {
     double angle;
     double slope;
   };
-  CurvePoint map(GloveSensor s, double normalized) const;
+  CurvePoint map(GloveSensor s, double normalized) const {
+    return map(curves_[static_cast<std::size_t>(s)], normalized);
+  }
+  /// The same on a curve's knots (sorted, at least two).
+  static CurvePoint map(const std::vector<std::pair<double, double>>& knots, double normalized);
 
   std::array<std::vector<std::pair<double, double>>, kGloveSensorCount> curves_;
   std::array<std::optional<GloveSample>, kHandCalibrationPoseCount> captured_;
