@@ -9,6 +9,7 @@
 #include <cmath>
 #include <utility>
 
+#include "fusion/fixed_seed_draw.hpp"
 #include "fusion/least_median.hpp"
 
 namespace demtrack::fusion {
@@ -84,10 +85,10 @@ class Readings {
   std::vector<Eigen::Matrix3d> r_;
 };
 
-double median(std::vector<double>& v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
+double lower_quartile(std::vector<double>& v) {
+  const auto at = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 4);
+  std::nth_element(v.begin(), at, v.end());
+  return *at;
 }
 
 // Least median of residuals over solutions through kMinimal readings.
@@ -109,6 +110,75 @@ std::optional<Model> robust_start(const Readings& d, const MagWorldTrimOptions& 
   const auto best = least_median<kMinimal, Model>(d.size(), o.trials, solve, residual);
   if (!best) return std::nullopt;
   return best->best;
+}
+
+// The solution through sets of three blocks of consecutive readings
+// (see the header) that leaves the least start_quantile residual over
+// every stride-th reading; nullopt for fewer than six blocks or when no
+// set determines one.
+std::optional<Model> block_start(const Readings& d, const MagWorldTrimOptions& o) {
+  constexpr std::size_t kSet = 3;
+  const std::size_t block = std::max<std::size_t>(o.block_readings, 1);
+  const std::size_t blocks = d.size() / block;
+  if (blocks < 2 * kSet) return std::nullopt;
+  // Each block's normal equations once; a set's are their sums.
+  std::vector<MatrixXx> normal(blocks, MatrixXx::Zero());
+  std::vector<VectorX> rhs(blocks, VectorX::Zero());
+  for (std::size_t i = 0; i < blocks * block; ++i) {
+    const Rows a = d.a(i);
+    normal[i / block] += a.transpose() * a;
+    rhs[i / block] += a.transpose() * d.y(i);
+  }
+  std::vector<std::array<std::size_t, kSet>> sets;
+  if (blocks * (blocks - 1) * (blocks - 2) / 6 <= o.max_block_sets) {
+    for (std::size_t a = 0; a < blocks; ++a)
+      for (std::size_t b = a + 1; b < blocks; ++b)
+        for (std::size_t c = b + 1; c < blocks; ++c) sets.push_back({a, b, c});
+  } else {
+    FixedSeedDraw draw;
+    for (std::size_t t = 0; t < o.max_block_sets; ++t) sets.push_back(draw.distinct<kSet>(blocks));
+  }
+  const std::size_t stride = std::max<std::size_t>(1, d.size() / 400);
+  const std::size_t scored = (d.size() + stride - 1) / stride;
+  // The score: the residual of this rank among the scored readings.
+  const auto rank =
+      std::min(scored - 1, static_cast<std::size_t>(std::clamp(o.start_quantile, 0.0, 1.0) *
+                                                    static_cast<double>(scored)));
+  std::vector<double> r;
+  r.reserve(scored);
+  std::optional<Model> best;
+  double best_score = INFINITY;
+  for (const auto& set : sets) {
+    MatrixXx n = MatrixXx::Zero();
+    VectorX y = VectorX::Zero();
+    for (const std::size_t b : set) {
+      n += normal[b];
+      y += rhs[b];
+    }
+    // Orientations that leave an unknown free give no solution (a pivot
+    // vanishing against the largest).
+    const Eigen::LDLT<MatrixXx> ldlt(n);
+    if (ldlt.info() != Eigen::Success) continue;
+    const auto pivots = ldlt.vectorD().cwiseAbs();
+    if (!(pivots.minCoeff() > 1e-9 * pivots.maxCoeff())) continue;
+    const VectorX x = ldlt.solve(y);
+    if (!x.allFinite()) continue;
+    const Model m = model(x);
+    // The set improves on the best when more than `rank` residuals lie
+    // below the best score; most sets are given up part of the way.
+    r.clear();
+    std::size_t below = 0;
+    for (std::size_t i = 0; i < d.size() && below + (scored - r.size()) > rank; i += stride) {
+      r.push_back(d.residual(m, i));
+      if (r.back() < best_score) ++below;
+    }
+    if (below <= rank) continue;
+    const auto at = r.begin() + static_cast<std::ptrdiff_t>(rank);
+    std::nth_element(r.begin(), at, r.end());
+    best_score = *at;
+    best = m;
+  }
+  return best;
 }
 
 // The normal matrix Σ A_iᵀ A_i of the kept readings.
@@ -138,14 +208,14 @@ std::optional<Model> least_squares(const Readings& d, const std::vector<bool>& k
   return model(x);
 }
 
-// The readings within the limit of `x`: o.median_factor median residuals,
-// at least o.min_fraction of the field.
+// The readings within the limit of `x`: o.quartile_factor lower-quartile
+// residuals, at least o.min_fraction of the field.
 std::size_t inliers(const Readings& d, const Model& x, const MagWorldTrimOptions& o,
                     std::vector<bool>& keep, double& limit) {
   std::vector<double> r(d.size());
   for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.residual(x, i);
   std::vector<double> sorted = r;
-  limit = std::max(o.median_factor * median(sorted), o.min_fraction * x.field.norm());
+  limit = std::max(o.quartile_factor * lower_quartile(sorted), o.min_fraction * x.field.norm());
   std::size_t kept = 0;
   for (std::size_t i = 0; i < d.size(); ++i) {
     keep[i] = r[i] <= limit;
@@ -190,7 +260,8 @@ std::optional<MagWorldTrim> trim_to_world_field(const std::vector<Eigen::Vector3
                                                 const MagWorldTrimOptions& o) {
   if (m.size() != q.size() || m.size() < 2 * kMinimal) return std::nullopt;
   const Readings d(m, q);
-  std::optional<Model> x = robust_start(d, o);
+  std::optional<Model> x = block_start(d, o);
+  if (!x) x = robust_start(d, o);
   if (!x) return std::nullopt;
   MagWorldTrim out;
   out.keep.assign(m.size(), false);

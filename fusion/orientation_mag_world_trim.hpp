@@ -16,10 +16,28 @@
 // linear in (E, W b, B₀, Ḃ). A transient field is a deviation from it in
 // one direction for seconds, whatever the orientations.
 //
-// Solved robustly: the least median of residuals over solutions through
-// six readings, then least squares over the readings it explains (twice).
-// On the simulated trainees the median residual is the sensor noise; tilt
-// errors in fast motion are covered by the limit's floor.
+// Solved robustly, then by least squares over the readings the solution
+// explains (twice). The robust start is fitted to stretches of time, not
+// to single readings: a transient lasts seconds, so readings next to each
+// other are clean or disturbed together, and a field that drifts in slowly
+// (a weak tool, or the edges of a strong one's approach) is bent into a
+// fit of scattered readings by the model's seventeen unknowns, which then
+// passes for one field. So the readings are cut into blocks (half a
+// second), every set of three blocks is solved, and the solution that
+// explains the most of all readings best is kept: the least 35th
+// percentile of residuals, which stays on the clean readings while fewer
+// than two thirds are disturbed (the median, as least median of squares
+// has it, gives way at half). Sessions too short for blocks start from
+// six single readings instead. On 160 simulated trainees (scripted, seeds
+// 1–160) the arms' mean error went from 0.65° / 0.60° to 0.57° / 0.57°
+// (seeds 1–80 / 81–160), the seeds whose calibration a tool had spoilt
+// (4° and 10° on one arm) among them.
+//
+// The limit between kept and left out is a multiple of the lower quartile
+// of the residuals (of the median before), so readings disturbed at the
+// edge of the transient do not widen it. On the simulated trainees the
+// quartile residual is the sensor noise; tilt errors in motion are
+// covered by the limit's floor.
 //
 // Units: whatever the readings use. Frames: m_i sensor; q_i maps sensor
 // to the 6D world (z up, heading arbitrary).
@@ -34,11 +52,20 @@
 namespace demtrack::fusion {
 
 struct MagWorldTrimOptions {
-  std::size_t trials = 200;  ///< six-reading solutions tried (fixed-seed draws)
-  /// A reading is kept when its world residual is within this many
-  /// median residuals of the solution (the length of 3-D Gaussian noise
-  /// passes 2.5 medians, 3.85 σ, in 2 readings of 1000) ...
-  double median_factor = 2.5;
+  /// Robust start: readings per block (0.5 s at the trackers' 100 Hz)
+  /// and the fraction of the residuals whose largest scores a solution.
+  std::size_t block_readings = 50;
+  double start_quantile = 0.35;
+  /// Solutions tried: every set of three blocks, or this many of them
+  /// drawn (fixed seed) when there are more ...
+  std::size_t max_block_sets = 2000;
+  /// ... and, with fewer than six blocks, this many of six single
+  /// readings (fixed-seed draws).
+  std::size_t trials = 200;
+  /// A reading is kept when its world residual is within this many lower
+  /// quartiles of the residuals (the length of 3-D Gaussian noise has its
+  /// lower quartile at 1.10 σ: 3.0 σ, passed by 3 readings of 100) ...
+  double quartile_factor = 2.75;
   /// ... or within this fraction of the field's magnitude (tilt errors
   /// in motion stay below it; a transient field of a tenth of the earth
   /// field does not).

@@ -11,6 +11,7 @@
 #include <numbers>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "fusion/orientation_mag_calibration.hpp"
 
@@ -27,12 +28,18 @@ struct Session {
   std::vector<double> disturbance;    // |transient field| at each reading, µT
 };
 
+// A tool brought near and taken away: sin²-shaped over `count` readings
+// from `first`, `peak` µT at most, along `direction` (world frame).
+struct Tool {
+  int first = 0, count = 0;
+  double peak = 0;
+  Eigen::Vector3d direction = kEarthField.normalized();
+};
+
 // A sensor turned smoothly through many orientations for 10 s at 100 Hz.
 // Its 6D world is ENU turned by 40° about the vertical, and turns on by
-// 1.5° over the session (gyro bias); a tool with a field along the earth
-// field's direction (off the sphere, not along it) is brought near and
-// taken away over readings 300–600, sin²-shaped, `peak` µT at most.
-Session turning_sensor(double peak, std::uint32_t seed = 5, double noise = kNoise) {
+// 1.5° over the session (gyro bias); `tools` disturb it.
+Session turning_sensor(const std::vector<Tool>& tools, std::uint32_t seed, double noise) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, noise);
   Session s;
@@ -43,9 +50,12 @@ Session turning_sensor(double peak, std::uint32_t seed = 5, double noise = kNois
         Eigen::AngleAxisd(1.3 * t, Eigen::Vector3d::UnitZ()) *
         Eigen::AngleAxisd(1.1 * std::sin(0.9 * t), Eigen::Vector3d::UnitX()) *
         Eigen::AngleAxisd(1.4 * std::sin(0.55 * t + 1.0), Eigen::Vector3d::UnitY());
-    const double x = (i - 300) / 300.0;
-    const double bump = x > 0 && x < 1 ? std::pow(std::sin(std::numbers::pi * x), 2) : 0.0;
-    const Eigen::Vector3d tool = peak * bump * kEarthField.normalized();
+    Eigen::Vector3d tool = Eigen::Vector3d::Zero();
+    for (const Tool& k : tools) {
+      const double x = (i - k.first) / static_cast<double>(k.count);
+      const double bump = x > 0 && x < 1 ? std::pow(std::sin(std::numbers::pi * x), 2) : 0.0;
+      tool += k.peak * bump * k.direction;
+    }
     s.m.push_back(truth.conjugate() * (kEarthField + tool) + kHardIron +
                   Eigen::Vector3d(n(rng), n(rng), n(rng)));
     const double heading = 0.7 + 0.026 * t / 10.0;
@@ -53,6 +63,12 @@ Session turning_sensor(double peak, std::uint32_t seed = 5, double noise = kNois
     s.disturbance.push_back(tool.norm());
   }
   return s;
+}
+
+// One tool along the earth field's direction (off the sphere, not along
+// it) over readings 300–600.
+Session turning_sensor(double peak, std::uint32_t seed = 5, double noise = kNoise) {
+  return turning_sensor({{300, 300, peak}}, seed, noise);
 }
 
 TEST(MagWorldTrim, FindsTheHardIronAndLeavesOutTheTransientField) {
@@ -105,6 +121,24 @@ TEST(MagWorldTrim, NormalizedReadingsAreFittedOnlyWithTheWorldTrim) {
   sphere.world_trim = false;
   EXPECT_FALSE(fit.fit(sphere, &error));
   EXPECT_EQ(error, "the readings do not lie on a sphere");
+}
+
+// Most of the session disturbed: a weak tool drifting in and out over
+// the first 3.5 s (4 µT at most, across the field) and a strong one over
+// 5–7.5 s (30 µT). The weak one's readings are bent into a fit of single
+// readings by the model's unknowns; fits through stretches of time, scored
+// on the least 35 % of residuals, keep to the clean 40 %.
+TEST(MagWorldTrim, ATransientOverMostOfTheSessionIsLeftOut) {
+  const Eigen::Vector3d across = kEarthField.unitOrthogonal();
+  const Session s = turning_sensor({{-50, 400, 4.0, across}, {500, 250, 30.0}}, 7, kNoise);
+  const auto trim = trim_to_world_field(s.m, s.q);
+  ASSERT_TRUE(trim);
+  EXPECT_LE((trim->offset - kHardIron).norm(), 0.3);
+  EXPECT_NEAR(trim->rms_residual, kNoise, 0.05);
+  std::size_t disturbed_kept = 0;
+  for (std::size_t i = 0; i < s.m.size(); ++i)
+    if (s.disturbance[i] > 2.0 && trim->keep[i]) ++disturbed_kept;
+  EXPECT_EQ(disturbed_kept, 0U);
 }
 
 TEST(MagWorldTrim, WithoutADisturbanceNearlyEverythingIsKept) {
