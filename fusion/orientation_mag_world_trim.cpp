@@ -113,8 +113,8 @@ std::optional<Model> robust_start(const Readings& d, const MagWorldTrimOptions& 
 }
 
 // The solution through sets of three blocks of consecutive readings
-// (see the header) that leaves the least start_quantile residual over
-// every stride-th reading; nullopt for fewer than six blocks or when no
+// (see the header) that leaves the least start_quantile residual
+// (LeastQuantile); nullopt for fewer than six blocks or when no
 // set determines one.
 std::optional<Model> block_start(const Readings& d, const MagWorldTrimOptions& o) {
   constexpr std::size_t kSet = 3;
@@ -138,16 +138,8 @@ std::optional<Model> block_start(const Readings& d, const MagWorldTrimOptions& o
     FixedSeedDraw draw;
     for (std::size_t t = 0; t < o.max_block_sets; ++t) sets.push_back(draw.distinct<kSet>(blocks));
   }
-  const std::size_t stride = std::max<std::size_t>(1, d.size() / 400);
-  const std::size_t scored = (d.size() + stride - 1) / stride;
-  // The score: the residual of this rank among the scored readings.
-  const auto rank =
-      std::min(scored - 1, static_cast<std::size_t>(std::clamp(o.start_quantile, 0.0, 1.0) *
-                                                    static_cast<double>(scored)));
-  std::vector<double> r;
-  r.reserve(scored);
+  LeastQuantile score(d.size(), o.start_quantile);
   std::optional<Model> best;
-  double best_score = INFINITY;
   for (const auto& set : sets) {
     MatrixXx n = MatrixXx::Zero();
     VectorX y = VectorX::Zero();
@@ -164,19 +156,7 @@ std::optional<Model> block_start(const Readings& d, const MagWorldTrimOptions& o
     const VectorX x = ldlt.solve(y);
     if (!x.allFinite()) continue;
     const Model m = model(x);
-    // The set improves on the best when more than `rank` residuals lie
-    // below the best score; most sets are given up part of the way.
-    r.clear();
-    std::size_t below = 0;
-    for (std::size_t i = 0; i < d.size() && below + (scored - r.size()) > rank; i += stride) {
-      r.push_back(d.residual(m, i));
-      if (r.back() < best_score) ++below;
-    }
-    if (below <= rank) continue;
-    const auto at = r.begin() + static_cast<std::ptrdiff_t>(rank);
-    std::nth_element(r.begin(), at, r.end());
-    best_score = *at;
-    best = m;
+    if (score.improves([&](std::size_t i) { return d.residual(m, i); })) best = m;
   }
   return best;
 }

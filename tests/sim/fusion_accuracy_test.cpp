@@ -375,9 +375,9 @@ TEST(FusionAccuracy, FingerJointsWithinThreeDegrees) {
 // re-referenced at the plan's end, heading_rereference.hpp; before that
 // the right upper arm was 0.88°; the hard-iron fit's start from blocks of
 // time, orientation_mag_world_trim.hpp, took the left wrist from 0.59° to
-// 0.68° on this rig and the arms' mean over 160 others from 0.62° to 0.57°). What remains is mostly
-// heading: the upper arm's against the chest's, which a ball joint does
-// not constrain (PerImuDiagnostics).
+// 0.68° on this rig and the arms' mean over 160 others from 0.62° to
+// 0.57°). What remains is mostly heading: the upper arm's against the
+// chest's, which a ball joint does not constrain (PerImuDiagnostics).
 TEST(FusionAccuracy, ArmJointsWithinOneDegree) {
   const Result& r = result();
   ASSERT_FALSE(r.failed);
